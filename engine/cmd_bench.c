@@ -1,0 +1,167 @@
+/* cmd_bench.c - demq-engine bench: times the force + integrate loop on a configuration (a
+ * LAMMPS data file, or a generated dense packing) and prints one JSON object. A benchmark,
+ * not a test: it asserts nothing about speed. */
+#include <getopt.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "dem.h"
+
+static const char bench_usage[] =
+    "usage: demq-engine bench [--input FILE | --n N [--phi PHI] [--seed S]] [--steps K]\n"
+    "                         [--warmup W] [--mu MU] [--skin S] [--write-data FILE]\n"
+    "\n"
+    "Times K steps (after W untimed warm-up steps) of the force + integrate loop and prints\n"
+    "one JSON object: n, steps, wall_s, ns_per_particle_step, contacts_per_particle,\n"
+    "neighbors_per_particle, neighbor_builds, build (compiler and flags).\n"
+    "\n"
+    "  --input FILE       a LAMMPS data file (e.g. ../shared/bench/lammps/dense5000.data)\n"
+    "  --n N              else: a generated dense packing of N disks (default 5000)\n"
+    "  --phi PHI          its packing fraction (default 0.845)\n"
+    "  --seed S           its seed (default 1)\n"
+    "  --steps K          timed steps (default 20000)\n"
+    "  --warmup W         untimed steps first (default 2000)\n"
+    "  --mu MU            friction (default 0.1)\n"
+    "  --skin S           neighbour-list skin (default 0.3)\n"
+    "  --write-data FILE  also write the benchmarked start configuration as a data file\n"
+    "\n"
+    "example: taskset -c 0 demq-engine bench --input dense5000.data --steps 20000\n";
+
+struct bench_opts {
+    const char *input, *write_data;
+    uint64_t n, seed, steps, warmup;
+    double phi, mu, skin;
+};
+
+static int parse(int argc, char **argv, struct bench_opts *o)
+{
+    static const struct option longopts[] = {
+        {"input", required_argument, 0, 'i'},  {"n", required_argument, 0, 'n'},
+        {"phi", required_argument, 0, 'p'},    {"seed", required_argument, 0, 'S'},
+        {"steps", required_argument, 0, 'k'},  {"warmup", required_argument, 0, 'w'},
+        {"mu", required_argument, 0, 'm'},     {"skin", required_argument, 0, 's'},
+        {"write-data", required_argument, 0, 'd'}, {"help", no_argument, 0, 'h'},
+        {0, 0, 0, 0}};
+    *o = (struct bench_opts){.n = 5000, .seed = 1, .steps = 20000, .warmup = 2000,
+                             .phi = 0.845, .mu = 0.1, .skin = 0.3};
+    int c, rc = 0, has_n = 0;
+    while (!rc && (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+        switch (c) {
+        case 'i':
+            o->input = optarg;
+            break;
+        case 'n':
+            rc = cli_parse_u64("--n", optarg, &o->n);
+            has_n = 1;
+            break;
+        case 'p':
+            rc = cli_parse_double("--phi", optarg, &o->phi);
+            break;
+        case 'S':
+            rc = cli_parse_u64("--seed", optarg, &o->seed);
+            break;
+        case 'k':
+            rc = cli_parse_u64("--steps", optarg, &o->steps);
+            break;
+        case 'w':
+            rc = cli_parse_u64("--warmup", optarg, &o->warmup);
+            break;
+        case 'm':
+            rc = cli_parse_double("--mu", optarg, &o->mu);
+            break;
+        case 's':
+            rc = cli_parse_double("--skin", optarg, &o->skin);
+            break;
+        case 'd':
+            o->write_data = optarg;
+            break;
+        case 'h':
+            fputs(bench_usage, stdout);
+            return -1;
+        default:
+            rc = EX_USAGE;
+        }
+    }
+    if (!rc && optind < argc) {
+        fprintf(stderr, "demq-engine bench: unexpected argument '%s'\n", argv[optind]);
+        rc = EX_USAGE;
+    }
+    if (!rc && o->input && has_n) {
+        fprintf(stderr, "demq-engine bench: give --input or --n, not both\n");
+        rc = EX_USAGE;
+    }
+    if (!rc && (o->n < 2 || o->n > 100000000 || !(o->phi > 0.0 && o->phi < 0.95) ||
+                !(o->mu >= 0.0) || !(o->skin > 0.0) || o->steps == 0)) {
+        fprintf(stderr, "demq-engine bench: need 2 <= n <= 1e8, 0 < phi < 0.95, mu >= 0, "
+                        "skin > 0, steps > 0\n");
+        rc = EX_DATAERR;
+    }
+    return rc;
+}
+
+static int load(const struct bench_opts *o, struct dem_system *s)
+{
+    struct dem_law law;
+    dem_law_paper(&law, o->mu);
+    if (!o->input) {
+        int err = dem_pack_dense(s, o->n, o->phi, o->seed, &law, o->skin);
+        if (err)
+            fprintf(stderr, "demq-engine bench: cannot make a packing: %s\n", s->errmsg);
+        return err ? EX_SOFTWARE : 0;
+    }
+    int err = dem_lammps_read(s, o->input);
+    if (err) {
+        fprintf(stderr, "demq-engine bench: %s\n", s->errmsg);
+        return err == DEM_EIO ? EX_NOINPUT : EX_DATAERR;
+    }
+    s->law = law;
+    err = dem_system_setup(s, o->skin);
+    if (err) {
+        fprintf(stderr, "demq-engine bench: '%s': %s\n", o->input, s->errmsg);
+        dem_system_release(s);
+        return EX_DATAERR;
+    }
+    return 0;
+}
+
+int cmd_bench(int argc, char **argv)
+{
+    struct bench_opts o;
+    int rc = parse(argc, argv, &o);
+    if (rc)
+        return rc < 0 ? 0 : rc;
+    struct dem_system s;
+    rc = load(&o, &s);
+    if (rc)
+        return rc;
+    if (o.write_data && dem_lammps_write(&s, o.write_data)) {
+        fprintf(stderr, "demq-engine bench: %s\n", s.errmsg);
+        dem_system_release(&s);
+        return EX_CANTCREAT;
+    }
+    int err = dem_system_run(&s, o.warmup);
+    const uint64_t builds0 = s.nl.n_builds;
+    const double t0 = cli_now_s();
+    if (!err)
+        err = dem_system_run(&s, o.steps);
+    const double wall = cli_now_s() - t0;
+    if (err) {
+        fprintf(stderr, "demq-engine bench: %s\n", dem_strerror(err));
+        dem_system_release(&s);
+        return EX_SOFTWARE;
+    }
+    json_t *out = json_pack(
+        "{s:s, s:s, s:I, s:I, s:I, s:f, s:f, s:f, s:f, s:f, s:I, s:s, s:s}", "command", "bench",
+        "source", o.input ? o.input : "generated", "n", (json_int_t)s.n, "steps",
+        (json_int_t)o.steps, "warmup", (json_int_t)o.warmup, "mu", o.mu, "skin", o.skin,
+        "wall_s", wall, "ns_per_particle_step", wall * 1e9 / ((double)o.steps * (double)s.n),
+        "contacts_per_particle", (double)dem_observe_n_contacts(&s) / (double)s.n,
+        "neighbor_builds", (json_int_t)(s.nl.n_builds - builds0), "build", DEMQ_BUILD_FLAGS,
+        "version", DEM_VERSION);
+    if (out)
+        json_object_set_new(out, "neighbors_per_particle",
+                            json_real((double)s.nl.n_pairs / (double)s.n));
+    dem_system_release(&s);
+    return cli_print_json(out);
+}

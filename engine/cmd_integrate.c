@@ -1,0 +1,138 @@
+/* cmd_integrate.c - demq-engine integrate: K plain DEM steps (no protocol) on a configuration
+ * read from a LAMMPS data file, written back as one. The like-for-like counterpart of the
+ * LAMMPS kit's in.nve, and what the LAMMPS cross-check runs. */
+#include <getopt.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "dem.h"
+
+static const char integrate_usage[] =
+    "usage: demq-engine integrate --input IN.data --output OUT.data --steps K --mu MU\n"
+    "                             [--skin S]\n"
+    "\n"
+    "Reads a LAMMPS data file (atom_style sphere, 2D; optional Velocities section), integrates\n"
+    "K velocity-Verlet steps of the paper's contact model in the file's periodic box, and\n"
+    "writes the final state as a LAMMPS data file (atomically: nothing is written on error).\n"
+    "Masses are the model's, pi r^2, whatever the file's density column says.\n"
+    "Prints one JSON object: n, steps, wall_s, ns_per_particle_step, kinetic_energy,\n"
+    "pressure, contacts_per_particle, neighbor_builds.\n"
+    "\n"
+    "  --input FILE   LAMMPS data file to start from\n"
+    "  --output FILE  where to write the final state\n"
+    "  --steps K      number of time steps (dt = 0.012 t_col)\n"
+    "  --mu MU        friction coefficient (>= 0)\n"
+    "  --skin S       neighbour-list skin (default 0.3; results do not depend on it)\n"
+    "\n"
+    "example: demq-engine integrate --input dense5000.data --output final.data --steps 1000 "
+    "--mu 0.1\n";
+
+struct integrate_opts {
+    const char *input, *output;
+    uint64_t steps;
+    double mu, skin;
+    int has_steps, has_mu;
+};
+
+static int parse(int argc, char **argv, struct integrate_opts *o)
+{
+    static const struct option longopts[] = {
+        {"input", required_argument, 0, 'i'}, {"output", required_argument, 0, 'o'},
+        {"steps", required_argument, 0, 'k'}, {"mu", required_argument, 0, 'm'},
+        {"skin", required_argument, 0, 's'},  {"help", no_argument, 0, 'h'},
+        {0, 0, 0, 0}};
+    int c, rc = 0;
+    *o = (struct integrate_opts){.skin = 0.3};
+    while (!rc && (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+        switch (c) {
+        case 'i':
+            o->input = optarg;
+            break;
+        case 'o':
+            o->output = optarg;
+            break;
+        case 'k':
+            rc = cli_parse_u64("--steps", optarg, &o->steps);
+            o->has_steps = 1;
+            break;
+        case 'm':
+            rc = cli_parse_double("--mu", optarg, &o->mu);
+            o->has_mu = 1;
+            break;
+        case 's':
+            rc = cli_parse_double("--skin", optarg, &o->skin);
+            break;
+        case 'h':
+            fputs(integrate_usage, stdout);
+            return -1;
+        default:
+            rc = EX_USAGE;
+        }
+    }
+    if (!rc && optind < argc) {
+        fprintf(stderr, "demq-engine integrate: unexpected argument '%s'\n", argv[optind]);
+        rc = EX_USAGE;
+    }
+    if (!rc && (!o->input || !o->output || !o->has_steps || !o->has_mu)) {
+        fprintf(stderr, "demq-engine integrate: --input, --output, --steps and --mu are "
+                        "required; see 'demq-engine integrate --help'\n");
+        rc = EX_USAGE;
+    }
+    if (!rc && !(o->mu >= 0.0)) {
+        fprintf(stderr, "demq-engine integrate: --mu must be >= 0, got %g\n", o->mu);
+        rc = EX_DATAERR;
+    }
+    if (!rc && !(o->skin > 0.0)) {
+        fprintf(stderr, "demq-engine integrate: --skin must be > 0, got %g\n", o->skin);
+        rc = EX_DATAERR;
+    }
+    return rc;
+}
+
+int cmd_integrate(int argc, char **argv)
+{
+    struct integrate_opts o;
+    int rc = parse(argc, argv, &o);
+    if (rc)
+        return rc < 0 ? 0 : rc;
+    struct dem_system s;
+    int err = dem_lammps_read(&s, o.input);
+    if (err) {
+        fprintf(stderr, "demq-engine integrate: %s\n", s.errmsg);
+        return err == DEM_EIO ? EX_NOINPUT : EX_DATAERR;
+    }
+    dem_law_paper(&s.law, o.mu);
+    err = dem_system_setup(&s, o.skin);
+    if (err) {
+        fprintf(stderr, "demq-engine integrate: '%s': %s\n", o.input, s.errmsg);
+        dem_system_release(&s);
+        return EX_DATAERR;
+    }
+    const double t0 = cli_now_s();
+    err = dem_system_run(&s, o.steps);
+    const double wall = cli_now_s() - t0;
+    if (err) {
+        fprintf(stderr, "demq-engine integrate: %s\n", dem_strerror(err));
+        dem_system_release(&s);
+        return EX_SOFTWARE;
+    }
+    err = dem_lammps_write(&s, o.output);
+    if (err) {
+        fprintf(stderr, "demq-engine integrate: %s\n", s.errmsg);
+        dem_system_release(&s);
+        return EX_CANTCREAT;
+    }
+    json_t *out = json_pack(
+        "{s:s, s:s, s:s, s:I, s:I, s:f, s:f, s:f, s:f, s:f, s:I}", "command", "integrate",
+        "input", o.input, "output", o.output, "n", (json_int_t)s.n, "steps",
+        (json_int_t)o.steps, "mu", o.mu, "wall_s", wall, "ns_per_particle_step",
+        o.steps ? wall * 1e9 / ((double)o.steps * (double)s.n) : 0.0, "kinetic_energy",
+        dem_observe_kinetic(&s), "pressure", dem_observe_pressure(&s), "neighbor_builds",
+        (json_int_t)s.nl.n_builds);
+    if (out)
+        json_object_set_new(out, "contacts_per_particle",
+                            json_real((double)dem_observe_n_contacts(&s) / (double)s.n));
+    dem_system_release(&s);
+    return cli_print_json(out);
+}

@@ -1,0 +1,198 @@
+/* dem.h - the one public header of libdemq-engine.
+ *
+ * A 2D discrete-element engine for bidisperse frictional disks: the linear spring-dashpot
+ * contact with Cundall-Strack friction exactly as LAMMPS pair gran/hooke/history computes it,
+ * velocity Verlet as fix nve/sphere disc, a periodic box, driven (boundary) disks, and an O(N)
+ * neighbour list that keeps each contact's tangential history. It knows nothing of the daemon,
+ * databases or sockets; it never exits and never prints: errors come back as DEM_E* codes with
+ * a message on the handle (dem_system.errmsg).
+ */
+#ifndef DEM_H
+#define DEM_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#define DEM_VERSION "0.1.0"
+
+/* Error codes: 0 is success, every failure is negative. */
+enum {
+    DEM_OK = 0,
+    DEM_ENOMEM = -1,  /* allocation failed */
+    DEM_EINVAL = -2,  /* invalid parameter or state */
+    DEM_EIO = -3,     /* a system call failed (errno is kept in the message) */
+    DEM_EFORMAT = -4, /* malformed input file */
+};
+const char *dem_strerror(int code);
+
+/* ---- model constants (MODEL.md section 1) --------------------------------------------- */
+
+#define DEM_PI 3.14159265358979323846 /* M_PI is not in strict C11 */
+#define DEM_R_SMALL 1.0
+#define DEM_R_LARGE 1.4
+#define DEM_DT_FRACTION 0.012 /* dt = 0.012 t_col */
+
+/* Collision time of two small disks, t_col = pi / sqrt(2 k_n / m_S - gamma^2 / 4), with the
+ * damping chosen so that e = exp(-gamma t_col / 2) = e_n: closed form
+ * t_col = sqrt((pi^2 + ln(e)^2) m_S / (2 k_n)). */
+double dem_model_tcol(double kn, double restitution);
+
+/* Parameters of the contact law. gamma_n and gamma_t are damping rates (1/time): the damping
+ * force is m_eff * gamma * v, as in LAMMPS. */
+struct dem_law {
+    double kn, kt;           /* normal and tangential stiffness */
+    double gamma_n, gamma_t; /* damping rates */
+    double mu;               /* Coulomb friction coefficient */
+    double dt;               /* time step */
+};
+
+/* The paper's model: k_n = 1, k_t = 2/7, e = 0.5, one gamma_n = gamma_t, dt = 0.012 t_col. */
+void dem_law_paper(struct dem_law *law, double mu);
+int dem_law_check(const struct dem_law *law);
+
+/* ---- the system --------------------------------------------------------------------- */
+
+/* A rectangular periodic box [xlo, xlo + lx) x [ylo, ylo + ly). */
+struct dem_box {
+    double xlo, ylo, lx, ly;
+};
+
+/* Verlet neighbour list (half list, CSR) with per-pair tangential history.
+ * Row i holds the partners j > i whose distance was below r_i + r_j + skin when the list was
+ * built, in ascending j; history (sx, sy, is_touching) is aligned with j[]. */
+struct dem_neigh {
+    double skin;
+    size_t n_pairs, cap_pairs;
+    size_t *first;        /* n + 1 offsets into j[] */
+    uint32_t *j;          /* partner index */
+    uint8_t *is_touching; /* 1 while the pair overlaps */
+    double *sx, *sy;      /* Cundall-Strack spring (tangential displacement) */
+    double *x0, *y0;      /* positions at the last build (displacement criterion) */
+    struct dem_box box0;  /* box at the last build: a changed box forces a rebuild */
+    uint64_t n_builds;
+    /* cell-list scratch */
+    size_t n_cells, cap_cells;
+    uint32_t *cell_head, *cell_next;
+    uint32_t *scratch;
+    size_t cap_scratch;
+};
+
+/* Particles in SoA arrays. The caller fills x, y, r (and optionally v, w, type, id,
+ * is_driven) after dem_system_init(), then calls dem_system_setup(). Masses are the model's:
+ * m = pi r^2 (areal density 1), disk inertia m r^2 / 2. Driven particles are not integrated:
+ * whoever drives them sets x, y, vx, vy, w; they feel forces (recorded in fx, fy, tq) but do
+ * not interact with each other. */
+struct dem_system {
+    size_t n;
+    double *x, *y;   /* positions, wrapped into the box */
+    double *vx, *vy; /* velocities */
+    double *w;       /* angular velocity (z) */
+    double *fx, *fy; /* force of the last evaluation */
+    double *tq;      /* torque (z) of the last evaluation */
+    double *r, *m;   /* radius, mass */
+    double *dtfm;    /* derived: (dt/2) / m */
+    double *dtir;    /* derived: ((dt/2) / (1/2)) / (r r m), the half-kick spin factor */
+    int32_t *ix, *iy; /* periodic image counters */
+    int64_t *id;     /* external identity (e.g. LAMMPS atom id) */
+    int32_t *type;   /* external type (LAMMPS atom type) */
+    uint8_t *is_driven;
+
+    struct dem_box box;
+    struct dem_law law;
+    double gx, gy;   /* uniform body acceleration on mobile particles (0 by default) */
+    struct dem_neigh nl;
+    uint64_t step;
+    double virial[4]; /* sum over contacts of F_a del_b of the last evaluation: xx, xy, yx, yy */
+    int is_setup;
+    char errmsg[512];
+};
+
+int dem_system_init(struct dem_system *s, size_t n);
+void dem_system_release(struct dem_system *s);
+/* Validates the state, derives masses and integration factors, wraps positions into the box,
+ * builds the neighbour list and computes the initial forces without advancing the tangential
+ * springs (as LAMMPS does in its setup). */
+int dem_system_setup(struct dem_system *s, double skin);
+/* One velocity-Verlet step; dem_system_run() does n of them. They fail (DEM_ENOMEM) only when
+ * the neighbour list cannot grow, and the system cannot go on after that. */
+int dem_system_step(struct dem_system *s);
+int dem_system_run(struct dem_system *s, uint64_t n_steps);
+
+/* The parts of a step, for protocols that drive particles between them:
+ * first half kick + drift + wrap; then neighbour check and forces; then second half kick. */
+void dem_integrate_first(struct dem_system *s);
+void dem_integrate_second(struct dem_system *s);
+int dem_system_forces(struct dem_system *s, int update_history);
+
+/* ---- neighbour list ------------------------------------------------------------------ */
+
+/* Rebuilds the list from the current positions, carrying every touching pair's history over. */
+int dem_neigh_build(struct dem_system *s);
+/* Rebuilds when some particle moved more than skin / 2 since the last build. */
+int dem_neigh_update(struct dem_system *s);
+void dem_neigh_release(struct dem_neigh *nl);
+
+/* ---- forces ------------------------------------------------------------------------- */
+
+/* Clears and recomputes fx, fy, tq (and virial) from the current state. With update_history
+ * the tangential springs advance by one time step; without it they are only read. */
+void dem_contact_forces(struct dem_system *s, int update_history);
+
+/* Minimum-image separation in the periodic box (the one rule used by every module). */
+static inline void dem_box_min_image(const struct dem_box *b, double *dx, double *dy)
+{
+    if (*dx > 0.5 * b->lx)
+        *dx -= b->lx;
+    else if (*dx < -0.5 * b->lx)
+        *dx += b->lx;
+    if (*dy > 0.5 * b->ly)
+        *dy -= b->ly;
+    else if (*dy < -0.5 * b->ly)
+        *dy += b->ly;
+}
+
+/* ---- observables --------------------------------------------------------------------- */
+
+double dem_observe_kinetic(const struct dem_system *s); /* translational + rotational */
+size_t dem_observe_n_contacts(const struct dem_system *s);
+/* Love-Weber stress (contact part of the last force evaluation plus the kinetic term, over the
+ * box area): out[0..3] = xx, xy, yx, yy. */
+void dem_observe_stress(const struct dem_system *s, double out[4]);
+double dem_observe_pressure(const struct dem_system *s);
+double dem_observe_packing_fraction(const struct dem_system *s);
+
+/* ---- random numbers (xoshiro256**, seeded by splitmix64) ----------------------------- */
+
+struct dem_rng {
+    uint64_t s[4];
+};
+void dem_rng_seed(struct dem_rng *g, uint64_t seed);
+uint64_t dem_rng_next(struct dem_rng *g);
+double dem_rng_uniform(struct dem_rng *g); /* [0, 1) with 53 random bits */
+
+/* ---- packings ------------------------------------------------------------------------ */
+
+/* A dense bidisperse packing for benchmarks: n disks (half small, half large) placed at random
+ * at packing fraction phi, then relaxed by damped DEM steps. Crude; the jamming protocol is the
+ * physical one. On success *s is initialised and set up with the given law. */
+int dem_pack_dense(struct dem_system *s, size_t n, double phi, uint64_t seed,
+                   const struct dem_law *law, double skin);
+
+/* ---- LAMMPS data files (atom_style sphere, 2D) -------------------------------------- */
+
+/* Reads a LAMMPS data file into an initialised-by-this-call system (positions, radii from the
+ * diameter column, velocities and spins from an optional Velocities section, image flags,
+ * ids and types). Masses come from the model, whatever the density column says. Errors name
+ * the file and line. */
+int dem_lammps_read(struct dem_system *s, const char *path);
+/* Writes the state as a data file LAMMPS reads back, atomically (tmp, fsync, rename). */
+int dem_lammps_write(struct dem_system *s, const char *path);
+
+/* ---- files --------------------------------------------------------------------------- */
+
+/* Write-new-then-rename: fsync the file, rename over path, fsync the directory. */
+int dem_file_commit(FILE *tmp_fp, const char *tmp_path, const char *path, char *errmsg,
+                    size_t errmsg_size);
+
+#endif

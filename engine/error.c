@@ -1,0 +1,20 @@
+/* error.c - the engine's error codes and their messages. */
+#include "dem.h"
+
+const char *dem_strerror(int code)
+{
+    switch (code) {
+    case DEM_OK:
+        return "success";
+    case DEM_ENOMEM:
+        return "out of memory";
+    case DEM_EINVAL:
+        return "invalid argument";
+    case DEM_EIO:
+        return "input/output error";
+    case DEM_EFORMAT:
+        return "malformed input";
+    default:
+        return "unknown error";
+    }
+}

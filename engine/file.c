@@ -1,0 +1,71 @@
+/* file.c - the one way the engine makes a file durable.
+ *
+ * Write-new-then-rename (redis rdbSave, git lockfiles): the caller writes everything to
+ * X.tmp; here we flush, fsync and close it, rename it over X, and fsync the directory so the
+ * rename itself survives a power loss. A reader sees either the old X or the complete new one,
+ * never a mixture. On any failure the temporary file is removed and X is untouched.
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "dem.h"
+
+static int fsync_parent_dir(const char *path)
+{
+    char dir[4096];
+    const char *slash = strrchr(path, '/');
+    if (!slash) {
+        strcpy(dir, ".");
+    } else if (slash == path) {
+        strcpy(dir, "/");
+    } else {
+        size_t len = (size_t)(slash - path);
+        if (len >= sizeof dir)
+            return -ENAMETOOLONG;
+        memcpy(dir, path, len);
+        dir[len] = '\0';
+    }
+    int fd = open(dir, O_RDONLY | O_DIRECTORY);
+    if (fd < 0)
+        return -errno;
+    int rc = fsync(fd) ? -errno : 0;
+    if (close(fd) && rc == 0)
+        rc = -errno;
+    return rc;
+}
+
+int dem_file_commit(FILE *tmp_fp, const char *tmp_path, const char *path, char *errmsg,
+                    size_t errmsg_size)
+{
+    const char *what = "write";
+    int err = 0;
+    if (fflush(tmp_fp)) {
+        err = errno;
+    } else if (fsync(fileno(tmp_fp))) {
+        err = errno;
+        what = "fsync";
+    }
+    if (fclose(tmp_fp) && !err) {
+        err = errno;
+        what = "close";
+    }
+    if (!err && rename(tmp_path, path)) {
+        err = errno;
+        what = "rename";
+    }
+    if (err) {
+        snprintf(errmsg, errmsg_size, "cannot %s '%.400s': %s", what, tmp_path, strerror(err));
+        unlink(tmp_path);
+        return DEM_EIO;
+    }
+    int rc = fsync_parent_dir(path);
+    if (rc) {
+        snprintf(errmsg, errmsg_size, "cannot fsync the directory of '%.400s': %s", path,
+                 strerror(-rc));
+        return DEM_EIO;
+    }
+    return DEM_OK;
+}

@@ -1,0 +1,116 @@
+/* main.c - demq-engine, the command line of the engine: a table of subcommands, shared option
+ * helpers and the mapping of engine errors to exit codes. Each subcommand lives in its own
+ * cmd_*.c. Nothing here talks to the daemon. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "cli.h"
+#include "dem.h"
+
+int cli_parse_double(const char *opt, const char *text, double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(text, &end);
+    if (end == text || *end || errno == ERANGE || !isfinite(v)) {
+        fprintf(stderr, "demq-engine: %s expects a finite number, got '%s'\n", opt, text);
+        return EX_USAGE;
+    }
+    *out = v;
+    return 0;
+}
+
+int cli_parse_u64(const char *opt, const char *text, uint64_t *out)
+{
+    char *end;
+    errno = 0;
+    unsigned long long v = strtoull(text, &end, 10);
+    if (end == text || *end || errno == ERANGE || strchr(text, '-')) {
+        fprintf(stderr, "demq-engine: %s expects a non-negative integer, got '%s'\n", opt,
+                text);
+        return EX_USAGE;
+    }
+    *out = v;
+    return 0;
+}
+
+int cli_print_json(json_t *obj)
+{
+    if (!obj)
+        return EX_SOFTWARE;
+    char *text = json_dumps(obj, JSON_COMPACT | JSON_REAL_PRECISION(17));
+    json_decref(obj);
+    if (!text)
+        return EX_SOFTWARE;
+    puts(text);
+    free(text);
+    return fflush(stdout) ? EX_IOERR : 0;
+}
+
+double cli_now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+int cli_exit_for(int dem_code)
+{
+    switch (dem_code) {
+    case DEM_OK:
+        return 0;
+    case DEM_EFORMAT:
+    case DEM_EINVAL:
+        return EX_DATAERR;
+    case DEM_EIO:
+        return EX_IOERR;
+    default:
+        return EX_SOFTWARE;
+    }
+}
+
+struct command {
+    const char *name;
+    int (*run)(int argc, char **argv);
+    const char *summary;
+};
+
+static const struct command commands[] = {
+    {"integrate", cmd_integrate, "plain DEM steps on a LAMMPS data file"},
+    {"bench", cmd_bench, "time the force + integrate loop"},
+};
+
+static void usage(FILE *fp)
+{
+    fprintf(fp, "usage: demq-engine <command> [options]\n\ncommands:\n");
+    for (size_t k = 0; k < sizeof commands / sizeof commands[0]; k++)
+        fprintf(fp, "  %-11s %s\n", commands[k].name, commands[k].summary);
+    fprintf(fp, "\n'demq-engine <command> --help' describes a command.\n"
+                "exit status: 0 done, 64 usage, 65 bad data or parameters, 66 missing input,\n"
+                "73 output not written, 70 internal error.\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return EX_USAGE;
+    }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+        usage(stdout);
+        return 0;
+    }
+    if (!strcmp(argv[1], "--version")) {
+        printf("demq-engine %s (%s)\n", DEM_VERSION, DEMQ_BUILD_FLAGS);
+        return 0;
+    }
+    for (size_t k = 0; k < sizeof commands / sizeof commands[0]; k++)
+        if (!strcmp(argv[1], commands[k].name))
+            return commands[k].run(argc - 1, argv + 1);
+    fprintf(stderr, "demq-engine: '%s' is not a command; see 'demq-engine --help'\n", argv[1]);
+    return EX_USAGE;
+}

@@ -1,0 +1,305 @@
+/* neigh.c - the Verlet neighbour list: a cell list finds every pair closer than
+ * r_i + r_j + skin, stored as a half list (j > i, ascending j per row); a displacement check
+ * decides when to rebuild; every rebuild carries the tangential history of each touching pair
+ * over to the new list.
+ *
+ * Invariant that makes forces independent of the list (VERIFICATION C15): between two builds
+ * no pair can come into contact unless it is in the list (a rebuild happens before any disk
+ * has moved skin / 2), and rows and entries are in ascending index, so the order in which
+ * contact.c adds up the forces on a disk depends only on which pairs touch, never on the skin
+ * or on when the list was built.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dem.h"
+
+void dem_neigh_release(struct dem_neigh *nl)
+{
+    free(nl->first);
+    free(nl->j);
+    free(nl->is_touching);
+    free(nl->sx);
+    free(nl->sy);
+    free(nl->x0);
+    free(nl->y0);
+    free(nl->cell_head);
+    free(nl->cell_next);
+    free(nl->scratch);
+    double skin = nl->skin;
+    memset(nl, 0, sizeof *nl);
+    nl->skin = skin;
+}
+
+/* The arrays of one list; a build fills a new one and then swaps it in. */
+struct pairs {
+    size_t n, cap;
+    size_t *first;
+    uint32_t *j;
+    uint8_t *is_touching;
+    double *sx, *sy;
+};
+
+static int pairs_reserve(struct pairs *p, size_t cap)
+{
+    if (cap <= p->cap)
+        return DEM_OK;
+    size_t c = p->cap ? p->cap : 1024;
+    while (c < cap)
+        c *= 2;
+    uint32_t *j = realloc(p->j, c * sizeof *j);
+    if (j)
+        p->j = j;
+    uint8_t *t = realloc(p->is_touching, c);
+    if (t)
+        p->is_touching = t;
+    double *sx = realloc(p->sx, c * sizeof *sx);
+    if (sx)
+        p->sx = sx;
+    double *sy = realloc(p->sy, c * sizeof *sy);
+    if (sy)
+        p->sy = sy;
+    if (!j || !t || !sx || !sy)
+        return DEM_ENOMEM;
+    p->cap = c;
+    return DEM_OK;
+}
+
+static void pairs_free(struct pairs *p)
+{
+    free(p->first);
+    free(p->j);
+    free(p->is_touching);
+    free(p->sx);
+    free(p->sy);
+}
+
+static int grow_u32(uint32_t **a, size_t *cap, size_t want)
+{
+    if (want <= *cap)
+        return DEM_OK;
+    size_t c = *cap ? *cap : 64;
+    while (c < want)
+        c *= 2;
+    uint32_t *p = realloc(*a, c * sizeof *p);
+    if (!p)
+        return DEM_ENOMEM;
+    *a = p;
+    *cap = c;
+    return DEM_OK;
+}
+
+static int is_candidate(const struct dem_system *s, uint32_t i, uint32_t j, double skin)
+{
+    if (s->is_driven[i] && s->is_driven[j])
+        return 0;
+    double dx = s->x[i] - s->x[j], dy = s->y[i] - s->y[j];
+    dem_box_min_image(&s->box, &dx, &dy);
+    const double cut = s->r[i] + s->r[j] + skin;
+    return dx * dx + dy * dy < cut * cut;
+}
+
+static void sort_u32(uint32_t *a, size_t n)
+{
+    for (size_t k = 1; k < n; k++) {
+        uint32_t v = a[k];
+        size_t m = k;
+        while (m > 0 && a[m - 1] > v) {
+            a[m] = a[m - 1];
+            m--;
+        }
+        a[m] = v;
+    }
+}
+
+/* Bins every particle into cells of side >= the largest cut-off. Returns the number of cells
+ * per side in *ncx, *ncy, or 0 when the box holds fewer than three per side (then the build
+ * looks at all pairs: only tiny test systems do that). */
+static int bin(struct dem_system *s, double cutmax, size_t *ncx, size_t *ncy)
+{
+    struct dem_neigh *nl = &s->nl;
+    size_t cx = (size_t)floor(s->box.lx / cutmax), cy = (size_t)floor(s->box.ly / cutmax);
+    if (cx < 3 || cy < 3) {
+        *ncx = *ncy = 0;
+        return DEM_OK;
+    }
+    if (cx * cy > 4 * s->n + 64) { /* do not let a huge sparse box allocate a huge grid */
+        double f = sqrt((double)(cx * cy) / (double)(4 * s->n + 64));
+        cx = (size_t)((double)cx / f);
+        cy = (size_t)((double)cy / f);
+        if (cx < 3 || cy < 3) {
+            *ncx = *ncy = 0;
+            return DEM_OK;
+        }
+    }
+    if (cx * cy > nl->cap_cells) {
+        uint32_t *h = realloc(nl->cell_head, cx * cy * sizeof *h);
+        if (!h)
+            return DEM_ENOMEM;
+        nl->cell_head = h;
+        nl->cap_cells = cx * cy;
+    }
+    nl->n_cells = cx * cy;
+    for (size_t c = 0; c < cx * cy; c++)
+        nl->cell_head[c] = UINT32_MAX;
+    /* insert in descending index so each cell's chain comes out ascending */
+    for (size_t k = s->n; k-- > 0;) {
+        size_t a = (size_t)((s->x[k] - s->box.xlo) / s->box.lx * (double)cx);
+        size_t b = (size_t)((s->y[k] - s->box.ylo) / s->box.ly * (double)cy);
+        a = a < cx ? a : cx - 1;
+        b = b < cy ? b : cy - 1;
+        nl->cell_next[k] = nl->cell_head[b * cx + a];
+        nl->cell_head[b * cx + a] = (uint32_t)k;
+    }
+    *ncx = cx;
+    *ncy = cy;
+    return DEM_OK;
+}
+
+static size_t cell_of(const struct dem_system *s, size_t k, size_t cx, size_t cy)
+{
+    size_t a = (size_t)((s->x[k] - s->box.xlo) / s->box.lx * (double)cx);
+    size_t b = (size_t)((s->y[k] - s->box.ylo) / s->box.ly * (double)cy);
+    a = a < cx ? a : cx - 1;
+    b = b < cy ? b : cy - 1;
+    return b * cx + a;
+}
+
+/* Collects the partners j > i of row i into nl->scratch, ascending; returns their number. */
+static size_t collect_row(struct dem_system *s, uint32_t i, size_t cx, size_t cy)
+{
+    struct dem_neigh *nl = &s->nl;
+    size_t count = 0;
+    if (cx == 0) {
+        for (uint32_t j = i + 1; j < s->n; j++)
+            if (is_candidate(s, i, j, nl->skin))
+                nl->scratch[count++] = j;
+        return count;
+    }
+    const size_t c = cell_of(s, i, cx, cy);
+    const size_t a = c % cx, b = c / cx;
+    for (size_t db = 0; db < 3; db++) {
+        const size_t bb = (b + cy - 1 + db) % cy;
+        for (size_t da = 0; da < 3; da++) {
+            const size_t aa = (a + cx - 1 + da) % cx;
+            for (uint32_t j = nl->cell_head[bb * cx + aa]; j != UINT32_MAX;
+                 j = nl->cell_next[j])
+                if (j > i && is_candidate(s, i, j, nl->skin))
+                    nl->scratch[count++] = j;
+        }
+    }
+    sort_u32(nl->scratch, count);
+    return count;
+}
+
+/* Copies the history of every touching pair of the old list into the new one. Both lists are
+ * sorted by (i, j), so one merge per row finds each pair. A touching pair is always in the new
+ * list: it is closer than r_i + r_j. */
+static void carry_history(const struct dem_neigh *old, struct pairs *p, size_t n)
+{
+    if (!old->first)
+        return;
+    for (size_t i = 0; i < n; i++) {
+        size_t a = old->first[i], a_end = old->first[i + 1];
+        size_t b = p->first[i], b_end = p->first[i + 1];
+        while (a < a_end && b < b_end) {
+            if (old->j[a] < p->j[b]) {
+                a++;
+            } else if (old->j[a] > p->j[b]) {
+                b++;
+            } else {
+                p->is_touching[b] = old->is_touching[a];
+                p->sx[b] = old->sx[a];
+                p->sy[b] = old->sy[a];
+                a++;
+                b++;
+            }
+        }
+    }
+}
+
+/* Per-particle scratch, allocated once: the cell chains, the reference positions and a row
+ * buffer as long as the system (a row can never have more partners than that). */
+static int ensure_scratch(struct dem_system *s)
+{
+    struct dem_neigh *nl = &s->nl;
+    if (!nl->cell_next) {
+        nl->cell_next = malloc(s->n * sizeof *nl->cell_next);
+        nl->x0 = malloc(s->n * sizeof *nl->x0);
+        nl->y0 = malloc(s->n * sizeof *nl->y0);
+        if (!nl->cell_next || !nl->x0 || !nl->y0)
+            return DEM_ENOMEM;
+    }
+    return grow_u32(&nl->scratch, &nl->cap_scratch, s->n);
+}
+
+int dem_neigh_build(struct dem_system *s)
+{
+    struct dem_neigh *nl = &s->nl;
+    int rc = ensure_scratch(s);
+    if (rc)
+        return rc;
+    double rmax = 0.0;
+    for (size_t k = 0; k < s->n; k++)
+        rmax = s->r[k] > rmax ? s->r[k] : rmax;
+    size_t cx, cy;
+    rc = bin(s, 2.0 * rmax + nl->skin, &cx, &cy);
+    if (rc)
+        return rc;
+
+    struct pairs p = {0};
+    p.first = malloc((s->n + 1) * sizeof *p.first);
+    rc = p.first ? pairs_reserve(&p, nl->n_pairs + nl->n_pairs / 8 + 16) : DEM_ENOMEM;
+    for (uint32_t i = 0; rc == DEM_OK && i < s->n; i++) {
+        size_t count = collect_row(s, i, cx, cy);
+        p.first[i] = p.n;
+        rc = pairs_reserve(&p, p.n + count);
+        if (rc)
+            break;
+        memcpy(p.j + p.n, nl->scratch, count * sizeof *p.j);
+        memset(p.is_touching + p.n, 0, count);
+        memset(p.sx + p.n, 0, count * sizeof *p.sx);
+        memset(p.sy + p.n, 0, count * sizeof *p.sy);
+        p.n += count;
+    }
+    if (rc) {
+        pairs_free(&p);
+        return rc;
+    }
+    p.first[s->n] = p.n;
+    carry_history(nl, &p, s->n);
+
+    free(nl->first);
+    free(nl->j);
+    free(nl->is_touching);
+    free(nl->sx);
+    free(nl->sy);
+    nl->first = p.first;
+    nl->j = p.j;
+    nl->is_touching = p.is_touching;
+    nl->sx = p.sx;
+    nl->sy = p.sy;
+    nl->n_pairs = p.n;
+    nl->cap_pairs = p.cap;
+    memcpy(nl->x0, s->x, s->n * sizeof *s->x);
+    memcpy(nl->y0, s->y, s->n * sizeof *s->y);
+    nl->box0 = s->box;
+    nl->n_builds++;
+    return DEM_OK;
+}
+
+int dem_neigh_update(struct dem_system *s)
+{
+    const struct dem_neigh *nl = &s->nl;
+    if (memcmp(&nl->box0, &s->box, sizeof s->box) != 0)
+        return dem_neigh_build(s);
+    const double limit = 0.25 * nl->skin * nl->skin; /* (skin / 2)^2 */
+    for (size_t k = 0; k < s->n; k++) {
+        double dx = s->x[k] - nl->x0[k], dy = s->y[k] - nl->y0[k];
+        dem_box_min_image(&s->box, &dx, &dy);
+        if (dx * dx + dy * dy > limit)
+            return dem_neigh_build(s);
+    }
+    return DEM_OK;
+}

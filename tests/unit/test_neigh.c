@@ -1,0 +1,141 @@
+/* test_neigh.c - VERIFICATION C15: the forces of a dense random configuration, and a whole
+ * run, do not depend on the neighbour-list skin or on when the list was rebuilt, to the bit.
+ * Also: the list finds exactly the pairs a brute-force search finds, and keeps each contact's
+ * tangential history across rebuilds. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "dem.h"
+
+static int same_bits(const double *a, const double *b, size_t n)
+{
+    return memcmp(a, b, n * sizeof *a) == 0;
+}
+
+static int same_state(const struct dem_system *a, const struct dem_system *b)
+{
+    size_t n = a->n;
+    return a->n == b->n && same_bits(a->x, b->x, n) && same_bits(a->y, b->y, n) &&
+           same_bits(a->vx, b->vx, n) && same_bits(a->vy, b->vy, n) &&
+           same_bits(a->w, b->w, n) && same_bits(a->fx, b->fx, n) &&
+           same_bits(a->fy, b->fy, n) && same_bits(a->tq, b->tq, n);
+}
+
+/* A dense packing, then random velocities and spins so that every contact slides or sticks
+ * and carries a non-trivial history. */
+static void make(struct dem_system *s, double skin)
+{
+    struct dem_law law;
+    dem_law_paper(&law, 0.3);
+    int rc = dem_pack_dense(s, 600, 0.86, 7, &law, skin);
+    CHECK_EQ_INT(rc, DEM_OK);
+    struct dem_rng g;
+    dem_rng_seed(&g, 99);
+    for (size_t i = 0; i < s->n; i++) {
+        s->vx[i] = 1e-3 * (dem_rng_uniform(&g) - 0.5);
+        s->vy[i] = 1e-3 * (dem_rng_uniform(&g) - 0.5);
+        s->w[i] = 1e-3 * (dem_rng_uniform(&g) - 0.5);
+    }
+}
+
+/* Right after a build: the list holds exactly the pairs closer than r_i + r_j + skin (with
+ * skin = 0: the pairs in contact, which must be listed at any time between builds). */
+static void check_complete(const struct dem_system *s, double skin)
+{
+    size_t missing = 0, want = 0;
+    for (uint32_t i = 0; i < s->n; i++)
+        for (uint32_t j = i + 1; j < s->n; j++) {
+            double dx = s->x[i] - s->x[j], dy = s->y[i] - s->y[j];
+            dem_box_min_image(&s->box, &dx, &dy);
+            double cut = s->r[i] + s->r[j] + skin;
+            if (dx * dx + dy * dy >= cut * cut)
+                continue;
+            want++;
+            int found = 0;
+            for (size_t k = s->nl.first[i]; k < s->nl.first[i + 1]; k++)
+                found |= s->nl.j[k] == j;
+            missing += !found;
+        }
+    CHECK_EQ_INT(missing, 0);
+    if (skin > 0.0)
+        CHECK_EQ_INT(s->nl.n_pairs, want);
+    for (uint32_t i = 0; i < s->n; i++)
+        for (size_t k = s->nl.first[i] + 1; k < s->nl.first[i + 1]; k++)
+            CHECK(s->nl.j[k - 1] < s->nl.j[k]);
+}
+
+int main(void)
+{
+    /* the packing itself is made by DEM steps: it must come out the same for any skin */
+    struct dem_system a, b, c;
+    make(&a, 0.05);
+    make(&b, 0.3);
+    make(&c, 1.5);
+    CHECK(same_bits(a.x, b.x, a.n) && same_bits(a.x, c.x, a.n));
+    CHECK(same_bits(a.y, b.y, a.n) && same_bits(a.y, c.y, a.n));
+    check_complete(&a, 0.0);
+    CHECK_EQ_INT(dem_neigh_build(&a), DEM_OK);
+    check_complete(&a, a.nl.skin);
+    CHECK_EQ_INT(dem_neigh_build(&c), DEM_OK);
+    check_complete(&c, c.nl.skin);
+    NOTE("n = %zu, pairs in list: %zu (skin 0.05), %zu (skin 1.5); contacts %zu", a.n,
+         a.nl.n_pairs, c.nl.n_pairs, dem_observe_n_contacts(&a));
+
+    /* forces of the same configuration with three skins */
+    dem_contact_forces(&a, 0);
+    dem_contact_forces(&b, 0);
+    dem_contact_forces(&c, 0);
+    CHECK(same_state(&a, &b));
+    CHECK(same_state(&a, &c));
+
+    /* a run: small skin (many rebuilds), large skin (few), and a rebuild before every step */
+    const int steps = 3000;
+    for (int k = 0; k < steps; k++) {
+        dem_system_step(&a);
+        dem_system_step(&b);
+        dem_neigh_build(&c);
+        dem_system_step(&c);
+    }
+    NOTE("builds over %d steps: %llu (skin 0.05), %llu (skin 0.3), %llu (every step)", steps,
+         (unsigned long long)a.nl.n_builds, (unsigned long long)b.nl.n_builds,
+         (unsigned long long)c.nl.n_builds);
+    CHECK(a.nl.n_builds > b.nl.n_builds);
+    CHECK(same_state(&a, &b));
+    CHECK(same_state(&a, &c));
+    check_complete(&a, 0.0);
+    check_complete(&b, 0.0);
+
+    /* history survives a rebuild: every touching pair keeps its spring, bit for bit */
+    size_t n_touch = 0, n_kept = 0;
+    size_t n_pairs = b.nl.n_pairs;
+    uint32_t *pj = malloc(n_pairs * sizeof *pj);
+    double *psx = malloc(n_pairs * sizeof *psx);
+    size_t *pfirst = malloc((b.n + 1) * sizeof *pfirst);
+    uint8_t *pt = malloc(n_pairs);
+    memcpy(pj, b.nl.j, n_pairs * sizeof *pj);
+    memcpy(psx, b.nl.sx, n_pairs * sizeof *psx);
+    memcpy(pfirst, b.nl.first, (b.n + 1) * sizeof *pfirst);
+    memcpy(pt, b.nl.is_touching, n_pairs);
+    b.nl.skin = 0.8; /* a different list */
+    CHECK_EQ_INT(dem_neigh_build(&b), DEM_OK);
+    for (uint32_t i = 0; i < b.n; i++)
+        for (size_t k = pfirst[i]; k < pfirst[i + 1]; k++) {
+            if (!pt[k])
+                continue;
+            n_touch++;
+            for (size_t q = b.nl.first[i]; q < b.nl.first[i + 1]; q++)
+                if (b.nl.j[q] == pj[k] && b.nl.is_touching[q] && b.nl.sx[q] == psx[k])
+                    n_kept++;
+        }
+    CHECK(n_touch > 0);
+    CHECK_EQ_INT(n_kept, n_touch);
+    free(pj);
+    free(psx);
+    free(pfirst);
+    free(pt);
+    dem_system_release(&a);
+    dem_system_release(&b);
+    dem_system_release(&c);
+    return CHECK_SUMMARY();
+}
