@@ -13,7 +13,20 @@ endfunction()
 
 demq_unit_test(test_law)
 demq_unit_test(test_neigh)
+demq_unit_test(test_ledger)
+demq_unit_test(test_lammps_data)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
 endif()
+
+find_program(PYTHON3 python3 REQUIRED)
+add_test(NAME cli_engine
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_engine.sh $<TARGET_FILE:demq-engine>)
+foreach(mu 0.1 1)
+  add_test(NAME lammps_crosscheck_mu${mu}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/lammps_crosscheck.sh
+                   $<TARGET_FILE:demq-engine> ${DEMQ_SHARED_DIR} ${mu})
+endforeach()
+set_tests_properties(cli_engine lammps_crosscheck_mu0.1 lammps_crosscheck_mu1
+                     PROPERTIES LABELS integration)

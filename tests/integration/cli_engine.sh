@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# demq-engine's command line: success paths print one JSON object that parses; every error
+# (bad options, malformed or missing input) gives a clear one-line message and the documented
+# exit status, and writes no output file.
+# usage: cli_engine.sh DEMQ_ENGINE
+set -uo pipefail
+engine=$1
+work=$(mktemp -d /tmp/dq.XXXXXX)
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+passed=0 failed=0
+
+ok() { passed=$((passed + 1)); }
+bad() { failed=$((failed + 1)); echo "FAILED: $*"; }
+
+# expect STATUS PATTERN -- command...: exit status and a stderr line matching PATTERN
+expect() {
+  local want=$1 pattern=$2
+  shift 3
+  "$@" >out.txt 2>err.txt
+  local got=$?
+  if [ "$got" -ne "$want" ]; then
+    bad "'$*' exited $got, want $want; stderr: $(cat err.txt)"
+  elif [ -n "$pattern" ] && ! grep -q -- "$pattern" err.txt; then
+    bad "'$*': stderr lacks '$pattern': $(cat err.txt)"
+  else
+    ok
+  fi
+}
+
+json_ok() {
+  if python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["n"] > 0' "$1"; then
+    ok
+  else
+    bad "$1 is not the expected JSON: $(cat "$1")"
+  fi
+}
+
+# success: a generated packing, written, integrated, its output read again
+expect 0 "" -- "$engine" bench --n 300 --steps 200 --warmup 10 --write-data start.data
+cp out.txt bench.json
+json_ok bench.json
+expect 0 "" -- "$engine" integrate --input start.data --output end.data --steps 50 --mu 0.3
+cp out.txt integrate.json
+json_ok integrate.json
+[ -f end.data ] && [ ! -e end.data.tmp ] && ok || bad "end.data missing or end.data.tmp left"
+expect 0 "" -- "$engine" integrate --input end.data --output end2.data --steps 0 --mu 0.3
+# the title line holds the step count; everything else must be identical
+cmp -s <(tail -n +2 end.data) <(tail -n +2 end2.data) && ok || bad "0 steps changed the state"
+expect 0 "" -- "$engine" --help
+grep -q "integrate" out.txt && ok || bad "--help lists no commands"
+expect 0 "" -- "$engine" integrate --help
+grep -q -- "--steps" out.txt && ok || bad "integrate --help lacks --steps"
+expect 0 "" -- "$engine" --version
+
+# usage errors: 64
+expect 64 "not a command" -- "$engine" frobnicate
+expect 64 "" -- "$engine"
+expect 64 "required" -- "$engine" integrate --input start.data --output x.data --steps 5
+expect 64 "non-negative integer" -- "$engine" integrate --input start.data --output x.data \
+  --steps -3 --mu 0.1
+expect 64 "finite number" -- "$engine" integrate --input start.data --output x.data \
+  --steps 3 --mu nan
+expect 64 "" -- "$engine" integrate --input start.data --output x.data --steps 3 --mu 0.1 --bogus
+expect 64 "not both" -- "$engine" bench --input start.data --n 10
+
+# bad parameters or data: 65, and nothing written
+expect 65 "must be >= 0" -- "$engine" integrate --input start.data --output x.data \
+  --steps 3 --mu -1
+head -c 2000 start.data > truncated.data
+expect 65 "truncated.data:" -- "$engine" integrate --input truncated.data --output x.data \
+  --steps 3 --mu 0.1
+sed '14s/.*/1 1 2 0.75 abc 1 0 0 0 0/' start.data > garbled.data
+expect 65 "garbled.data:14: invalid coordinate 'abc'" -- "$engine" integrate \
+  --input garbled.data --output x.data --steps 3 --mu 0.1
+printf 'not a data file\n\nhello world\n' > junk.data
+expect 65 "junk.data:" -- "$engine" integrate --input junk.data --output x.data --steps 3 --mu 0.1
+[ ! -e x.data ] && [ ! -e x.data.tmp ] && ok || bad "a failed run wrote x.data"
+
+# missing input: 66; unwritable output: 73
+expect 66 "cannot open 'nope.data'" -- "$engine" integrate --input nope.data --output x.data \
+  --steps 3 --mu 0.1
+expect 73 "cannot create" -- "$engine" integrate --input start.data \
+  --output /nonexistent/dir/x.data --steps 3 --mu 0.1
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]
