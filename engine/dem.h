@@ -88,7 +88,7 @@ struct dem_system {
     double *x, *y;   /* positions, wrapped into the box */
     double *vx, *vy; /* velocities */
     double *w;       /* angular velocity (z) */
-    double *fx, *fy; /* force of the last evaluation */
+    double *fx, *fy; /* force of the last evaluation (contacts + body force m g) */
     double *tq;      /* torque (z) of the last evaluation */
     double *r, *m;   /* radius, mass */
     double *dtfm;    /* derived: (dt/2) / m */
