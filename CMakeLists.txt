@@ -40,6 +40,7 @@ endif()
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
+find_package(HDF5 REQUIRED COMPONENTS C)
 
 add_subdirectory(engine)
 

@@ -1,6 +1,7 @@
 /* cmd_integrate.c - demq-engine integrate: K plain DEM steps (no protocol) on a configuration
- * read from a LAMMPS data file, written back as one. The like-for-like counterpart of the
- * LAMMPS kit's in.nve, and what the LAMMPS cross-check runs. */
+ * read from a packing file (HDF5) or a LAMMPS data file, written as either. The like-for-like
+ * counterpart of the LAMMPS kit's in.nve, and what the LAMMPS cross-check runs. */
+#include <errno.h>
 #include <getopt.h>
 #include <stdio.h>
 #include <string.h>
@@ -9,18 +10,19 @@
 #include "dem.h"
 
 static const char integrate_usage[] =
-    "usage: demq-engine integrate --input IN.data --output OUT.data --steps K --mu MU\n"
-    "                             [--skin S]\n"
+    "usage: demq-engine integrate --input IN --output OUT --steps K --mu MU [--skin S]\n"
     "\n"
-    "Reads a LAMMPS data file (atom_style sphere, 2D; optional Velocities section), integrates\n"
-    "K velocity-Verlet steps of the paper's contact model in the file's periodic box, and\n"
-    "writes the final state as a LAMMPS data file (atomically: nothing is written on error).\n"
+    "Reads a packing file (HDF5, e.g. from 'demq-engine jam'; its contact history is kept) or a\n"
+    "LAMMPS data file (atom_style sphere, 2D; optional Velocities section), integrates K\n"
+    "velocity-Verlet steps of the paper's contact model in the periodic box, and writes the\n"
+    "final state: a packing file if OUT ends in .h5, else a LAMMPS data file (atomically:\n"
+    "nothing is written on error).\n"
     "Masses are the model's, pi r^2, whatever the file's density column says.\n"
     "Prints one JSON object: n, steps, wall_s, ns_per_particle_step, kinetic_energy,\n"
     "pressure, contacts_per_particle, neighbor_builds.\n"
     "\n"
-    "  --input FILE   LAMMPS data file to start from\n"
-    "  --output FILE  where to write the final state\n"
+    "  --input FILE   packing (.h5) or LAMMPS data file to start from\n"
+    "  --output FILE  where to write the final state (.h5: packing file)\n"
     "  --steps K      number of time steps (dt = 0.012 t_col)\n"
     "  --mu MU        friction coefficient (>= 0)\n"
     "  --skin S       neighbour-list skin (default 0.3; results do not depend on it)\n"
@@ -97,13 +99,23 @@ int cmd_integrate(int argc, char **argv)
     if (rc)
         return rc < 0 ? 0 : rc;
     struct dem_system s;
-    int err = dem_lammps_read(&s, o.input);
+    struct dem_history hist = {0};
+    int is_h5 = dem_file_is_hdf5(o.input);
+    int err = is_h5 < 0 ? DEM_EIO : DEM_OK;
+    if (is_h5 < 0)
+        snprintf(s.errmsg, sizeof s.errmsg, "cannot open '%.400s': %s", o.input,
+                 strerror(errno));
+    else if (is_h5)
+        err = dem_packing_read(&s, o.input, &hist, NULL);
+    else
+        err = dem_lammps_read(&s, o.input);
     if (err) {
         fprintf(stderr, "demq-engine integrate: %s\n", s.errmsg);
         return err == DEM_EIO ? EX_NOINPUT : EX_DATAERR;
     }
     dem_law_paper(&s.law, o.mu);
-    err = dem_system_setup(&s, o.skin);
+    err = dem_system_setup_history(&s, o.skin, &hist);
+    dem_history_release(&hist);
     if (err) {
         fprintf(stderr, "demq-engine integrate: '%s': %s\n", o.input, s.errmsg);
         dem_system_release(&s);
@@ -117,7 +129,13 @@ int cmd_integrate(int argc, char **argv)
         dem_system_release(&s);
         return EX_SOFTWARE;
     }
-    err = dem_lammps_write(&s, o.output);
+    const size_t len = strlen(o.output);
+    if (len > 3 && !strcmp(o.output + len - 3, ".h5")) {
+        struct dem_packing_info info = {.law = s.law};
+        err = dem_packing_write(&s, o.output, &info);
+    } else {
+        err = dem_lammps_write(&s, o.output);
+    }
     if (err) {
         fprintf(stderr, "demq-engine integrate: %s\n", s.errmsg);
         dem_system_release(&s);

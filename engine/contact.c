@@ -146,4 +146,13 @@ void dem_contact_forces(struct dem_system *s, int update_history)
                 fx[i] += mass[i] * s->gx;
                 fy[i] += mass[i] * s->gy;
             }
+    if (s->damping > 0.0) {
+        const double c = s->damping;
+        for (size_t i = 0; i < n; i++)
+            if (!driven[i]) {
+                fx[i] -= mass[i] * c * vx[i];
+                fy[i] -= mass[i] * c * vy[i];
+                tq[i] -= 0.5 * mass[i] * rad[i] * rad[i] * c * w[i];
+            }
+    }
 }

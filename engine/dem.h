@@ -101,6 +101,9 @@ struct dem_system {
     struct dem_box box;
     struct dem_law law;
     double gx, gy;   /* uniform body acceleration on mobile particles (0 by default) */
+    double damping;  /* background viscous damping rate (1/time) on mobile particles:
+                      * F -= m damping v, tau -= I damping w; 0 by default, only the jamming
+                      * relaxation uses it */
     struct dem_neigh nl;
     uint64_t step;
     double virial[4]; /* sum over contacts of F_a del_b of the last evaluation: xx, xy, yx, yy */
@@ -114,6 +117,25 @@ void dem_system_release(struct dem_system *s);
  * builds the neighbour list and computes the initial forces without advancing the tangential
  * springs (as LAMMPS does in its setup). */
 int dem_system_setup(struct dem_system *s, double skin);
+/* Tangential history of touching pairs, keyed by particle pair: pair[2k], pair[2k+1] (i < j)
+ * with spring (spring[2k], spring[2k+1]). What a packing or checkpoint file stores. */
+struct dem_history {
+    size_t n;
+    uint32_t *pair;
+    double *spring;
+};
+void dem_history_release(struct dem_history *h);
+/* The touching pairs of the current list, in list order. */
+int dem_history_collect(const struct dem_system *s, struct dem_history *h);
+/* dem_system_setup() that first gives the listed pairs their springs (pairs that do not
+ * overlap any more are dropped, as the force evaluation would). */
+int dem_system_setup_history(struct dem_system *s, double skin, const struct dem_history *h);
+/* A deep copy of a set-up system (arrays, list, history, counters). dst must not be set up. */
+int dem_system_clone(struct dem_system *dst, const struct dem_system *src);
+/* Affine rescaling of box and positions about the box origin by factor (> 0); velocities,
+ * springs and counters are kept; the next force evaluation rebuilds the list. */
+void dem_system_scale(struct dem_system *s, double factor);
+
 /* One velocity-Verlet step; dem_system_run() does n of them. They fail (DEM_ENOMEM) only when
  * the neighbour list cannot grow, and the system cannot go on after that. */
 int dem_system_step(struct dem_system *s);
@@ -162,6 +184,21 @@ void dem_observe_stress(const struct dem_system *s, double out[4]);
 double dem_observe_pressure(const struct dem_system *s);
 double dem_observe_packing_fraction(const struct dem_system *s);
 
+/* Coordination without rattlers: disks with fewer than min_contacts contacts are removed,
+ * repeatedly, until none is left (min_contacts = 2 for mu > 0, 3 for mu = 0, MODEL.md 4);
+ * z = 2 n_contacts_kept / n_kept (0 if nothing is kept). */
+struct dem_coordination {
+    size_t n_contacts;      /* all touching pairs */
+    size_t n_kept;          /* non-rattlers */
+    size_t n_contacts_kept; /* contacts between non-rattlers */
+    double z;
+    double rattler_fraction;
+};
+int dem_observe_coordination(const struct dem_system *s, int min_contacts,
+                             struct dem_coordination *out);
+/* The rattler rule of MODEL.md section 4 for friction mu. */
+int dem_rattler_min_contacts(double mu);
+
 /* ---- random numbers (xoshiro256**, seeded by splitmix64) ----------------------------- */
 
 struct dem_rng {
@@ -179,6 +216,58 @@ double dem_rng_uniform(struct dem_rng *g); /* [0, 1) with 53 random bits */
 int dem_pack_dense(struct dem_system *s, size_t n, double phi, uint64_t seed,
                    const struct dem_law *law, double skin);
 
+/* ---- jammed packings: quasi-static isotropic compression (MODEL.md section 4) -------- */
+
+struct dem_jam_params {
+    size_t n;              /* disks, half small and half large (default 5000) */
+    double mu;             /* friction */
+    uint64_t seed;         /* the random start */
+    double pressure;       /* target relaxed pressure (default 4e-3) */
+    double pressure_tol;   /* relative band around it (default 0.02) */
+    double dphi;           /* compression increment (default 2e-4) */
+    double phi_start;      /* random overlap-free start (default 0.08, must be < 0.1) */
+    double damping;        /* background damping rate during relaxation (see jam.c) */
+    double force_tol;      /* relaxed: max |F_i| and |tau_i| / R_S below force_tol x f_mean */
+    double final_force_tol; /* the same, for the packing that is returned */
+    double ke_tol;         /* relaxed: kinetic energy per disk below ke_tol x f_mean^2 / kn */
+    double pressure_zero;  /* relaxed and unjammed: contact pressure below this x target */
+    uint64_t max_relax_steps; /* per relaxation; beyond it the jam fails */
+    double phi_max;        /* give up above this packing fraction (unreachable target) */
+    double skin;
+};
+void dem_jam_defaults(struct dem_jam_params *p);
+int dem_jam_check(const struct dem_jam_params *p, char *errmsg, size_t size);
+
+struct dem_jam_result {
+    double phi, pressure, sigma[4];
+    struct dem_coordination coord;
+    uint64_t n_compressions;  /* increments of dphi (or less, while bisecting) */
+    uint64_t n_jumps;         /* contact-free stretches taken in one affine step */
+    uint64_t n_relaxations, n_dem_steps;
+    uint64_t n_bisections;
+};
+/* Makes the packing: on success s is a set-up system holding it (velocities zero, springs of
+ * the touching pairs kept, background damping off). */
+int dem_jam(const struct dem_jam_params *p, struct dem_system *s, struct dem_jam_result *r);
+
+/* ---- packing files (HDF5; layout in schema/packing.md) ------------------------------- */
+
+struct dem_packing_info {
+    int has_jam; /* made by dem_jam: jam and result describe how */
+    struct dem_jam_params jam;
+    struct dem_jam_result result;
+    struct dem_law law; /* the law the state was made or last integrated with */
+};
+/* Writes the state (particles, box, touching pairs with their springs), its observables and
+ * info atomically. */
+int dem_packing_write(struct dem_system *s, const char *path, const struct dem_packing_info *info);
+/* Reads a packing into an initialised-by-this-call system (not set up) and its contact history
+ * (release it with dem_history_release); info may be NULL. */
+int dem_packing_read(struct dem_system *s, const char *path, struct dem_history *h,
+                     struct dem_packing_info *info);
+/* 1 if the file starts with the HDF5 signature, 0 if not, negative if it cannot be read. */
+int dem_file_is_hdf5(const char *path);
+
 /* ---- LAMMPS data files (atom_style sphere, 2D) -------------------------------------- */
 
 /* Reads a LAMMPS data file into an initialised-by-this-call system (positions, radii from the
@@ -194,5 +283,7 @@ int dem_lammps_write(struct dem_system *s, const char *path);
 /* Write-new-then-rename: fsync the file, rename over path, fsync the directory. */
 int dem_file_commit(FILE *tmp_fp, const char *tmp_path, const char *path, char *errmsg,
                     size_t errmsg_size);
+/* The same for a file already written and closed by another library (HDF5). */
+int dem_file_commit_path(const char *tmp_path, const char *path, char *errmsg, size_t size);
 
 #endif

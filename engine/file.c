@@ -69,3 +69,34 @@ int dem_file_commit(FILE *tmp_fp, const char *tmp_path, const char *path, char *
     }
     return DEM_OK;
 }
+
+int dem_file_commit_path(const char *tmp_path, const char *path, char *errmsg, size_t size)
+{
+    int fd = open(tmp_path, O_RDONLY);
+    const char *what = "open";
+    int err = fd < 0 ? errno : 0;
+    if (!err && fsync(fd)) {
+        err = errno;
+        what = "fsync";
+    }
+    if (fd >= 0 && close(fd) && !err) {
+        err = errno;
+        what = "close";
+    }
+    if (!err && rename(tmp_path, path)) {
+        err = errno;
+        what = "rename";
+    }
+    if (err) {
+        snprintf(errmsg, size, "cannot %s '%.400s': %s", what, tmp_path, strerror(err));
+        unlink(tmp_path);
+        return DEM_EIO;
+    }
+    int rc = fsync_parent_dir(path);
+    if (rc) {
+        snprintf(errmsg, size, "cannot fsync the directory of '%.400s': %s", path,
+                 strerror(-rc));
+        return DEM_EIO;
+    }
+    return DEM_OK;
+}

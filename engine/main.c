@@ -80,7 +80,8 @@ struct command {
 };
 
 static const struct command commands[] = {
-    {"integrate", cmd_integrate, "plain DEM steps on a LAMMPS data file"},
+    {"integrate", cmd_integrate, "plain DEM steps on a packing or LAMMPS data file"},
+    {"jam", cmd_jam, "a jammed packing by quasi-static compression"},
     {"bench", cmd_bench, "time the force + integrate loop"},
 };
 

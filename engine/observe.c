@@ -1,6 +1,7 @@
 /* observe.c - observables of the current state: kinetic energy, contacts, the Love-Weber
  * stress and pressure, packing fraction. One implementation, used by every command. */
 #include <math.h>
+#include <stdlib.h>
 
 #include "dem.h"
 
@@ -51,4 +52,65 @@ double dem_observe_packing_fraction(const struct dem_system *s)
     for (size_t i = 0; i < s->n; i++)
         a += DEM_PI * s->r[i] * s->r[i];
     return a / (s->box.lx * s->box.ly);
+}
+
+int dem_rattler_min_contacts(double mu)
+{
+    return mu > 0.0 ? 2 : 3;
+}
+
+int dem_observe_coordination(const struct dem_system *s, int min_contacts,
+                             struct dem_coordination *out)
+{
+    const struct dem_neigh *nl = &s->nl;
+    uint32_t *count = calloc(s->n, sizeof *count);
+    uint8_t *gone = calloc(s->n, 1);
+    if (!count || !gone) {
+        free(count);
+        free(gone);
+        return DEM_ENOMEM;
+    }
+    size_t n_contacts = 0;
+    for (size_t i = 0; i < s->n; i++)
+        for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++)
+            if (nl->is_touching[k]) {
+                count[i]++;
+                count[nl->j[k]]++;
+                n_contacts++;
+            }
+    /* remove rattlers until every remaining disk has enough contacts among the remaining */
+    size_t kept_contacts = n_contacts, kept = s->n;
+    for (int changed = 1; changed;) {
+        changed = 0;
+        for (size_t i = 0; i < s->n; i++) {
+            if (gone[i] || count[i] >= (uint32_t)min_contacts)
+                continue;
+            gone[i] = 1;
+            kept--;
+            changed = 1;
+            /* drop i's contacts: as row owner and as partner */
+            for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++)
+                if (nl->is_touching[k] && !gone[nl->j[k]]) {
+                    count[nl->j[k]]--;
+                    kept_contacts--;
+                }
+            for (size_t a = 0; a < i; a++) {
+                if (gone[a] && a != i)
+                    continue;
+                for (size_t k = nl->first[a]; k < nl->first[a + 1]; k++)
+                    if (nl->j[k] == i && nl->is_touching[k]) {
+                        count[a]--;
+                        kept_contacts--;
+                    }
+            }
+        }
+    }
+    out->n_contacts = n_contacts;
+    out->n_kept = kept;
+    out->n_contacts_kept = kept_contacts;
+    out->z = kept ? 2.0 * (double)kept_contacts / (double)kept : 0.0;
+    out->rattler_fraction = (double)(s->n - kept) / (double)s->n;
+    free(count);
+    free(gone);
+    return DEM_OK;
 }

@@ -114,13 +114,8 @@ static void derive(struct dem_system *s)
     }
 }
 
-int dem_system_setup(struct dem_system *s, double skin)
+static void wrap_all(struct dem_system *s)
 {
-    int rc = validate(s, skin);
-    if (rc)
-        return rc;
-    derive(s);
-    /* wrap into the box, counting images */
     for (size_t i = 0; i < s->n; i++) {
         while (s->x[i] >= s->box.xlo + s->box.lx) {
             s->x[i] -= s->box.lx;
@@ -139,13 +134,11 @@ int dem_system_setup(struct dem_system *s, double skin)
             s->iy[i]--;
         }
     }
-    s->nl.skin = skin;
-    rc = dem_neigh_build(s);
-    if (rc)
-        return rc;
-    dem_contact_forces(s, 0);
-    s->is_setup = 1;
-    return DEM_OK;
+}
+
+int dem_system_setup(struct dem_system *s, double skin)
+{
+    return dem_system_setup_history(s, skin, NULL);
 }
 
 int dem_system_forces(struct dem_system *s, int update_history)
@@ -176,4 +169,155 @@ int dem_system_run(struct dem_system *s, uint64_t n_steps)
             return rc;
     }
     return DEM_OK;
+}
+
+void dem_history_release(struct dem_history *h)
+{
+    free(h->pair);
+    free(h->spring);
+    memset(h, 0, sizeof *h);
+}
+
+int dem_history_collect(const struct dem_system *s, struct dem_history *h)
+{
+    memset(h, 0, sizeof *h);
+    const struct dem_neigh *nl = &s->nl;
+    size_t m = dem_observe_n_contacts(s);
+    h->pair = malloc((2 * m + 1) * sizeof *h->pair);
+    h->spring = malloc((2 * m + 1) * sizeof *h->spring);
+    if (!h->pair || !h->spring) {
+        dem_history_release(h);
+        return DEM_ENOMEM;
+    }
+    for (size_t i = 0; i < s->n; i++)
+        for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++) {
+            if (!nl->is_touching[k])
+                continue;
+            h->pair[2 * h->n] = (uint32_t)i;
+            h->pair[2 * h->n + 1] = nl->j[k];
+            h->spring[2 * h->n] = nl->sx[k];
+            h->spring[2 * h->n + 1] = nl->sy[k];
+            h->n++;
+        }
+    return DEM_OK;
+}
+
+/* Gives each listed pair its spring; a pair of the history that is not in the list cannot be
+ * touching (the list holds every pair closer than r_i + r_j + skin) and is dropped. */
+static int apply_history(struct dem_system *s, const struct dem_history *h)
+{
+    struct dem_neigh *nl = &s->nl;
+    for (size_t c = 0; c < h->n; c++) {
+        uint32_t i = h->pair[2 * c], j = h->pair[2 * c + 1];
+        if (i >= j || j >= s->n || !isfinite(h->spring[2 * c]) ||
+            !isfinite(h->spring[2 * c + 1])) {
+            snprintf(s->errmsg, sizeof s->errmsg,
+                     "contact %zu: invalid pair (%u, %u) or spring for %zu particles", c, i, j,
+                     s->n);
+            return DEM_EINVAL;
+        }
+        for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++)
+            if (nl->j[k] == j) {
+                nl->is_touching[k] = 1;
+                nl->sx[k] = h->spring[2 * c];
+                nl->sy[k] = h->spring[2 * c + 1];
+                break;
+            }
+    }
+    return DEM_OK;
+}
+
+int dem_system_setup_history(struct dem_system *s, double skin, const struct dem_history *h)
+{
+    int rc = validate(s, skin);
+    if (rc)
+        return rc;
+    derive(s);
+    wrap_all(s);
+    s->nl.skin = skin;
+    rc = dem_neigh_build(s);
+    if (rc)
+        return rc;
+    if (h) {
+        rc = apply_history(s, h);
+        if (rc)
+            return rc;
+    }
+    dem_contact_forces(s, 0);
+    s->is_setup = 1;
+    return DEM_OK;
+}
+
+static void *dup_array(const void *src, size_t bytes)
+{
+    void *p = malloc(bytes ? bytes : 1);
+    if (p && bytes)
+        memcpy(p, src, bytes);
+    return p;
+}
+
+int dem_system_clone(struct dem_system *dst, const struct dem_system *src)
+{
+    int rc = dem_system_init(dst, src->n);
+    if (rc)
+        return rc;
+    const size_t n = src->n, nd = n * sizeof(double);
+    double *const d_dst[] = {dst->x, dst->y, dst->vx, dst->vy, dst->w, dst->fx,
+                             dst->fy, dst->tq, dst->r, dst->m, dst->dtfm, dst->dtir};
+    const double *const d_src[] = {src->x, src->y, src->vx, src->vy, src->w, src->fx,
+                                   src->fy, src->tq, src->r, src->m, src->dtfm, src->dtir};
+    for (size_t k = 0; k < sizeof d_dst / sizeof d_dst[0]; k++)
+        memcpy(d_dst[k], d_src[k], nd);
+    memcpy(dst->ix, src->ix, n * sizeof *src->ix);
+    memcpy(dst->iy, src->iy, n * sizeof *src->iy);
+    memcpy(dst->id, src->id, n * sizeof *src->id);
+    memcpy(dst->type, src->type, n * sizeof *src->type);
+    memcpy(dst->is_driven, src->is_driven, n);
+    dst->box = src->box;
+    dst->law = src->law;
+    dst->gx = src->gx;
+    dst->gy = src->gy;
+    dst->damping = src->damping;
+    dst->step = src->step;
+    memcpy(dst->virial, src->virial, sizeof src->virial);
+    dst->is_setup = src->is_setup;
+
+    const struct dem_neigh *a = &src->nl;
+    struct dem_neigh *b = &dst->nl;
+    b->skin = a->skin;
+    b->n_builds = a->n_builds;
+    b->box0 = a->box0;
+    if (!a->first)
+        return DEM_OK;
+    const size_t m = a->n_pairs;
+    b->first = dup_array(a->first, (n + 1) * sizeof *a->first);
+    b->j = dup_array(a->j, m * sizeof *a->j);
+    b->is_touching = dup_array(a->is_touching, m);
+    b->sx = dup_array(a->sx, m * sizeof *a->sx);
+    b->sy = dup_array(a->sy, m * sizeof *a->sy);
+    b->x0 = dup_array(a->x0, nd);
+    b->y0 = dup_array(a->y0, nd);
+    b->cell_next = malloc(n * sizeof *b->cell_next);
+    b->scratch = malloc(n * sizeof *b->scratch);
+    b->n_pairs = b->cap_pairs = m;
+    b->cap_scratch = n;
+    if (!b->first || !b->j || !b->is_touching || !b->sx || !b->sy || !b->x0 || !b->y0 ||
+        !b->cell_next || !b->scratch) {
+        dem_system_release(dst);
+        return DEM_ENOMEM;
+    }
+    return DEM_OK;
+}
+
+void dem_system_scale(struct dem_system *s, double factor)
+{
+    struct dem_box *b = &s->box;
+    for (size_t i = 0; i < s->n; i++) {
+        s->x[i] = b->xlo + (s->x[i] - b->xlo) * factor;
+        s->y[i] = b->ylo + (s->y[i] - b->ylo) * factor;
+    }
+    b->lx *= factor;
+    b->ly *= factor;
+    /* rounding may put a disk a hair outside the new box */
+    wrap_all(s);
 }

@@ -15,6 +15,7 @@ demq_unit_test(test_law)
 demq_unit_test(test_neigh)
 demq_unit_test(test_ledger)
 demq_unit_test(test_lammps_data)
+demq_unit_test(test_jam)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)

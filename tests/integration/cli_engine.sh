@@ -83,5 +83,36 @@ expect 66 "cannot open 'nope.data'" -- "$engine" integrate --input nope.data --o
 expect 73 "cannot create" -- "$engine" integrate --input start.data \
   --output /nonexistent/dir/x.data --steps 3 --mu 0.1
 
+# jam: a small packing, twice with the same seed (same bytes), its data export integrated,
+# the packing itself integrated with its contact history (it stays static)
+expect 0 "" -- "$engine" jam --mu 0.5 --seed 2 --n 64 --output j1.h5 --write-data j1.data
+cp out.txt jam.json
+python3 - jam.json <<'PY' && ok || bad "jam JSON: $(cat jam.json)"
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["n"] == 64 and 0.7 < d["phi_0"] < 0.9 and d["z"] >= 3
+assert abs(d["pressure"] / d["target_pressure"] - 1) <= 0.02
+assert d["n_compressions"] > 0 and d["n_dem_steps"] > 0 and d["wall_s"] > 0
+PY
+expect 0 "" -- "$engine" jam --mu 0.5 --seed 2 --n 64 --output j2.h5
+cmp -s j1.h5 j2.h5 && ok || bad "same seed gave different packing files"
+expect 0 "" -- "$engine" jam --mu 0.5 --seed 3 --n 64 --output j3.h5
+cmp -s j1.h5 j3.h5 && bad "another seed gave the same packing" || ok
+expect 0 "" -- "$engine" integrate --input j1.h5 --output j1i.h5 --steps 200 --mu 0.5
+python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["kinetic_energy"] < 1e-12, d' \
+  out.txt && ok || bad "a jammed packing integrated with its history did not stay static"
+expect 0 "" -- "$engine" integrate --input j1.data --output j1i.data --steps 10 --mu 0.5
+expect 0 "" -- "$engine" jam --help
+expect 64 "required" -- "$engine" jam --mu 0.1 --output x.h5
+expect 64 "finite number" -- "$engine" jam --mu nan --seed 1 --output x.h5
+expect 65 "mu must be" -- "$engine" jam --mu -1 --seed 1 --output x.h5
+expect 65 "n must be" -- "$engine" jam --mu 0.1 --seed 1 --n 1 --output x.h5
+expect 65 "pressure must be" -- "$engine" jam --mu 0.1 --seed 1 --pressure 0 --output x.h5
+expect 65 "pressure must be" -- "$engine" jam --mu 0.1 --seed 1 --pressure -1 --output x.h5
+expect 65 "unreachable" -- "$engine" jam --mu 0.1 --seed 1 --n 32 --pressure 2 --output x.h5
+[ ! -e x.h5 ] && [ ! -e x.h5.tmp ] && ok || bad "a failed jam wrote x.h5"
+printf 'garbage' > bad.h5
+expect 65 "bad.h5" -- "$engine" integrate --input bad.h5 --output y.data --steps 1 --mu 0.1
+
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]

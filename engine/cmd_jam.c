@@ -1,0 +1,140 @@
+/* cmd_jam.c - demq-engine jam: a jammed packing by the paper's quasi-static isotropic
+ * compression (jam.c), written as a packing file (HDF5) and optionally as a LAMMPS data file.
+ * Prints one JSON object with what the packing is and what it cost. */
+#include <getopt.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "dem.h"
+
+static const char jam_usage[] =
+    "usage: demq-engine jam --mu MU --seed S --output FILE.h5 [--n N] [--pressure P]\n"
+    "                       [--dphi D] [--write-data FILE] [--damping G] [--skin S]\n"
+    "\n"
+    "Makes a jammed packing of N bidisperse disks (half R = 1, half R = 1.4) by quasi-static\n"
+    "isotropic compression: a random overlap-free start at phi = 0.08 from the seed, affine\n"
+    "compression steps of D, each relaxed at fixed box, until the relaxed pressure is within\n"
+    "2% of P (see docs/jamming.md). Same parameters and seed, same bits.\n"
+    "Prints one JSON object: phi_0, z (non-rattlers), rattler_fraction, pressure, sigma_xy,\n"
+    "n_compressions, n_dem_steps, wall_s, ...\n"
+    "\n"
+    "  --mu MU           friction coefficient (>= 0)\n"
+    "  --seed S          seed of the random start (non-negative integer)\n"
+    "  --output FILE     packing file to write (HDF5, layout in schema/packing.md)\n"
+    "  --n N             number of disks (default 5000)\n"
+    "  --pressure P      target pressure in units of k_n (default 4e-3)\n"
+    "  --dphi D          compression increment (default 2e-4)\n"
+    "  --write-data FILE also write the packing as a LAMMPS data file\n"
+    "  --damping G       background damping rate of the relaxation (default 0.01)\n"
+    "  --skin S          neighbour-list skin (default 0.3; results do not depend on it)\n"
+    "\n"
+    "example: demq-engine jam --mu 0.1 --seed 1 --n 1000 --output packing.h5\n";
+
+static int parse(int argc, char **argv, struct dem_jam_params *p, const char **output,
+                 const char **data)
+{
+    static const struct option longopts[] = {
+        {"mu", required_argument, 0, 'm'},       {"seed", required_argument, 0, 'S'},
+        {"output", required_argument, 0, 'o'},   {"n", required_argument, 0, 'n'},
+        {"pressure", required_argument, 0, 'p'}, {"dphi", required_argument, 0, 'd'},
+        {"write-data", required_argument, 0, 'w'}, {"damping", required_argument, 0, 'g'},
+        {"skin", required_argument, 0, 's'},     {"help", no_argument, 0, 'h'},
+        {0, 0, 0, 0}};
+    dem_jam_defaults(p);
+    *output = *data = NULL;
+    int c, rc = 0, has_mu = 0, has_seed = 0;
+    uint64_t n = p->n;
+    while (!rc && (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+        switch (c) {
+        case 'm':
+            rc = cli_parse_double("--mu", optarg, &p->mu);
+            has_mu = 1;
+            break;
+        case 'S':
+            rc = cli_parse_u64("--seed", optarg, &p->seed);
+            has_seed = 1;
+            break;
+        case 'o':
+            *output = optarg;
+            break;
+        case 'n':
+            rc = cli_parse_u64("--n", optarg, &n);
+            break;
+        case 'p':
+            rc = cli_parse_double("--pressure", optarg, &p->pressure);
+            break;
+        case 'd':
+            rc = cli_parse_double("--dphi", optarg, &p->dphi);
+            break;
+        case 'w':
+            *data = optarg;
+            break;
+        case 'g':
+            rc = cli_parse_double("--damping", optarg, &p->damping);
+            break;
+        case 's':
+            rc = cli_parse_double("--skin", optarg, &p->skin);
+            break;
+        case 'h':
+            fputs(jam_usage, stdout);
+            return -1;
+        default:
+            rc = EX_USAGE;
+        }
+    }
+    if (!rc && optind < argc) {
+        fprintf(stderr, "demq-engine jam: unexpected argument '%s'\n", argv[optind]);
+        rc = EX_USAGE;
+    }
+    if (!rc && (!has_mu || !has_seed || !*output)) {
+        fprintf(stderr, "demq-engine jam: --mu, --seed and --output are required; see "
+                        "'demq-engine jam --help'\n");
+        rc = EX_USAGE;
+    }
+    p->n = n > SIZE_MAX ? SIZE_MAX : (size_t)n;
+    char msg[256];
+    if (!rc && dem_jam_check(p, msg, sizeof msg)) {
+        fprintf(stderr, "demq-engine jam: %s\n", msg);
+        rc = EX_DATAERR;
+    }
+    return rc;
+}
+
+int cmd_jam(int argc, char **argv)
+{
+    struct dem_jam_params p;
+    const char *output, *data;
+    int rc = parse(argc, argv, &p, &output, &data);
+    if (rc)
+        return rc < 0 ? 0 : rc;
+    struct dem_system s;
+    struct dem_jam_result r;
+    const double t0 = cli_now_s();
+    int err = dem_jam(&p, &s, &r);
+    const double wall = cli_now_s() - t0;
+    if (err) {
+        fprintf(stderr, "demq-engine jam: %s\n", s.errmsg);
+        return err == DEM_EINVAL ? EX_DATAERR : EX_SOFTWARE;
+    }
+    struct dem_packing_info info = {.has_jam = 1, .jam = p, .result = r, .law = s.law};
+    err = dem_packing_write(&s, output, &info);
+    if (!err && data)
+        err = dem_lammps_write(&s, data);
+    if (err) {
+        fprintf(stderr, "demq-engine jam: %s\n", s.errmsg);
+        dem_system_release(&s);
+        return EX_CANTCREAT;
+    }
+    json_t *out = json_pack(
+        "{s:s, s:s, s:I, s:f, s:I, s:f, s:f, s:f, s:f, s:f, s:f, s:I, s:I, s:I, s:I, s:I, s:f}",
+        "command", "jam", "output", output, "n", (json_int_t)s.n, "mu", p.mu, "seed",
+        (json_int_t)p.seed, "phi_0", r.phi, "z", r.coord.z, "rattler_fraction",
+        r.coord.rattler_fraction, "pressure", r.pressure, "target_pressure", p.pressure,
+        "sigma_xy", 0.5 * (r.sigma[1] + r.sigma[2]), "n_contacts",
+        (json_int_t)r.coord.n_contacts, "n_compressions", (json_int_t)r.n_compressions,
+        "n_relaxations", (json_int_t)r.n_relaxations, "n_bisections",
+        (json_int_t)r.n_bisections, "n_dem_steps", (json_int_t)r.n_dem_steps, "wall_s", wall);
+    dem_system_release(&s);
+    return cli_print_json(out);
+}

@@ -1,0 +1,272 @@
+/* h5util.c - thin, checked wrappers over the HDF5 C API for the engine's file formats: every
+ * herr_t is checked, the first failure is kept as a message naming the file and the object,
+ * and the HDF5 error stack is never printed (the library does not write to stderr). */
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "dem.h"
+#include "h5util.h"
+
+static int h5u_fail(struct h5u *h, const char *fmt, ...)
+{
+    if (h->failed)
+        return DEM_EIO;
+    h->failed = 1;
+    int len = snprintf(h->errmsg, h->errmsg_size, "'%.300s': ", h->path);
+    va_list ap;
+    va_start(ap, fmt);
+    if (len > 0 && (size_t)len < h->errmsg_size)
+        vsnprintf(h->errmsg + len, h->errmsg_size - (size_t)len, fmt, ap);
+    va_end(ap);
+    return DEM_EFORMAT;
+}
+
+static void quiet(void)
+{
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+}
+
+int h5u_create(struct h5u *h, const char *path, char *errmsg, size_t size)
+{
+    quiet();
+    *h = (struct h5u){.errmsg = errmsg, .errmsg_size = size, .path = path};
+    h->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (h->file < 0) {
+        h5u_fail(h, "cannot create the file");
+        return DEM_EIO;
+    }
+    return DEM_OK;
+}
+
+int h5u_open(struct h5u *h, const char *path, char *errmsg, size_t size)
+{
+    quiet();
+    *h = (struct h5u){.errmsg = errmsg, .errmsg_size = size, .path = path};
+    htri_t is = H5Fis_hdf5(path); /* H5Fis_accessible is 1.12; Debian 12 has 1.10 */
+    if (is <= 0) {
+        h5u_fail(h, is < 0 ? "cannot open" : "not an HDF5 file");
+        return is < 0 ? DEM_EIO : DEM_EFORMAT;
+    }
+    h->file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (h->file < 0) {
+        h5u_fail(h, "cannot open the file");
+        return DEM_EIO;
+    }
+    return DEM_OK;
+}
+
+int h5u_close(struct h5u *h)
+{
+    int failed = h->failed;
+    if (h->file >= 0 && H5Fclose(h->file) < 0 && !failed) {
+        h5u_fail(h, "cannot close the file");
+        failed = 1;
+    }
+    h->file = -1;
+    return failed ? (h->failed ? DEM_EFORMAT : DEM_EIO) : DEM_OK;
+}
+
+static hid_t no_times(hid_t cls)
+{
+    hid_t p = H5Pcreate(cls);
+    if (p >= 0 && H5Pset_obj_track_times(p, 0) < 0) {
+        H5Pclose(p);
+        return -1;
+    }
+    return p;
+}
+
+int h5u_group(struct h5u *h, const char *name)
+{
+    if (h->failed)
+        return DEM_EFORMAT;
+    hid_t gcpl = no_times(H5P_GROUP_CREATE);
+    hid_t g = gcpl >= 0 ? H5Gcreate2(h->file, name, H5P_DEFAULT, gcpl, H5P_DEFAULT) : -1;
+    if (gcpl >= 0)
+        H5Pclose(gcpl);
+    if (g < 0 || H5Gclose(g) < 0)
+        return h5u_fail(h, "cannot create group '%s'", name);
+    return DEM_OK;
+}
+
+int h5u_write(struct h5u *h, const char *name, hid_t type, size_t rows, size_t cols,
+              const void *data)
+{
+    if (h->failed)
+        return DEM_EFORMAT;
+    hsize_t dims[2] = {rows, cols};
+    hid_t space = H5Screate_simple(cols ? 2 : 1, dims, NULL);
+    hid_t dcpl = no_times(H5P_DATASET_CREATE);
+    hid_t d = (space >= 0 && dcpl >= 0)
+                  ? H5Dcreate2(h->file, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT)
+                  : -1;
+    herr_t st = d >= 0 && (rows == 0 || H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0)
+                    ? 0
+                    : -1;
+    if (d >= 0 && H5Dclose(d) < 0)
+        st = -1;
+    if (dcpl >= 0)
+        H5Pclose(dcpl);
+    if (space >= 0)
+        H5Sclose(space);
+    return st < 0 ? h5u_fail(h, "cannot write dataset '%s'", name) : DEM_OK;
+}
+
+int h5u_rows(struct h5u *h, const char *name, size_t *rows)
+{
+    if (h->failed)
+        return DEM_EFORMAT;
+    if (H5Lexists(h->file, name, H5P_DEFAULT) <= 0)
+        return h5u_fail(h, "no dataset '%s'", name);
+    hid_t d = H5Dopen2(h->file, name, H5P_DEFAULT);
+    hid_t space = d >= 0 ? H5Dget_space(d) : -1;
+    hsize_t dims[2] = {0, 0};
+    int rank = space >= 0 ? H5Sget_simple_extent_dims(space, dims, NULL) : -1;
+    if (space >= 0)
+        H5Sclose(space);
+    if (d >= 0)
+        H5Dclose(d);
+    if (rank < 1 || rank > 2)
+        return h5u_fail(h, "dataset '%s' has rank %d", name, rank);
+    *rows = (size_t)dims[0];
+    return DEM_OK;
+}
+
+int h5u_read(struct h5u *h, const char *name, hid_t type, size_t rows, size_t cols, void *data)
+{
+    if (h->failed)
+        return DEM_EFORMAT;
+    if (H5Lexists(h->file, name, H5P_DEFAULT) <= 0)
+        return h5u_fail(h, "no dataset '%s'", name);
+    hid_t d = H5Dopen2(h->file, name, H5P_DEFAULT);
+    hid_t space = d >= 0 ? H5Dget_space(d) : -1;
+    hsize_t dims[2] = {0, 0};
+    int rank = space >= 0 ? H5Sget_simple_extent_dims(space, dims, NULL) : -1;
+    int ok = rank == (cols ? 2 : 1) && dims[0] == rows && (!cols || dims[1] == cols);
+    if (ok && rows)
+        ok = H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0;
+    if (space >= 0)
+        H5Sclose(space);
+    if (d >= 0)
+        H5Dclose(d);
+    if (!ok)
+        return h5u_fail(h, "dataset '%s' is not %zu x %zu of the expected type", name, rows,
+                        cols ? cols : 1);
+    return DEM_OK;
+}
+
+static int attr_write(struct h5u *h, const char *obj, const char *name, hid_t type,
+                      hid_t space, const void *v)
+{
+    if (h->failed)
+        return DEM_EFORMAT;
+    hid_t a = space >= 0 ? H5Acreate_by_name(h->file, obj, name, type, space, H5P_DEFAULT,
+                                             H5P_DEFAULT, H5P_DEFAULT)
+                         : -1;
+    herr_t st = a >= 0 ? H5Awrite(a, type, v) : -1;
+    if (a >= 0 && H5Aclose(a) < 0)
+        st = -1;
+    return st < 0 ? h5u_fail(h, "cannot write attribute '%s' of '%s'", name, obj) : DEM_OK;
+}
+
+int h5u_attr_doubles(struct h5u *h, const char *obj, const char *name, const double *v, size_t n)
+{
+    hsize_t dims[1] = {n};
+    hid_t space = n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, dims, NULL);
+    int rc = attr_write(h, obj, name, H5T_NATIVE_DOUBLE, space, v);
+    if (space >= 0)
+        H5Sclose(space);
+    return rc;
+}
+
+int h5u_attr_double(struct h5u *h, const char *obj, const char *name, double v)
+{
+    return h5u_attr_doubles(h, obj, name, &v, 1);
+}
+
+int h5u_attr_u64(struct h5u *h, const char *obj, const char *name, uint64_t v)
+{
+    hid_t space = H5Screate(H5S_SCALAR);
+    int rc = attr_write(h, obj, name, H5T_NATIVE_UINT64, space, &v);
+    if (space >= 0)
+        H5Sclose(space);
+    return rc;
+}
+
+int h5u_attr_string(struct h5u *h, const char *obj, const char *name, const char *v)
+{
+    hid_t type = H5Tcopy(H5T_C_S1);
+    hid_t space = H5Screate(H5S_SCALAR);
+    int rc = (type >= 0 && H5Tset_size(type, strlen(v) + 1) >= 0)
+                 ? attr_write(h, obj, name, type, space, v)
+                 : h5u_fail(h, "cannot make a string type");
+    if (type >= 0)
+        H5Tclose(type);
+    if (space >= 0)
+        H5Sclose(space);
+    return rc;
+}
+
+int h5u_has_attr(struct h5u *h, const char *obj, const char *name)
+{
+    return !h->failed && H5Aexists_by_name(h->file, obj, name, H5P_DEFAULT) > 0;
+}
+
+static int attr_read(struct h5u *h, const char *obj, const char *name, hid_t type, size_t n,
+                     void *v)
+{
+    if (h->failed)
+        return DEM_EFORMAT;
+    if (H5Aexists_by_name(h->file, obj, name, H5P_DEFAULT) <= 0)
+        return h5u_fail(h, "no attribute '%s' on '%s'", name, obj);
+    hid_t a = H5Aopen_by_name(h->file, obj, name, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t space = a >= 0 ? H5Aget_space(a) : -1;
+    hssize_t count = space >= 0 ? H5Sget_simple_extent_npoints(space) : -1;
+    int ok = count == (hssize_t)n && H5Aread(a, type, v) >= 0;
+    if (space >= 0)
+        H5Sclose(space);
+    if (a >= 0)
+        H5Aclose(a);
+    return ok ? DEM_OK : h5u_fail(h, "attribute '%s' of '%s' is not %zu numbers", name, obj, n);
+}
+
+int h5u_get_doubles(struct h5u *h, const char *obj, const char *name, double *v, size_t n)
+{
+    return attr_read(h, obj, name, H5T_NATIVE_DOUBLE, n, v);
+}
+
+int h5u_get_double(struct h5u *h, const char *obj, const char *name, double *v)
+{
+    return attr_read(h, obj, name, H5T_NATIVE_DOUBLE, 1, v);
+}
+
+int h5u_get_u64(struct h5u *h, const char *obj, const char *name, uint64_t *v)
+{
+    return attr_read(h, obj, name, H5T_NATIVE_UINT64, 1, v);
+}
+
+int h5u_get_string(struct h5u *h, const char *obj, const char *name, char *v, size_t size)
+{
+    if (h->failed)
+        return DEM_EFORMAT;
+    if (H5Aexists_by_name(h->file, obj, name, H5P_DEFAULT) <= 0)
+        return h5u_fail(h, "no attribute '%s' on '%s'", name, obj);
+    hid_t a = H5Aopen_by_name(h->file, obj, name, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t ftype = a >= 0 ? H5Aget_type(a) : -1;
+    size_t len = ftype >= 0 ? H5Tget_size(ftype) : 0;
+    int ok = ftype >= 0 && H5Tget_class(ftype) == H5T_STRING && !H5Tis_variable_str(ftype) &&
+             len > 0 && len <= size;
+    if (ok) {
+        hid_t mtype = H5Tcopy(H5T_C_S1);
+        ok = mtype >= 0 && H5Tset_size(mtype, len) >= 0 && H5Aread(a, mtype, v) >= 0;
+        if (mtype >= 0)
+            H5Tclose(mtype);
+        v[len - 1] = '\0';
+    }
+    if (ftype >= 0)
+        H5Tclose(ftype);
+    if (a >= 0)
+        H5Aclose(a);
+    return ok ? DEM_OK : h5u_fail(h, "attribute '%s' of '%s' is not a short string", name, obj);
+}

@@ -1,0 +1,42 @@
+/* h5util.h - the few HDF5 operations the engine's file formats need, with the engine's error
+ * convention (0 or a negative DEM_E* code, message into a caller's buffer). Private to the
+ * library. Objects are created without modification times, so the same content always gives
+ * the same bytes. */
+#ifndef DEM_H5UTIL_H
+#define DEM_H5UTIL_H
+
+#include <hdf5.h>
+#include <stddef.h>
+#include <stdint.h>
+
+struct h5u {
+    hid_t file;
+    char *errmsg;
+    size_t errmsg_size;
+    const char *path;
+    int failed; /* once set, every further call does nothing and returns the first error */
+};
+
+int h5u_create(struct h5u *h, const char *path, char *errmsg, size_t size);
+int h5u_open(struct h5u *h, const char *path, char *errmsg, size_t size);
+int h5u_close(struct h5u *h);
+
+int h5u_group(struct h5u *h, const char *name);
+/* rank-1 (cols = 0) or rank-2 (rows x cols) datasets */
+int h5u_write(struct h5u *h, const char *name, hid_t type, size_t rows, size_t cols,
+              const void *data);
+int h5u_read(struct h5u *h, const char *name, hid_t type, size_t rows, size_t cols, void *data);
+/* the number of rows of a dataset, or a negative code */
+int h5u_rows(struct h5u *h, const char *name, size_t *rows);
+
+int h5u_attr_double(struct h5u *h, const char *obj, const char *name, double v);
+int h5u_attr_doubles(struct h5u *h, const char *obj, const char *name, const double *v, size_t n);
+int h5u_attr_u64(struct h5u *h, const char *obj, const char *name, uint64_t v);
+int h5u_attr_string(struct h5u *h, const char *obj, const char *name, const char *v);
+int h5u_get_double(struct h5u *h, const char *obj, const char *name, double *v);
+int h5u_get_doubles(struct h5u *h, const char *obj, const char *name, double *v, size_t n);
+int h5u_get_u64(struct h5u *h, const char *obj, const char *name, uint64_t *v);
+int h5u_get_string(struct h5u *h, const char *obj, const char *name, char *v, size_t size);
+int h5u_has_attr(struct h5u *h, const char *obj, const char *name);
+
+#endif

@@ -1,0 +1,445 @@
+/* jam.c - jammed packings by the paper's quasi-static isotropic compression (MODEL.md section
+ * 4): a random overlap-free start below phi = 0.1, then affine compression steps of dphi, each
+ * followed by a relaxation at fixed box, until the relaxed pressure reaches the target.
+ *
+ * The protocol, exactly:
+ *   1. N disks (N/2 small, N/2 large) are placed by random sequential addition at phi_start,
+ *      large ones first, and stored in Morton order of their cell (memory locality; ids follow
+ *      the storage order).
+ *   2. A compression step rescales box and positions about the origin so that phi grows by
+ *      dphi, and sets every velocity and spin to zero (the relaxation starts from rest).
+ *      Tangential springs of touching pairs are kept.
+ *   3. The relaxation runs the model's DEM dynamics (friction on) plus a weak background
+ *      viscous damping (rate `damping` = 0.01 per unit time, on velocity and spin; the contact
+ *      dashpot's is 0.34), because the dashpot damps only the fast modes: the slow collective
+ *      modes near jamming would take longer than any run to settle with contact damping alone.
+ *      It ends when either
+ *        - no pair overlaps, or the contact pressure is below pressure_zero = 1e-3 of the
+ *          target (the unbalanced stress is released: unjammed, relaxed pressure 0), or
+ *        - the packing is static: every net force |F_i| and torque |tau_i| / R_S is below
+ *          force_tol x f_mean and the kinetic energy per disk below ke_tol x f_mean^2 / kn,
+ *          with f_mean = sum_c F_c . del_c / sum_c |del_c| the mean normal contact force.
+ *      force_tol = 1e-4 is enough for the intermediate states (their residual forces move a
+ *      disk by ~1e-4 of an overlap, far below what the next dphi does); the returned packing
+ *      is relaxed further, to final_force_tol = 1e-7, so that it is static to the precision of
+ *      the tests (Love identity, stress symmetry).
+ *   4. While no contact exists nothing moves between steps (velocities are zero), so a run of
+ *      contact-free compression steps is taken as one affine jump to the last grid value
+ *      phi_start + k dphi that creates no overlap: the same protocol, without its cost.
+ *   5. Once the relaxed pressure exceeds the target by more than the tolerance, the last
+ *      increment is bisected (from the state before it) until the relaxed pressure lands within
+ *      pressure_tol of the target.
+ * The result is a pure function of the parameters and the seed.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dem.h"
+
+#define JAM_CHECK_EVERY 10 /* steps between two relaxation checks */
+#define JAM_MAX_BISECTIONS 40
+
+void dem_jam_defaults(struct dem_jam_params *p)
+{
+    *p = (struct dem_jam_params){.n = 5000,
+                                 .mu = 0.0,
+                                 .seed = 1,
+                                 .pressure = 4e-3,
+                                 .pressure_tol = 0.02,
+                                 .dphi = 2e-4,
+                                 .phi_start = 0.08,
+                                 .damping = 0.01,
+                                 .force_tol = 1e-4,
+                                 .final_force_tol = 1e-7,
+                                 .ke_tol = 1e-8,
+                                 .pressure_zero = 1e-3,
+                                 .max_relax_steps = 2000000,
+                                 .phi_max = 0.95,
+                                 .skin = 0.3};
+}
+
+int dem_jam_check(const struct dem_jam_params *p, char *errmsg, size_t size)
+{
+    const char *bad = NULL;
+    if (!(p->mu >= 0.0) || !isfinite(p->mu))
+        bad = "mu must be a finite number >= 0";
+    else if (p->n < 2 || p->n > 50000000)
+        bad = "n must be between 2 and 5e7";
+    else if (!(p->pressure > 0.0) || !isfinite(p->pressure))
+        bad = "the pressure must be > 0";
+    else if (!(p->pressure_tol > 0.0 && p->pressure_tol < 0.5))
+        bad = "the pressure tolerance must be in (0, 0.5)";
+    else if (!(p->dphi > 0.0 && p->dphi <= 0.01))
+        bad = "dphi must be in (0, 0.01]";
+    else if (!(p->phi_start > 0.0 && p->phi_start < 0.1))
+        bad = "the start packing fraction must be in (0, 0.1)";
+    else if (!(p->damping >= 0.0) || !isfinite(p->damping))
+        bad = "the damping rate must be >= 0";
+    else if (!(p->force_tol > 0.0) || !(p->final_force_tol > 0.0) || !(p->ke_tol > 0.0))
+        bad = "the relaxation tolerances must be > 0";
+    else if (!(p->phi_max > p->phi_start && p->phi_max < 1.0))
+        bad = "phi_max must be in (phi_start, 1)";
+    else if (!(p->skin > 0.0))
+        bad = "the skin must be > 0";
+    if (bad)
+        snprintf(errmsg, size, "%s", bad);
+    return bad ? DEM_EINVAL : DEM_OK;
+}
+
+/* ---- the random start ---------------------------------------------------------------- */
+
+static uint32_t morton(uint32_t a, uint32_t b)
+{
+    uint32_t m = 0;
+    for (int k = 0; k < 16; k++)
+        m |= ((a >> k) & 1u) << (2 * k) | ((b >> k) & 1u) << (2 * k + 1);
+    return m;
+}
+
+struct placed {
+    uint32_t key;
+    uint32_t index;
+};
+
+static int cmp_placed(const void *a, const void *b)
+{
+    const struct placed *x = a, *y = b;
+    if (x->key != y->key)
+        return (x->key > y->key) - (x->key < y->key);
+    return (x->index > y->index) - (x->index < y->index);
+}
+
+/* Random sequential addition into an empty system of n disks; fills x, y, r, type. */
+static int place_random(struct dem_system *s, const struct dem_jam_params *p)
+{
+    const size_t n = s->n, n_large = n / 2;
+    double area = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        s->r[i] = i < n_large ? DEM_R_LARGE : DEM_R_SMALL;
+        area += DEM_PI * s->r[i] * s->r[i];
+    }
+    const double l = sqrt(area / p->phi_start);
+    s->box = (struct dem_box){0.0, 0.0, l, l};
+    const size_t nc = (size_t)floor(l / (2.0 * DEM_R_LARGE));
+    if (nc < 3) {
+        snprintf(s->errmsg, sizeof s->errmsg, "n = %zu is too small for a periodic box", n);
+        return DEM_EINVAL;
+    }
+    const double cs = l / (double)nc;
+    uint32_t *head = malloc(nc * nc * sizeof *head), *next = malloc(n * sizeof *next);
+    double *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *r = malloc(n * sizeof *r);
+    struct placed *order = malloc(n * sizeof *order);
+    int rc = (head && next && x && y && r && order) ? DEM_OK : DEM_ENOMEM;
+    struct dem_rng g;
+    dem_rng_seed(&g, p->seed);
+    for (size_t c = 0; rc == DEM_OK && c < nc * nc; c++)
+        head[c] = UINT32_MAX;
+    for (size_t i = 0; rc == DEM_OK && i < n; i++) {
+        int ok = 0;
+        for (int attempt = 0; attempt < 1000000 && !ok; attempt++) {
+            x[i] = l * dem_rng_uniform(&g);
+            y[i] = l * dem_rng_uniform(&g);
+            size_t a = (size_t)(x[i] / cs), b = (size_t)(y[i] / cs);
+            a = a < nc ? a : nc - 1;
+            b = b < nc ? b : nc - 1;
+            ok = 1;
+            for (size_t db = 0; db < 3 && ok; db++)
+                for (size_t da = 0; da < 3 && ok; da++) {
+                    size_t c = ((b + nc - 1 + db) % nc) * nc + (a + nc - 1 + da) % nc;
+                    for (uint32_t j = head[c]; j != UINT32_MAX && ok; j = next[j]) {
+                        double dx = x[i] - x[j], dy = y[i] - y[j];
+                        dem_box_min_image(&s->box, &dx, &dy);
+                        double d = s->r[i] + s->r[j];
+                        ok = dx * dx + dy * dy >= d * d;
+                    }
+                }
+            if (ok) {
+                size_t c = b * nc + a;
+                next[i] = head[c];
+                head[c] = (uint32_t)i;
+                order[i].key = morton((uint32_t)a, (uint32_t)b);
+                order[i].index = (uint32_t)i;
+            }
+        }
+        if (!ok) {
+            snprintf(s->errmsg, sizeof s->errmsg, "no room for disk %zu at phi %g", i,
+                     p->phi_start);
+            rc = DEM_EINVAL;
+        }
+    }
+    if (rc == DEM_OK) {
+        memcpy(r, s->r, n * sizeof *r);
+        qsort(order, n, sizeof *order, cmp_placed);
+        for (size_t k = 0; k < n; k++) {
+            uint32_t i = order[k].index;
+            s->x[k] = x[i];
+            s->y[k] = y[i];
+            s->r[k] = r[i];
+            s->type[k] = r[i] == DEM_R_LARGE ? 2 : 1;
+            s->id[k] = (int64_t)k + 1;
+        }
+    }
+    free(head);
+    free(next);
+    free(x);
+    free(y);
+    free(r);
+    free(order);
+    return rc;
+}
+
+/* ---- compression and relaxation -------------------------------------------------------- */
+
+/* The compression step: affine rescaling to phi_new, disks at rest, and the forces of the new
+ * configuration (no time passes, so the springs are read, not advanced). */
+static int set_phi(struct dem_system *s, double *phi, double phi_new)
+{
+    dem_system_scale(s, sqrt(*phi / phi_new));
+    *phi = phi_new;
+    for (size_t i = 0; i < s->n; i++)
+        s->vx[i] = s->vy[i] = s->w[i] = 0.0;
+    return dem_system_forces(s, 0);
+}
+
+/* Mean normal contact force, sum_c F_c . del_c / sum_c |del_c| over touching pairs. */
+static double mean_contact_force(const struct dem_system *s)
+{
+    double sum_r = 0.0;
+    const struct dem_neigh *nl = &s->nl;
+    for (size_t i = 0; i < s->n; i++)
+        for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++)
+            if (nl->is_touching[k]) {
+                double dx = s->x[i] - s->x[nl->j[k]], dy = s->y[i] - s->y[nl->j[k]];
+                dem_box_min_image(&s->box, &dx, &dy);
+                sum_r += sqrt(dx * dx + dy * dy);
+            }
+    return sum_r > 0.0 ? (s->virial[0] + s->virial[3]) / sum_r : 0.0;
+}
+
+/* The force scale of the target pressure, f_target = P_target 2 R_S (the mean contact force is of
+ * that order at the target). Below JAM_FORCE_FLOOR x f_target a mean contact force is noise:
+ * disks that merely touch at the rounding level of their coordinates (forces ~ kn x 1e-14) are
+ * an unjammed state, and tolerances relative to such a force could never be met. */
+#define JAM_FORCE_FLOOR 1e-6
+
+static int is_static(const struct dem_system *s, double force_tol, double ke_tol,
+                     double f_floor)
+{
+    double f = mean_contact_force(s);
+    if (f < f_floor)
+        f = f_floor;
+    const double fmax = force_tol * f, tmax = force_tol * f * DEM_R_SMALL;
+    double ke = 0.0;
+    for (size_t i = 0; i < s->n; i++) {
+        /* the damping force is part of F: at rest it vanishes */
+        if (fabs(s->fx[i]) > fmax || fabs(s->fy[i]) > fmax || fabs(s->tq[i]) > tmax)
+            return 0;
+        ke += 0.5 * s->m[i] * (s->vx[i] * s->vx[i] + s->vy[i] * s->vy[i]) +
+              0.25 * s->m[i] * s->r[i] * s->r[i] * s->w[i] * s->w[i];
+    }
+    return ke / (double)s->n < ke_tol * f * f / s->law.kn;
+}
+
+enum { RELAXED_UNJAMMED = 1, RELAXED_STATIC = 2 };
+
+static double contact_pressure(const struct dem_system *s)
+{
+    return 0.5 * (s->virial[0] + s->virial[3]) / (s->box.lx * s->box.ly);
+}
+
+static int relax(struct dem_system *s, const struct dem_jam_params *p, double force_tol,
+                 struct dem_jam_result *r)
+{
+    r->n_relaxations++;
+    for (uint64_t k = 0; k <= p->max_relax_steps; k += JAM_CHECK_EVERY) {
+        if (dem_observe_n_contacts(s) == 0 || contact_pressure(s) < p->pressure_zero * p->pressure)
+            return RELAXED_UNJAMMED;
+        if (is_static(s, force_tol, p->ke_tol, JAM_FORCE_FLOOR * 2.0 * DEM_R_SMALL * p->pressure))
+            return RELAXED_STATIC;
+        int rc = dem_system_run(s, JAM_CHECK_EVERY);
+        if (rc)
+            return rc;
+        r->n_dem_steps += JAM_CHECK_EVERY;
+    }
+    snprintf(s->errmsg, sizeof s->errmsg,
+             "relaxation at phi %.6f did not converge in %llu steps", dem_observe_packing_fraction(s),
+             (unsigned long long)p->max_relax_steps);
+    return DEM_EINVAL;
+}
+
+/* The largest factor c <= 1 such that scaling all distances by c makes no pair overlap:
+ * max over pairs of (r_i + r_j) / d. Pairs outside the list are farther than r_i + r_j + skin,
+ * so for them the ratio is below (2 r_max) / (2 r_max + skin): that bound is returned when no
+ * listed pair comes closer. */
+static double touching_factor(struct dem_system *s)
+{
+    dem_neigh_build(s);
+    const struct dem_neigh *nl = &s->nl;
+    double rmax = 0.0, c = 0.0;
+    for (size_t i = 0; i < s->n; i++) {
+        rmax = s->r[i] > rmax ? s->r[i] : rmax;
+        for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++) {
+            uint32_t j = nl->j[k];
+            double dx = s->x[i] - s->x[j], dy = s->y[i] - s->y[j];
+            dem_box_min_image(&s->box, &dx, &dy);
+            double ratio = (s->r[i] + s->r[j]) / sqrt(dx * dx + dy * dy);
+            c = ratio > c ? ratio : c;
+        }
+    }
+    double bound = 2.0 * rmax / (2.0 * rmax + nl->skin);
+    return c > bound ? c : bound;
+}
+
+/* Compression steps that create no overlap are taken as one affine jump. */
+static void jump(struct dem_system *s, const struct dem_jam_params *p, double *phi,
+                 uint64_t *k_grid, struct dem_jam_result *r)
+{
+    for (;;) {
+        const double c = touching_factor(s);
+        if (c >= 1.0)
+            return;
+        /* largest k with phi_start + (k_grid + k) dphi < phi / c^2, with a margin for the
+         * rounding of the scaling */
+        const double phi_touch = *phi / (c * c);
+        uint64_t k = 0;
+        while (p->phi_start + (double)(*k_grid + k + 1) * p->dphi < phi_touch * (1.0 - 1e-12))
+            k++;
+        if (k == 0)
+            return;
+        *k_grid += k;
+        if (set_phi(s, phi, p->phi_start + (double)*k_grid * p->dphi))
+            return;
+        r->n_compressions += k;
+        r->n_jumps++;
+        if (*phi > p->phi_max)
+            return;
+    }
+}
+
+static int in_band(const struct dem_jam_params *p, double pressure)
+{
+    return fabs(pressure - p->pressure) <= p->pressure_tol * p->pressure;
+}
+
+/* The last increment overshot: bisect it, always compressing from the state before it. */
+static int bisect(const struct dem_jam_params *p, struct dem_system *before, double phi_before,
+                  double increment, struct dem_system *s, struct dem_jam_result *r)
+{
+    double lo = 0.0, hi = increment;
+    for (int it = 0; it < JAM_MAX_BISECTIONS; it++) {
+        const double mid = 0.5 * (lo + hi);
+        dem_system_release(s);
+        int rc = dem_system_clone(s, before);
+        if (rc)
+            return rc;
+        double phi = phi_before;
+        rc = set_phi(s, &phi, phi_before + mid);
+        if (rc)
+            return rc;
+        r->n_compressions++;
+        r->n_bisections++;
+        rc = relax(s, p, p->force_tol, r);
+        if (rc < 0)
+            return rc;
+        const double pr = rc == RELAXED_UNJAMMED ? 0.0 : contact_pressure(s);
+        if (in_band(p, pr))
+            return DEM_OK;
+        if (pr > p->pressure)
+            hi = mid;
+        else
+            lo = mid;
+    }
+    snprintf(s->errmsg, sizeof s->errmsg,
+             "cannot land the pressure within %g%% of %g near phi %.6f (bisected %d times)",
+             100.0 * p->pressure_tol, p->pressure, phi_before, JAM_MAX_BISECTIONS);
+    return DEM_EINVAL;
+}
+
+static int compress_until_target(const struct dem_jam_params *p, struct dem_system *s,
+                                 struct dem_jam_result *r)
+{
+    double phi = dem_observe_packing_fraction(s);
+    uint64_t k_grid = 0;
+    struct dem_system before;
+    memset(&before, 0, sizeof before);
+    for (;;) {
+        if (dem_observe_n_contacts(s) == 0)
+            jump(s, p, &phi, &k_grid, r);
+        if (phi > p->phi_max) {
+            snprintf(s->errmsg, sizeof s->errmsg,
+                     "the relaxed pressure stays below %g up to phi %.4f: target unreachable",
+                     p->pressure, p->phi_max);
+            dem_system_release(&before);
+            return DEM_EINVAL;
+        }
+        dem_system_release(&before);
+        int rc = dem_system_clone(&before, s);
+        if (rc)
+            return rc;
+        const double phi_before = phi;
+        k_grid++;
+        rc = set_phi(s, &phi, p->phi_start + (double)k_grid * p->dphi);
+        r->n_compressions++;
+        if (!rc)
+            rc = relax(s, p, p->force_tol, r);
+        if (rc < 0) {
+            dem_system_release(&before);
+            return rc;
+        }
+        const double pr = rc == RELAXED_UNJAMMED ? 0.0 : contact_pressure(s);
+        if (in_band(p, pr) || pr > p->pressure) {
+            if (!in_band(p, pr))
+                rc = bisect(p, &before, phi_before, phi - phi_before, s, r);
+            else
+                rc = DEM_OK;
+            dem_system_release(&before);
+            return rc;
+        }
+    }
+}
+
+int dem_jam(const struct dem_jam_params *p, struct dem_system *s, struct dem_jam_result *r)
+{
+    memset(r, 0, sizeof *r);
+    char msg[256];
+    int rc = dem_jam_check(p, msg, sizeof msg);
+    if (rc) {
+        memset(s, 0, sizeof *s);
+        snprintf(s->errmsg, sizeof s->errmsg, "%s", msg);
+        return rc;
+    }
+    rc = dem_system_init(s, p->n);
+    if (rc)
+        return rc;
+    dem_law_paper(&s->law, p->mu);
+    rc = place_random(s, p);
+    if (!rc)
+        rc = dem_system_setup(s, p->skin);
+    s->damping = p->damping;
+    if (!rc)
+        rc = compress_until_target(p, s, r);
+    /* the returned packing is relaxed to the final tolerance at its box */
+    if (!rc) {
+        struct dem_jam_params fin = *p;
+        fin.max_relax_steps = 10 * p->max_relax_steps;
+        int st = relax(s, &fin, p->final_force_tol, r);
+        rc = st < 0 ? st : DEM_OK;
+    }
+    if (rc) {
+        char keep[sizeof s->errmsg];
+        memcpy(keep, s->errmsg, sizeof keep);
+        dem_system_release(s);
+        memcpy(s->errmsg, keep, sizeof keep);
+        return rc;
+    }
+    s->damping = 0.0;
+    for (size_t i = 0; i < s->n; i++)
+        s->vx[i] = s->vy[i] = s->w[i] = 0.0;
+    dem_contact_forces(s, 0);
+    r->phi = dem_observe_packing_fraction(s);
+    r->pressure = contact_pressure(s);
+    dem_observe_stress(s, r->sigma);
+    return dem_observe_coordination(s, dem_rattler_min_contacts(p->mu), &r->coord);
+}
