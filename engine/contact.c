@@ -88,7 +88,8 @@ void dem_contact_forces(struct dem_system *s, int update_history)
                 s1 += vtr1 * dt;
                 s2 += vtr2 * dt;
             }
-            const double shrmag = sqrt(s1 * s1 + s2 * s2);
+            /* LAMMPS tests shrmag = |s| != 0; |s|^2 != 0 is the same test without the root */
+            const double shrmag2 = s1 * s1 + s2 * s2;
             const double rsht = (s1 * delx + s2 * dely) * rsqinv;
             if (update_history) {
                 s1 -= rsht * delx;
@@ -98,10 +99,15 @@ void dem_contact_forces(struct dem_system *s, int update_history)
             /* tangential force = spring + damping, capped at mu |F_n| */
             double fs1 = -(kt * s1 + meff * gammat * vtr1);
             double fs2 = -(kt * s2 + meff * gammat * vtr2);
-            const double fs = sqrt(fs1 * fs1 + fs2 * fs2);
+            /* The Coulomb test |F_t| > fn, as LAMMPS makes it (sqrt, then compare), but the
+             * root is only taken when the squares do not already decide: |F_t|^2 below
+             * fn^2 (1 - 1e-12) means sqrt(|F_t|^2) < fn after correct rounding. */
+            const double fs2sq = fs1 * fs1 + fs2 * fs2;
             const double fn = xmu * fabs(ccel * r);
-            if (fs > fn) {
-                if (shrmag != 0.0) {
+            const int surely_below = fn > 1e-150 && fs2sq < fn * fn * (1.0 - 1e-12);
+            const double fs = surely_below ? 0.0 : sqrt(fs2sq);
+            if (!surely_below && fs > fn) {
+                if (shrmag2 != 0.0) {
                     const double ratio = fn / fs;
                     s1 = ratio * (s1 + meff * gammat * vtr1 / kt) - meff * gammat * vtr1 / kt;
                     s2 = ratio * (s2 + meff * gammat * vtr2 / kt) - meff * gammat * vtr2 / kt;

@@ -93,6 +93,7 @@ struct dem_system {
     double *r, *m;   /* radius, mass */
     double *dtfm;    /* derived: (dt/2) / m */
     double *dtir;    /* derived: ((dt/2) / (1/2)) / (r r m), the half-kick spin factor */
+    double *dtv;     /* derived: dt (0 for driven particles: the drift leaves them) */
     int32_t *ix, *iy; /* periodic image counters */
     int64_t *id;     /* external identity (e.g. LAMMPS atom id) */
     int32_t *type;   /* external type (LAMMPS atom type) */

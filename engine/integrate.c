@@ -4,49 +4,43 @@
  * state never depends on when the neighbour list was last rebuilt. */
 #include "dem.h"
 
-static void wrap(struct dem_system *s, size_t i)
+/* Periodic wrap of one coordinate, written as selects so that the loops vectorise. */
+static inline double wrap1(double x, double lo, double l, int32_t *image)
 {
-    const struct dem_box *b = &s->box;
-    if (s->x[i] >= b->xlo + b->lx) {
-        s->x[i] -= b->lx;
-        s->ix[i]++;
-    } else if (s->x[i] < b->xlo) {
-        s->x[i] += b->lx;
-        s->ix[i]--;
-    }
-    if (s->y[i] >= b->ylo + b->ly) {
-        s->y[i] -= b->ly;
-        s->iy[i]++;
-    } else if (s->y[i] < b->ylo) {
-        s->y[i] += b->ly;
-        s->iy[i]--;
-    }
+    const int up = x >= lo + l, down = x < lo;
+    *image += up - down;
+    return up ? x - l : (down ? x + l : x);
 }
 
+/* Driven particles have dtfm = dtir = dtv = 0 (system.c): for them the kicks and the drift
+ * add exact zeros, so one branch-free loop serves all particles. */
 void dem_integrate_first(struct dem_system *s)
 {
-    const double dtv = s->law.dt;
-    for (size_t i = 0; i < s->n; i++) {
-        if (!s->is_driven[i]) {
-            const double dtfm = s->dtfm[i];
-            s->vx[i] += dtfm * s->fx[i];
-            s->vy[i] += dtfm * s->fy[i];
-            s->x[i] += dtv * s->vx[i];
-            s->y[i] += dtv * s->vy[i];
-            s->w[i] += s->dtir[i] * s->tq[i];
-        }
-        wrap(s, i);
+    const size_t n = s->n;
+    const struct dem_box b = s->box;
+    double *restrict x = s->x, *restrict y = s->y, *restrict vx = s->vx, *restrict vy = s->vy;
+    double *restrict w = s->w;
+    const double *restrict fx = s->fx, *restrict fy = s->fy, *restrict tq = s->tq;
+    const double *restrict dtfm = s->dtfm, *restrict dtir = s->dtir, *restrict dtv = s->dtv;
+    int32_t *restrict ix = s->ix, *restrict iy = s->iy;
+    for (size_t i = 0; i < n; i++) {
+        vx[i] += dtfm[i] * fx[i];
+        vy[i] += dtfm[i] * fy[i];
+        x[i] = wrap1(x[i] + dtv[i] * vx[i], b.xlo, b.lx, &ix[i]);
+        y[i] = wrap1(y[i] + dtv[i] * vy[i], b.ylo, b.ly, &iy[i]);
+        w[i] += dtir[i] * tq[i];
     }
 }
 
 void dem_integrate_second(struct dem_system *s)
 {
-    for (size_t i = 0; i < s->n; i++) {
-        if (s->is_driven[i])
-            continue;
-        const double dtfm = s->dtfm[i];
-        s->vx[i] += dtfm * s->fx[i];
-        s->vy[i] += dtfm * s->fy[i];
-        s->w[i] += s->dtir[i] * s->tq[i];
+    const size_t n = s->n;
+    double *restrict vx = s->vx, *restrict vy = s->vy, *restrict w = s->w;
+    const double *restrict fx = s->fx, *restrict fy = s->fy, *restrict tq = s->tq;
+    const double *restrict dtfm = s->dtfm, *restrict dtir = s->dtir;
+    for (size_t i = 0; i < n; i++) {
+        vx[i] += dtfm[i] * fx[i];
+        vy[i] += dtfm[i] * fy[i];
+        w[i] += dtir[i] * tq[i];
     }
 }

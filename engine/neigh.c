@@ -295,11 +295,17 @@ int dem_neigh_update(struct dem_system *s)
     if (memcmp(&nl->box0, &s->box, sizeof s->box) != 0)
         return dem_neigh_build(s);
     const double limit = 0.25 * nl->skin * nl->skin; /* (skin / 2)^2 */
+    /* the largest squared displacement, in one branch-free (vectorisable) pass */
+    const double *restrict x = s->x, *restrict y = s->y, *restrict x0 = nl->x0,
+                           *restrict y0 = nl->y0;
+    const double lx = s->box.lx, ly = s->box.ly;
+    double worst = 0.0;
     for (size_t k = 0; k < s->n; k++) {
-        double dx = s->x[k] - nl->x0[k], dy = s->y[k] - nl->y0[k];
-        dem_box_min_image(&s->box, &dx, &dy);
-        if (dx * dx + dy * dy > limit)
-            return dem_neigh_build(s);
+        double dx = x[k] - x0[k], dy = y[k] - y0[k];
+        dx = dx > 0.5 * lx ? dx - lx : (dx < -0.5 * lx ? dx + lx : dx);
+        dy = dy > 0.5 * ly ? dy - ly : (dy < -0.5 * ly ? dy + ly : dy);
+        const double d2 = dx * dx + dy * dy;
+        worst = d2 > worst ? d2 : worst;
     }
-    return DEM_OK;
+    return worst > limit ? dem_neigh_build(s) : DEM_OK;
 }

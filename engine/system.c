@@ -17,7 +17,7 @@ int dem_system_init(struct dem_system *s, size_t n)
     }
     s->n = n;
     double **d[] = {&s->x, &s->y, &s->vx, &s->vy, &s->w, &s->fx, &s->fy,
-                    &s->tq, &s->r, &s->m, &s->dtfm, &s->dtir};
+                    &s->tq, &s->r, &s->m, &s->dtfm, &s->dtir, &s->dtv};
     for (size_t k = 0; k < sizeof d / sizeof d[0]; k++)
         *d[k] = calloc(n, sizeof(double));
     s->ix = calloc(n, sizeof(int32_t));
@@ -43,7 +43,7 @@ int dem_system_init(struct dem_system *s, size_t n)
 void dem_system_release(struct dem_system *s)
 {
     void *p[] = {s->x, s->y, s->vx, s->vy, s->w, s->fx, s->fy, s->tq, s->r, s->m,
-                 s->dtfm, s->dtir, s->ix, s->iy, s->id, s->type, s->is_driven};
+                 s->dtfm, s->dtir, s->dtv, s->ix, s->iy, s->id, s->type, s->is_driven};
     for (size_t k = 0; k < sizeof p / sizeof p[0]; k++)
         free(p[k]);
     dem_neigh_release(&s->nl);
@@ -102,15 +102,18 @@ static int validate(struct dem_system *s, double skin)
 }
 
 /* Derived per-particle factors, computed exactly as LAMMPS fix nve/sphere disc computes them
- * (dtf = dt/2, dtfm = dtf / m, dtirotate = (dtf / 0.5) / (r r m)) so that both round alike. */
+ * (dtf = dt/2, dtfm = dtf / m, dtirotate = (dtf / 0.5) / (r r m)) so that both round alike.
+ * Driven particles get zero factors: the integrator then leaves them where they are put. */
 static void derive(struct dem_system *s)
 {
     const double dtf = 0.5 * s->law.dt;
     const double dtfrotate = dtf / 0.5;
     for (size_t i = 0; i < s->n; i++) {
         s->m[i] = DEM_PI * s->r[i] * s->r[i];
-        s->dtfm[i] = dtf / s->m[i];
-        s->dtir[i] = dtfrotate / (s->r[i] * s->r[i] * s->m[i]);
+        const int mobile = !s->is_driven[i];
+        s->dtfm[i] = mobile ? dtf / s->m[i] : 0.0;
+        s->dtir[i] = mobile ? dtfrotate / (s->r[i] * s->r[i] * s->m[i]) : 0.0;
+        s->dtv[i] = mobile ? s->law.dt : 0.0;
     }
 }
 
@@ -262,10 +265,10 @@ int dem_system_clone(struct dem_system *dst, const struct dem_system *src)
     if (rc)
         return rc;
     const size_t n = src->n, nd = n * sizeof(double);
-    double *const d_dst[] = {dst->x, dst->y, dst->vx, dst->vy, dst->w, dst->fx,
-                             dst->fy, dst->tq, dst->r, dst->m, dst->dtfm, dst->dtir};
-    const double *const d_src[] = {src->x, src->y, src->vx, src->vy, src->w, src->fx,
-                                   src->fy, src->tq, src->r, src->m, src->dtfm, src->dtir};
+    double *const d_dst[] = {dst->x, dst->y, dst->vx, dst->vy, dst->w, dst->fx, dst->fy,
+                             dst->tq, dst->r, dst->m, dst->dtfm, dst->dtir, dst->dtv};
+    const double *const d_src[] = {src->x, src->y, src->vx, src->vy, src->w, src->fx, src->fy,
+                                   src->tq, src->r, src->m, src->dtfm, src->dtir, src->dtv};
     for (size_t k = 0; k < sizeof d_dst / sizeof d_dst[0]; k++)
         memcpy(d_dst[k], d_src[k], nd);
     memcpy(dst->ix, src->ix, n * sizeof *src->ix);
