@@ -226,6 +226,8 @@ struct dem_jam_params {
     double pressure;       /* target relaxed pressure (default 4e-3) */
     double pressure_tol;   /* relative band around it (default 0.02) */
     double dphi;           /* compression increment (default 2e-4) */
+    double phi_fine;       /* below it, increments of dphi_coarse (default 0.7) */
+    double dphi_coarse;    /* (default 20 dphi) */
     double phi_start;      /* random overlap-free start (default 0.08, must be < 0.1) */
     double damping;        /* background damping rate during relaxation (see jam.c) */
     double force_tol;      /* relaxed: max |F_i| and |tau_i| / R_S below force_tol x f_mean */

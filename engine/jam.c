@@ -8,14 +8,18 @@
  *      the storage order).
  *   2. A compression step rescales box and positions about the origin so that phi grows by
  *      dphi, and sets every velocity and spin to zero (the relaxation starts from rest).
- *      Tangential springs of touching pairs are kept.
+ *      Tangential springs of touching pairs are kept. Below phi_fine = 0.7, far below jamming
+ *      for any friction (random loose packing of disks is near 0.77), the increments are
+ *      dphi_coarse = 20 dphi: the MODEL.md allowance for the low-phi part, which only makes a
+ *      random stress-free start for the fine steps that matter.
  *   3. The relaxation runs the model's DEM dynamics (friction on) plus a weak background
  *      viscous damping (rate `damping` = 0.01 per unit time, on velocity and spin; the contact
  *      dashpot's is 0.34), because the dashpot damps only the fast modes: the slow collective
  *      modes near jamming would take longer than any run to settle with contact damping alone.
  *      It ends when either
- *        - no pair overlaps, or the contact pressure is below pressure_zero = 1e-3 of the
- *          target (the unbalanced stress is released: unjammed, relaxed pressure 0), or
+ *        - no pair overlaps, or the contact pressure is below pressure_zero = 1e-2 of the
+ *          target (the unbalanced stress is released at the resolution the target is
+ *          controlled to: unjammed, relaxed pressure 0), or
  *        - the packing is static: every net force |F_i| and torque |tau_i| / R_S is below
  *          force_tol x f_mean and the kinetic energy per disk below ke_tol x f_mean^2 / kn,
  *          with f_mean = sum_c F_c . del_c / sum_c |del_c| the mean normal contact force.
@@ -29,7 +33,8 @@
  *   5. Once the relaxed pressure exceeds the target by more than the tolerance, the last
  *      increment is bisected (from the state before it) until the relaxed pressure lands within
  *      pressure_tol of the target.
- * The result is a pure function of the parameters and the seed.
+ * The result is a pure function of the parameters and the seed. docs/jamming.md says why the
+ * thresholds are enough.
  */
 #include <math.h>
 #include <stdio.h>
@@ -49,12 +54,14 @@ void dem_jam_defaults(struct dem_jam_params *p)
                                  .pressure = 4e-3,
                                  .pressure_tol = 0.02,
                                  .dphi = 2e-4,
+                                 .phi_fine = 0.7,
+                                 .dphi_coarse = 4e-3,
                                  .phi_start = 0.08,
                                  .damping = 0.01,
                                  .force_tol = 1e-4,
                                  .final_force_tol = 1e-7,
                                  .ke_tol = 1e-8,
-                                 .pressure_zero = 1e-3,
+                                 .pressure_zero = 1e-2,
                                  .max_relax_steps = 2000000,
                                  .phi_max = 0.95,
                                  .skin = 0.3};
@@ -73,6 +80,11 @@ int dem_jam_check(const struct dem_jam_params *p, char *errmsg, size_t size)
         bad = "the pressure tolerance must be in (0, 0.5)";
     else if (!(p->dphi > 0.0 && p->dphi <= 0.01))
         bad = "dphi must be in (0, 0.01]";
+    else if (!(p->dphi_coarse >= p->dphi) ||
+             fabs(p->dphi_coarse / p->dphi - llround(p->dphi_coarse / p->dphi)) > 1e-9)
+        bad = "dphi_coarse must be a whole multiple of dphi";
+    else if (!(p->phi_fine >= 0.0 && p->phi_fine < 1.0))
+        bad = "phi_fine must be in [0, 1)";
     else if (!(p->phi_start > 0.0 && p->phi_start < 0.1))
         bad = "the start packing fraction must be in (0, 0.1)";
     else if (!(p->damping >= 0.0) || !isfinite(p->damping))
@@ -379,7 +391,10 @@ static int compress_until_target(const struct dem_jam_params *p, struct dem_syst
         if (rc)
             return rc;
         const double phi_before = phi;
-        k_grid++;
+        /* far from jamming, increments of dphi_coarse (a whole number of dphi) */
+        const uint64_t coarse = (uint64_t)llround(p->dphi_coarse / p->dphi);
+        const int is_coarse = p->phi_start + (double)(k_grid + coarse) * p->dphi <= p->phi_fine;
+        k_grid += is_coarse ? coarse : 1;
         rc = set_phi(s, &phi, p->phi_start + (double)k_grid * p->dphi);
         r->n_compressions++;
         if (!rc)

@@ -41,6 +41,9 @@ static void write_jam(struct h5u *h, const struct dem_jam_params *p, const struc
     h5u_attr_double(h, "/", "target_pressure", p->pressure);
     h5u_attr_double(h, "/", "pressure_tol", p->pressure_tol);
     h5u_attr_double(h, "/", "dphi", p->dphi);
+    h5u_attr_double(h, "/", "phi_fine", p->phi_fine);
+    h5u_attr_double(h, "/", "dphi_coarse", p->dphi_coarse);
+    h5u_attr_double(h, "/", "pressure_zero", p->pressure_zero);
     h5u_attr_double(h, "/", "phi_start", p->phi_start);
     h5u_attr_double(h, "/", "damping", p->damping);
     h5u_attr_double(h, "/", "force_tol", p->force_tol);
@@ -192,6 +195,9 @@ static void read_info(struct h5u *h, struct dem_packing_info *info)
     h5u_get_double(h, "/", "target_pressure", &p->pressure);
     h5u_get_double(h, "/", "pressure_tol", &p->pressure_tol);
     h5u_get_double(h, "/", "dphi", &p->dphi);
+    h5u_get_double(h, "/", "phi_fine", &p->phi_fine);
+    h5u_get_double(h, "/", "dphi_coarse", &p->dphi_coarse);
+    h5u_get_double(h, "/", "pressure_zero", &p->pressure_zero);
     h5u_get_double(h, "/", "phi_start", &p->phi_start);
     h5u_get_double(h, "/", "damping", &p->damping);
     h5u_get_double(h, "/", "force_tol", &p->force_tol);
