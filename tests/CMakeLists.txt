@@ -16,6 +16,7 @@ demq_unit_test(test_neigh)
 demq_unit_test(test_ledger)
 demq_unit_test(test_lammps_data)
 demq_unit_test(test_jam)
+demq_unit_test(test_driven)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
@@ -31,3 +32,10 @@ foreach(mu 0.1 1)
 endforeach()
 set_tests_properties(cli_engine lammps_crosscheck_mu0.1 lammps_crosscheck_mu1
                      PROPERTIES LABELS integration)
+
+# J4 jams the eight friction values of the paper: minutes, so release build only (label slow)
+add_executable(test_jam_mu unit/test_jam_mu.c)
+target_include_directories(test_jam_mu PRIVATE unit)
+target_link_libraries(test_jam_mu PRIVATE demq-engine-lib)
+add_test(NAME test_jam_mu COMMAND test_jam_mu)
+set_tests_properties(test_jam_mu PROPERTIES LABELS slow)
