@@ -37,52 +37,11 @@ static int fsync_parent_dir(const char *path)
     return rc;
 }
 
-int dem_file_commit(FILE *tmp_fp, const char *tmp_path, const char *path, char *errmsg,
-                    size_t errmsg_size)
+/* The second half of every commit: the file is complete and fsynced; rename it over path and
+ * fsync the directory. err/what describe a failure of the first half (err = 0: none). */
+static int finish(int err, const char *what, const char *tmp_path, const char *path,
+                  char *errmsg, size_t size)
 {
-    const char *what = "write";
-    int err = 0;
-    if (fflush(tmp_fp)) {
-        err = errno;
-    } else if (fsync(fileno(tmp_fp))) {
-        err = errno;
-        what = "fsync";
-    }
-    if (fclose(tmp_fp) && !err) {
-        err = errno;
-        what = "close";
-    }
-    if (!err && rename(tmp_path, path)) {
-        err = errno;
-        what = "rename";
-    }
-    if (err) {
-        snprintf(errmsg, errmsg_size, "cannot %s '%.400s': %s", what, tmp_path, strerror(err));
-        unlink(tmp_path);
-        return DEM_EIO;
-    }
-    int rc = fsync_parent_dir(path);
-    if (rc) {
-        snprintf(errmsg, errmsg_size, "cannot fsync the directory of '%.400s': %s", path,
-                 strerror(-rc));
-        return DEM_EIO;
-    }
-    return DEM_OK;
-}
-
-int dem_file_commit_path(const char *tmp_path, const char *path, char *errmsg, size_t size)
-{
-    int fd = open(tmp_path, O_RDONLY);
-    const char *what = "open";
-    int err = fd < 0 ? errno : 0;
-    if (!err && fsync(fd)) {
-        err = errno;
-        what = "fsync";
-    }
-    if (fd >= 0 && close(fd) && !err) {
-        err = errno;
-        what = "close";
-    }
     if (!err && rename(tmp_path, path)) {
         err = errno;
         what = "rename";
@@ -99,4 +58,38 @@ int dem_file_commit_path(const char *tmp_path, const char *path, char *errmsg, s
         return DEM_EIO;
     }
     return DEM_OK;
+}
+
+int dem_file_commit(FILE *tmp_fp, const char *tmp_path, const char *path, char *errmsg,
+                    size_t errmsg_size)
+{
+    const char *what = "write";
+    int err = 0;
+    if (fflush(tmp_fp)) {
+        err = errno;
+    } else if (fsync(fileno(tmp_fp))) {
+        err = errno;
+        what = "fsync";
+    }
+    if (fclose(tmp_fp) && !err) {
+        err = errno;
+        what = "close";
+    }
+    return finish(err, what, tmp_path, path, errmsg, errmsg_size);
+}
+
+int dem_file_commit_path(const char *tmp_path, const char *path, char *errmsg, size_t size)
+{
+    int fd = open(tmp_path, O_RDONLY);
+    const char *what = "open";
+    int err = fd < 0 ? errno : 0;
+    if (!err && fsync(fd)) {
+        err = errno;
+        what = "fsync";
+    }
+    if (fd >= 0 && close(fd) && !err) {
+        err = errno;
+        what = "close";
+    }
+    return finish(err, what, tmp_path, path, errmsg, size);
 }
