@@ -4,6 +4,7 @@
 #include <getopt.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/resource.h>
 
 #include "cli.h"
 #include "dem.h"
@@ -14,7 +15,8 @@ static const char bench_usage[] =
     "\n"
     "Times K steps (after W untimed warm-up steps) of the force + integrate loop and prints\n"
     "one JSON object: n, steps, wall_s, ns_per_particle_step, contacts_per_particle,\n"
-    "neighbors_per_particle, neighbor_builds, build (compiler and flags).\n"
+    "neighbors_per_particle, neighbor_builds, build (compiler and flags), the cost split of a\n"
+    "further steps/4 timed phase by phase, engine_bytes_per_particle and max_rss_kb.\n"
     "\n"
     "  --input FILE       a LAMMPS data file (e.g. ../shared/bench/lammps/dense5000.data)\n"
     "  --n N              else: a generated dense packing of N disks (default 5000)\n"
@@ -125,6 +127,45 @@ static int load(const struct bench_opts *o, struct dem_system *s)
     return 0;
 }
 
+/* Memory the engine holds for the system: per-particle arrays, the list with its history,
+ * the cell grid. */
+static double engine_bytes(const struct dem_system *s)
+{
+    const struct dem_neigh *nl = &s->nl;
+    const double per_particle = 16 * sizeof(double) + 4 * sizeof(int32_t) + sizeof(int64_t) + 1 +
+                                sizeof(size_t) + 2 * sizeof(uint32_t);
+    const double per_pair = sizeof(uint32_t) + 1 + 2 * sizeof(double);
+    return per_particle * (double)s->n + per_pair * (double)nl->cap_pairs +
+           sizeof(uint32_t) * (double)nl->cap_cells;
+}
+
+/* A shorter run timed phase by phase (the clock calls add a little to each step, so the
+ * headline figure comes from the plain loop). */
+static int time_phases(struct dem_system *s, uint64_t steps, double out_ns[3])
+{
+    double t[3] = {0.0, 0.0, 0.0};
+    for (uint64_t k = 0; k < steps; k++) {
+        const double t0 = cli_now_s();
+        dem_integrate_first(s);
+        const double t1 = cli_now_s();
+        int rc = dem_neigh_update(s);
+        if (rc)
+            return rc;
+        const double t2 = cli_now_s();
+        dem_contact_forces(s, 1);
+        dem_integrate_second(s);
+        const double t3 = cli_now_s();
+        s->step++;
+        t[0] += t1 - t0;
+        t[1] += t2 - t1;
+        t[2] += t3 - t2;
+    }
+    const double scale = 1e9 / ((double)steps * (double)s->n);
+    for (int k = 0; k < 3; k++)
+        out_ns[k] = t[k] * scale;
+    return DEM_OK;
+}
+
 int cmd_bench(int argc, char **argv)
 {
     struct bench_opts o;
@@ -146,11 +187,16 @@ int cmd_bench(int argc, char **argv)
     if (!err)
         err = dem_system_run(&s, o.steps);
     const double wall = cli_now_s() - t0;
+    double split[3] = {0.0, 0.0, 0.0};
+    if (!err)
+        err = time_phases(&s, o.steps / 4 + 1, split);
     if (err) {
         fprintf(stderr, "demq-engine bench: %s\n", dem_strerror(err));
         dem_system_release(&s);
         return EX_SOFTWARE;
     }
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
     json_t *out = json_pack(
         "{s:s, s:s, s:I, s:I, s:I, s:f, s:f, s:f, s:f, s:f, s:I, s:s, s:s}", "command", "bench",
         "source", o.input ? o.input : "generated", "n", (json_int_t)s.n, "steps",
@@ -159,9 +205,17 @@ int cmd_bench(int argc, char **argv)
         "contacts_per_particle", (double)dem_observe_n_contacts(&s) / (double)s.n,
         "neighbor_builds", (json_int_t)(s.nl.n_builds - builds0), "build", DEMQ_BUILD_FLAGS,
         "version", DEM_VERSION);
-    if (out)
+    if (out) {
         json_object_set_new(out, "neighbors_per_particle",
                             json_real((double)s.nl.n_pairs / (double)s.n));
+        json_object_set_new(out, "split_ns_per_particle_step",
+                            json_pack("{s:f, s:f, s:f}", "first_half_kick_drift", split[0],
+                                      "neighbor_check_and_rebuild", split[1],
+                                      "forces_and_second_kick", split[2]));
+        json_object_set_new(out, "engine_bytes_per_particle",
+                            json_real(engine_bytes(&s) / (double)s.n));
+        json_object_set_new(out, "max_rss_kb", json_integer((json_int_t)ru.ru_maxrss));
+    }
     dem_system_release(&s);
     return cli_print_json(out);
 }

@@ -137,6 +137,12 @@ int dem_system_clone(struct dem_system *dst, const struct dem_system *src);
  * springs and counters are kept; the next force evaluation rebuilds the list. */
 void dem_system_scale(struct dem_system *s, double factor);
 
+/* Morton (Z-order) key of cell (a, b): interleaved bits, 16 per coordinate. */
+uint32_t dem_system_morton(uint32_t a, uint32_t b);
+/* Reorders the particles (every per-particle array, ids included) along a Z-order curve of
+ * cells of side 2 r_max, for memory locality. Before dem_system_setup() only. */
+int dem_system_sort_spatial(struct dem_system *s);
+
 /* One velocity-Verlet step; dem_system_run() does n of them. They fail (DEM_ENOMEM) only when
  * the neighbour list cannot grow, and the system cannot go on after that. */
 int dem_system_step(struct dem_system *s);

@@ -102,14 +102,6 @@ int dem_jam_check(const struct dem_jam_params *p, char *errmsg, size_t size)
 
 /* ---- the random start ---------------------------------------------------------------- */
 
-static uint32_t morton(uint32_t a, uint32_t b)
-{
-    uint32_t m = 0;
-    for (int k = 0; k < 16; k++)
-        m |= ((a >> k) & 1u) << (2 * k) | ((b >> k) & 1u) << (2 * k + 1);
-    return m;
-}
-
 struct placed {
     uint32_t key;
     uint32_t index;
@@ -171,7 +163,7 @@ static int place_random(struct dem_system *s, const struct dem_jam_params *p)
                 size_t c = b * nc + a;
                 next[i] = head[c];
                 head[c] = (uint32_t)i;
-                order[i].key = morton((uint32_t)a, (uint32_t)b);
+                order[i].key = dem_system_morton((uint32_t)a, (uint32_t)b);
                 order[i].index = (uint32_t)i;
             }
         }

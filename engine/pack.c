@@ -37,7 +37,11 @@ int dem_pack_dense(struct dem_system *s, size_t n, double phi, uint64_t seed,
         s->x[i] = l * dem_rng_uniform(&g);
         s->y[i] = l * dem_rng_uniform(&g);
     }
-    rc = dem_system_setup(s, skin);
+    rc = dem_system_sort_spatial(s);
+    for (size_t i = 0; rc == DEM_OK && i < n; i++)
+        s->id[i] = (int64_t)i + 1;
+    if (rc == DEM_OK)
+        rc = dem_system_setup(s, skin);
     for (int k = 0; rc == DEM_OK && k < PACK_RELAX_STEPS; k++) {
         rc = dem_system_step(s);
         for (size_t i = 0; i < n; i++) {

@@ -324,3 +324,70 @@ void dem_system_scale(struct dem_system *s, double factor)
     /* rounding may put a disk a hair outside the new box */
     wrap_all(s);
 }
+
+uint32_t dem_system_morton(uint32_t a, uint32_t b)
+{
+    uint32_t m = 0;
+    for (int k = 0; k < 16; k++)
+        m |= ((a >> k) & 1u) << (2 * k) | ((b >> k) & 1u) << (2 * k + 1);
+    return m;
+}
+
+struct sort_key {
+    uint32_t key, index;
+};
+
+static int cmp_sort_key(const void *a, const void *b)
+{
+    const struct sort_key *x = a, *y = b;
+    if (x->key != y->key)
+        return (x->key > y->key) - (x->key < y->key);
+    return (x->index > y->index) - (x->index < y->index);
+}
+
+/* Applies the permutation new[k] = old[perm[k]] to one array of elements of size bytes. */
+static void permute(void *array, size_t size, const struct sort_key *perm, size_t n, void *tmp)
+{
+    unsigned char *a = array, *t = tmp;
+    for (size_t k = 0; k < n; k++)
+        memcpy(t + k * size, a + (size_t)perm[k].index * size, size);
+    memcpy(a, t, n * size);
+}
+
+int dem_system_sort_spatial(struct dem_system *s)
+{
+    if (s->is_setup) {
+        snprintf(s->errmsg, sizeof s->errmsg, "cannot reorder a system that is set up");
+        return DEM_EINVAL;
+    }
+    const size_t n = s->n;
+    double rmax = 0.0;
+    for (size_t i = 0; i < n; i++)
+        rmax = s->r[i] > rmax ? s->r[i] : rmax;
+    const double side = rmax > 0.0 ? 2.0 * rmax : 1.0;
+    struct sort_key *perm = malloc(n * sizeof *perm);
+    void *tmp = malloc(n * sizeof(double));
+    if (!perm || !tmp) {
+        free(perm);
+        free(tmp);
+        return DEM_ENOMEM;
+    }
+    for (size_t i = 0; i < n; i++) {
+        double fa = floor((s->x[i] - s->box.xlo) / side), fb = floor((s->y[i] - s->box.ylo) / side);
+        uint32_t a = fa < 0.0 ? 0u : (fa > 65535.0 ? 65535u : (uint32_t)fa);
+        uint32_t b = fb < 0.0 ? 0u : (fb > 65535.0 ? 65535u : (uint32_t)fb);
+        perm[i] = (struct sort_key){dem_system_morton(a, b), (uint32_t)i};
+    }
+    qsort(perm, n, sizeof *perm, cmp_sort_key);
+    double *d[] = {s->x, s->y, s->vx, s->vy, s->w, s->r};
+    for (size_t k = 0; k < sizeof d / sizeof d[0]; k++)
+        permute(d[k], sizeof(double), perm, n, tmp);
+    permute(s->id, sizeof *s->id, perm, n, tmp);
+    permute(s->type, sizeof *s->type, perm, n, tmp);
+    permute(s->ix, sizeof *s->ix, perm, n, tmp);
+    permute(s->iy, sizeof *s->iy, perm, n, tmp);
+    permute(s->is_driven, 1, perm, n, tmp);
+    free(perm);
+    free(tmp);
+    return DEM_OK;
+}
