@@ -13,6 +13,9 @@
 
 int cli_parse_double(const char *opt, const char *text, double *out);
 int cli_parse_u64(const char *opt, const char *text, uint64_t *out);
+/* Checks, before a long computation, that path's directory exists and is writable: 0 or
+ * EX_CANTCREAT with a message. */
+int cli_check_writable(const char *cmd, const char *path);
 /* Prints the object as one line on stdout and frees it; returns 0 or EX_SOFTWARE. */
 int cli_print_json(json_t *obj);
 double cli_now_s(void);

@@ -98,6 +98,9 @@ int cmd_integrate(int argc, char **argv)
     int rc = parse(argc, argv, &o);
     if (rc)
         return rc < 0 ? 0 : rc;
+    rc = cli_check_writable("integrate", o.output);
+    if (rc)
+        return rc;
     struct dem_system s;
     struct dem_history hist = {0};
     int is_h5 = dem_file_is_hdf5(o.input);

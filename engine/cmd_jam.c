@@ -108,6 +108,12 @@ int cmd_jam(int argc, char **argv)
     int rc = parse(argc, argv, &p, &output, &data);
     if (rc)
         return rc < 0 ? 0 : rc;
+    /* a jam takes minutes: refuse an output that cannot be written before, not after */
+    rc = cli_check_writable("jam", output);
+    if (!rc && data)
+        rc = cli_check_writable("jam", data);
+    if (rc)
+        return rc;
     struct dem_system s;
     struct dem_jam_result r;
     const double t0 = cli_now_s();

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "cli.h"
 #include "dem.h"
@@ -35,6 +36,24 @@ int cli_parse_u64(const char *opt, const char *text, uint64_t *out)
         return EX_USAGE;
     }
     *out = v;
+    return 0;
+}
+
+int cli_check_writable(const char *cmd, const char *path)
+{
+    char dir[4096];
+    const char *slash = strrchr(path, '/');
+    if (!slash)
+        snprintf(dir, sizeof dir, ".");
+    else if (slash == path)
+        snprintf(dir, sizeof dir, "/");
+    else
+        snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
+    if (access(dir, W_OK | X_OK) != 0) {
+        fprintf(stderr, "demq-engine %s: cannot write '%s': directory '%s': %s\n", cmd, path,
+                dir, strerror(errno));
+        return EX_CANTCREAT;
+    }
     return 0;
 }
 

@@ -80,7 +80,7 @@ expect 65 "junk.data:" -- "$engine" integrate --input junk.data --output x.data 
 # missing input: 66; unwritable output: 73
 expect 66 "cannot open 'nope.data'" -- "$engine" integrate --input nope.data --output x.data \
   --steps 3 --mu 0.1
-expect 73 "cannot create" -- "$engine" integrate --input start.data \
+expect 73 "cannot write" -- "$engine" integrate --input start.data \
   --output /nonexistent/dir/x.data --steps 3 --mu 0.1
 
 # jam: a small packing, twice with the same seed (same bytes), its data export integrated,
@@ -111,6 +111,10 @@ expect 65 "pressure must be" -- "$engine" jam --mu 0.1 --seed 1 --pressure 0 --o
 expect 65 "pressure must be" -- "$engine" jam --mu 0.1 --seed 1 --pressure -1 --output x.h5
 expect 65 "unreachable" -- "$engine" jam --mu 0.1 --seed 1 --n 32 --pressure 2 --output x.h5
 [ ! -e x.h5 ] && [ ! -e x.h5.tmp ] && ok || bad "a failed jam wrote x.h5"
+# an unwritable output is refused before the compression runs (a 5000-disk jam takes minutes:
+# had it started, timeout would stop it with 124 instead of the 73 expected)
+expect 73 "cannot write '/nonexistent/p.h5'" -- timeout 120 "$engine" jam --mu 0.1 --seed 1 \
+  --n 5000 --output /nonexistent/p.h5
 printf 'garbage' > bad.h5
 expect 65 "bad.h5" -- "$engine" integrate --input bad.h5 --output y.data --steps 1 --mu 0.1
 
