@@ -38,15 +38,19 @@ struct bench_opts {
 
 static int parse(int argc, char **argv, struct bench_opts *o)
 {
-    static const struct option longopts[] = {
-        {"input", required_argument, 0, 'i'},  {"n", required_argument, 0, 'n'},
-        {"phi", required_argument, 0, 'p'},    {"seed", required_argument, 0, 'S'},
-        {"steps", required_argument, 0, 'k'},  {"warmup", required_argument, 0, 'w'},
-        {"mu", required_argument, 0, 'm'},     {"skin", required_argument, 0, 's'},
-        {"write-data", required_argument, 0, 'd'}, {"help", no_argument, 0, 'h'},
-        {0, 0, 0, 0}};
-    *o = (struct bench_opts){.n = 5000, .seed = 1, .steps = 20000, .warmup = 2000,
-                             .phi = 0.845, .mu = 0.1, .skin = 0.3};
+    static const struct option longopts[] = {{"input", required_argument, 0, 'i'},
+                                             {"n", required_argument, 0, 'n'},
+                                             {"phi", required_argument, 0, 'p'},
+                                             {"seed", required_argument, 0, 'S'},
+                                             {"steps", required_argument, 0, 'k'},
+                                             {"warmup", required_argument, 0, 'w'},
+                                             {"mu", required_argument, 0, 'm'},
+                                             {"skin", required_argument, 0, 's'},
+                                             {"write-data", required_argument, 0, 'd'},
+                                             {"help", no_argument, 0, 'h'},
+                                             {0, 0, 0, 0}};
+    *o = (struct bench_opts){
+        .n = 5000, .seed = 1, .steps = 20000, .warmup = 2000, .phi = 0.845, .mu = 0.1, .skin = 0.3};
     int c, rc = 0, has_n = 0;
     while (!rc && (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
         switch (c) {
@@ -200,8 +204,8 @@ int cmd_bench(int argc, char **argv)
     json_t *out = json_pack(
         "{s:s, s:s, s:I, s:I, s:I, s:f, s:f, s:f, s:f, s:f, s:I, s:s, s:s}", "command", "bench",
         "source", o.input ? o.input : "generated", "n", (json_int_t)s.n, "steps",
-        (json_int_t)o.steps, "warmup", (json_int_t)o.warmup, "mu", o.mu, "skin", o.skin,
-        "wall_s", wall, "ns_per_particle_step", wall * 1e9 / ((double)o.steps * (double)s.n),
+        (json_int_t)o.steps, "warmup", (json_int_t)o.warmup, "mu", o.mu, "skin", o.skin, "wall_s",
+        wall, "ns_per_particle_step", wall * 1e9 / ((double)o.steps * (double)s.n),
         "contacts_per_particle", (double)dem_observe_n_contacts(&s) / (double)s.n,
         "neighbor_builds", (json_int_t)(s.nl.n_builds - builds0), "build", DEMQ_BUILD_FLAGS,
         "version", DEM_VERSION);

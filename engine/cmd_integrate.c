@@ -39,11 +39,13 @@ struct integrate_opts {
 
 static int parse(int argc, char **argv, struct integrate_opts *o)
 {
-    static const struct option longopts[] = {
-        {"input", required_argument, 0, 'i'}, {"output", required_argument, 0, 'o'},
-        {"steps", required_argument, 0, 'k'}, {"mu", required_argument, 0, 'm'},
-        {"skin", required_argument, 0, 's'},  {"help", no_argument, 0, 'h'},
-        {0, 0, 0, 0}};
+    static const struct option longopts[] = {{"input", required_argument, 0, 'i'},
+                                             {"output", required_argument, 0, 'o'},
+                                             {"steps", required_argument, 0, 'k'},
+                                             {"mu", required_argument, 0, 'm'},
+                                             {"skin", required_argument, 0, 's'},
+                                             {"help", no_argument, 0, 'h'},
+                                             {0, 0, 0, 0}};
     int c, rc = 0;
     *o = (struct integrate_opts){.skin = 0.3};
     while (!rc && (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
@@ -106,8 +108,7 @@ int cmd_integrate(int argc, char **argv)
     int is_h5 = dem_file_is_hdf5(o.input);
     int err = is_h5 < 0 ? DEM_EIO : DEM_OK;
     if (is_h5 < 0)
-        snprintf(s.errmsg, sizeof s.errmsg, "cannot open '%.400s': %s", o.input,
-                 strerror(errno));
+        snprintf(s.errmsg, sizeof s.errmsg, "cannot open '%.400s': %s", o.input, strerror(errno));
     else if (is_h5)
         err = dem_packing_read(&s, o.input, &hist, NULL);
     else
@@ -144,13 +145,13 @@ int cmd_integrate(int argc, char **argv)
         dem_system_release(&s);
         return EX_CANTCREAT;
     }
-    json_t *out = json_pack(
-        "{s:s, s:s, s:s, s:I, s:I, s:f, s:f, s:f, s:f, s:f, s:I}", "command", "integrate",
-        "input", o.input, "output", o.output, "n", (json_int_t)s.n, "steps",
-        (json_int_t)o.steps, "mu", o.mu, "wall_s", wall, "ns_per_particle_step",
-        o.steps ? wall * 1e9 / ((double)o.steps * (double)s.n) : 0.0, "kinetic_energy",
-        dem_observe_kinetic(&s), "pressure", dem_observe_pressure(&s), "neighbor_builds",
-        (json_int_t)s.nl.n_builds);
+    json_t *out =
+        json_pack("{s:s, s:s, s:s, s:I, s:I, s:f, s:f, s:f, s:f, s:f, s:I}", "command", "integrate",
+                  "input", o.input, "output", o.output, "n", (json_int_t)s.n, "steps",
+                  (json_int_t)o.steps, "mu", o.mu, "wall_s", wall, "ns_per_particle_step",
+                  o.steps ? wall * 1e9 / ((double)o.steps * (double)s.n) : 0.0, "kinetic_energy",
+                  dem_observe_kinetic(&s), "pressure", dem_observe_pressure(&s), "neighbor_builds",
+                  (json_int_t)s.nl.n_builds);
     if (out)
         json_object_set_new(out, "contacts_per_particle",
                             json_real((double)dem_observe_n_contacts(&s) / (double)s.n));

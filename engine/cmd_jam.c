@@ -34,13 +34,17 @@ static const char jam_usage[] =
 static int parse(int argc, char **argv, struct dem_jam_params *p, const char **output,
                  const char **data)
 {
-    static const struct option longopts[] = {
-        {"mu", required_argument, 0, 'm'},       {"seed", required_argument, 0, 'S'},
-        {"output", required_argument, 0, 'o'},   {"n", required_argument, 0, 'n'},
-        {"pressure", required_argument, 0, 'p'}, {"dphi", required_argument, 0, 'd'},
-        {"write-data", required_argument, 0, 'w'}, {"damping", required_argument, 0, 'g'},
-        {"skin", required_argument, 0, 's'},     {"help", no_argument, 0, 'h'},
-        {0, 0, 0, 0}};
+    static const struct option longopts[] = {{"mu", required_argument, 0, 'm'},
+                                             {"seed", required_argument, 0, 'S'},
+                                             {"output", required_argument, 0, 'o'},
+                                             {"n", required_argument, 0, 'n'},
+                                             {"pressure", required_argument, 0, 'p'},
+                                             {"dphi", required_argument, 0, 'd'},
+                                             {"write-data", required_argument, 0, 'w'},
+                                             {"damping", required_argument, 0, 'g'},
+                                             {"skin", required_argument, 0, 's'},
+                                             {"help", no_argument, 0, 'h'},
+                                             {0, 0, 0, 0}};
     dem_jam_defaults(p);
     *output = *data = NULL;
     int c, rc = 0, has_mu = 0, has_seed = 0;
@@ -136,11 +140,11 @@ int cmd_jam(int argc, char **argv)
         "{s:s, s:s, s:I, s:f, s:I, s:f, s:f, s:f, s:f, s:f, s:f, s:I, s:I, s:I, s:I, s:I, s:f}",
         "command", "jam", "output", output, "n", (json_int_t)s.n, "mu", p.mu, "seed",
         (json_int_t)p.seed, "phi_0", r.phi, "z", r.coord.z, "rattler_fraction",
-        r.coord.rattler_fraction, "pressure", r.pressure, "target_pressure", p.pressure,
-        "sigma_xy", 0.5 * (r.sigma[1] + r.sigma[2]), "n_contacts",
-        (json_int_t)r.coord.n_contacts, "n_compressions", (json_int_t)r.n_compressions,
-        "n_relaxations", (json_int_t)r.n_relaxations, "n_bisections",
-        (json_int_t)r.n_bisections, "n_dem_steps", (json_int_t)r.n_dem_steps, "wall_s", wall);
+        r.coord.rattler_fraction, "pressure", r.pressure, "target_pressure", p.pressure, "sigma_xy",
+        0.5 * (r.sigma[1] + r.sigma[2]), "n_contacts", (json_int_t)r.coord.n_contacts,
+        "n_compressions", (json_int_t)r.n_compressions, "n_relaxations",
+        (json_int_t)r.n_relaxations, "n_bisections", (json_int_t)r.n_bisections, "n_dem_steps",
+        (json_int_t)r.n_dem_steps, "wall_s", wall);
     dem_system_release(&s);
     return cli_print_json(out);
 }

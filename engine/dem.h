@@ -85,26 +85,26 @@ struct dem_neigh {
  * not interact with each other. */
 struct dem_system {
     size_t n;
-    double *x, *y;   /* positions, wrapped into the box */
-    double *vx, *vy; /* velocities */
-    double *w;       /* angular velocity (z) */
-    double *fx, *fy; /* force of the last evaluation (contacts + body force m g) */
-    double *tq;      /* torque (z) of the last evaluation */
-    double *r, *m;   /* radius, mass */
-    double *dtfm;    /* derived: (dt/2) / m */
-    double *dtir;    /* derived: ((dt/2) / (1/2)) / (r r m), the half-kick spin factor */
-    double *dtv;     /* derived: dt (0 for driven particles: the drift leaves them) */
+    double *x, *y;    /* positions, wrapped into the box */
+    double *vx, *vy;  /* velocities */
+    double *w;        /* angular velocity (z) */
+    double *fx, *fy;  /* force of the last evaluation (contacts + body force m g) */
+    double *tq;       /* torque (z) of the last evaluation */
+    double *r, *m;    /* radius, mass */
+    double *dtfm;     /* derived: (dt/2) / m */
+    double *dtir;     /* derived: ((dt/2) / (1/2)) / (r r m), the half-kick spin factor */
+    double *dtv;      /* derived: dt (0 for driven particles: the drift leaves them) */
     int32_t *ix, *iy; /* periodic image counters */
-    int64_t *id;     /* external identity (e.g. LAMMPS atom id) */
-    int32_t *type;   /* external type (LAMMPS atom type) */
+    int64_t *id;      /* external identity (e.g. LAMMPS atom id) */
+    int32_t *type;    /* external type (LAMMPS atom type) */
     uint8_t *is_driven;
 
     struct dem_box box;
     struct dem_law law;
-    double gx, gy;   /* uniform body acceleration on mobile particles (0 by default) */
-    double damping;  /* background viscous damping rate (1/time) on mobile particles:
-                      * F -= m damping v, tau -= I damping w; 0 by default, only the jamming
-                      * relaxation uses it */
+    double gx, gy;  /* uniform body acceleration on mobile particles (0 by default) */
+    double damping; /* background viscous damping rate (1/time) on mobile particles:
+                     * F -= m damping v, tau -= I damping w; 0 by default, only the jamming
+                     * relaxation uses it */
     struct dem_neigh nl;
     uint64_t step;
     double virial[4]; /* sum over contacts of F_a del_b of the last evaluation: xx, xy, yx, yy */
@@ -226,22 +226,22 @@ int dem_pack_dense(struct dem_system *s, size_t n, double phi, uint64_t seed,
 /* ---- jammed packings: quasi-static isotropic compression (MODEL.md section 4) -------- */
 
 struct dem_jam_params {
-    size_t n;              /* disks, half small and half large (default 5000) */
-    double mu;             /* friction */
-    uint64_t seed;         /* the random start */
-    double pressure;       /* target relaxed pressure (default 4e-3) */
-    double pressure_tol;   /* relative band around it (default 0.02) */
-    double dphi;           /* compression increment (default 2e-4) */
-    double phi_fine;       /* below it, increments of dphi_coarse (default 0.7) */
-    double dphi_coarse;    /* (default 20 dphi) */
-    double phi_start;      /* random overlap-free start (default 0.08, must be < 0.1) */
-    double damping;        /* background damping rate during relaxation (see jam.c) */
-    double force_tol;      /* relaxed: max |F_i| and |tau_i| / R_S below force_tol x f_mean */
-    double final_force_tol; /* the same, for the packing that is returned */
-    double ke_tol;         /* relaxed: kinetic energy per disk below ke_tol x f_mean^2 / kn */
-    double pressure_zero;  /* relaxed and unjammed: contact pressure below this x target */
+    size_t n;                 /* disks, half small and half large (default 5000) */
+    double mu;                /* friction */
+    uint64_t seed;            /* the random start */
+    double pressure;          /* target relaxed pressure (default 4e-3) */
+    double pressure_tol;      /* relative band around it (default 0.02) */
+    double dphi;              /* compression increment (default 2e-4) */
+    double phi_fine;          /* below it, increments of dphi_coarse (default 0.7) */
+    double dphi_coarse;       /* (default 20 dphi) */
+    double phi_start;         /* random overlap-free start (default 0.08, must be < 0.1) */
+    double damping;           /* background damping rate during relaxation (see jam.c) */
+    double force_tol;         /* relaxed: max |F_i| and |tau_i| / R_S below force_tol x f_mean */
+    double final_force_tol;   /* the same, for the packing that is returned */
+    double ke_tol;            /* relaxed: kinetic energy per disk below ke_tol x f_mean^2 / kn */
+    double pressure_zero;     /* relaxed and unjammed: contact pressure below this x target */
     uint64_t max_relax_steps; /* per relaxation; beyond it the jam fails */
-    double phi_max;        /* give up above this packing fraction (unreachable target) */
+    double phi_max;           /* give up above this packing fraction (unreachable target) */
     double skin;
 };
 void dem_jam_defaults(struct dem_jam_params *p);
@@ -250,8 +250,8 @@ int dem_jam_check(const struct dem_jam_params *p, char *errmsg, size_t size);
 struct dem_jam_result {
     double phi, pressure, sigma[4];
     struct dem_coordination coord;
-    uint64_t n_compressions;  /* increments of dphi (or less, while bisecting) */
-    uint64_t n_jumps;         /* contact-free stretches taken in one affine step */
+    uint64_t n_compressions; /* increments of dphi (or less, while bisecting) */
+    uint64_t n_jumps;        /* contact-free stretches taken in one affine step */
     uint64_t n_relaxations, n_dem_steps;
     uint64_t n_bisections;
 };

@@ -39,8 +39,8 @@ static int fsync_parent_dir(const char *path)
 
 /* The second half of every commit: the file is complete and fsynced; rename it over path and
  * fsync the directory. err/what describe a failure of the first half (err = 0: none). */
-static int finish(int err, const char *what, const char *tmp_path, const char *path,
-                  char *errmsg, size_t size)
+static int finish(int err, const char *what, const char *tmp_path, const char *path, char *errmsg,
+                  size_t size)
 {
     if (!err && rename(tmp_path, path)) {
         err = errno;
@@ -53,8 +53,7 @@ static int finish(int err, const char *what, const char *tmp_path, const char *p
     }
     int rc = fsync_parent_dir(path);
     if (rc) {
-        snprintf(errmsg, size, "cannot fsync the directory of '%.400s': %s", path,
-                 strerror(-rc));
+        snprintf(errmsg, size, "cannot fsync the directory of '%.400s': %s", path, strerror(-rc));
         return DEM_EIO;
     }
     return DEM_OK;

@@ -156,8 +156,8 @@ int h5u_read(struct h5u *h, const char *name, hid_t type, size_t rows, size_t co
     return DEM_OK;
 }
 
-static int attr_write(struct h5u *h, const char *obj, const char *name, hid_t type,
-                      hid_t space, const void *v)
+static int attr_write(struct h5u *h, const char *obj, const char *name, hid_t type, hid_t space,
+                      const void *v)
 {
     if (h->failed)
         return DEM_EFORMAT;

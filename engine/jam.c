@@ -228,8 +228,7 @@ static double mean_contact_force(const struct dem_system *s)
  * an unjammed state, and tolerances relative to such a force could never be met. */
 #define JAM_FORCE_FLOOR 1e-6
 
-static int is_static(const struct dem_system *s, double force_tol, double ke_tol,
-                     double f_floor)
+static int is_static(const struct dem_system *s, double force_tol, double ke_tol, double f_floor)
 {
     double f = mean_contact_force(s);
     if (f < f_floor)
@@ -267,9 +266,8 @@ static int relax(struct dem_system *s, const struct dem_jam_params *p, double fo
             return rc;
         r->n_dem_steps += JAM_CHECK_EVERY;
     }
-    snprintf(s->errmsg, sizeof s->errmsg,
-             "relaxation at phi %.6f did not converge in %llu steps", dem_observe_packing_fraction(s),
-             (unsigned long long)p->max_relax_steps);
+    snprintf(s->errmsg, sizeof s->errmsg, "relaxation at phi %.6f did not converge in %llu steps",
+             dem_observe_packing_fraction(s), (unsigned long long)p->max_relax_steps);
     return DEM_EINVAL;
 }
 

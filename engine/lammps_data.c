@@ -165,8 +165,10 @@ static int read_atoms(struct reader *rd, struct dem_system *s, const struct head
         char *f[11];
         int nf = split(p, f, 10);
         if (nf != 7 && nf != 10)
-            return fail(rd, "expected 'id type diameter density x y z [ix iy iz]', got %d "
-                            "fields", nf);
+            return fail(rd,
+                        "expected 'id type diameter density x y z [ix iy iz]', got %d "
+                        "fields",
+                        nf);
         long long id, type, img[3] = {0, 0, 0};
         double d, rho, pos[3];
         if (parse_int(f[0], &id) || id < 1)
@@ -359,8 +361,7 @@ static void write_body(FILE *fp, const struct dem_system *s)
         const double r = s->r[i];
         const double density = DEM_PI * r * r / (4.0 / 3.0 * DEM_PI * r * r * r);
         fprintf(fp, "%lld %d %.17g %.17g %.17g %.17g 0 %d %d 0\n", (long long)s->id[i],
-                (int)s->type[i], 2.0 * r, density, s->x[i], s->y[i], (int)s->ix[i],
-                (int)s->iy[i]);
+                (int)s->type[i], 2.0 * r, density, s->x[i], s->y[i], (int)s->ix[i], (int)s->iy[i]);
     }
     fprintf(fp, "\nVelocities\n\n");
     for (size_t i = 0; i < s->n; i++)

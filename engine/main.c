@@ -31,8 +31,7 @@ int cli_parse_u64(const char *opt, const char *text, uint64_t *out)
     errno = 0;
     unsigned long long v = strtoull(text, &end, 10);
     if (end == text || *end || errno == ERANGE || strchr(text, '-')) {
-        fprintf(stderr, "demq-engine: %s expects a non-negative integer, got '%s'\n", opt,
-                text);
+        fprintf(stderr, "demq-engine: %s expects a non-negative integer, got '%s'\n", opt, text);
         return EX_USAGE;
     }
     *out = v;
@@ -50,8 +49,8 @@ int cli_check_writable(const char *cmd, const char *path)
     else
         snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
     if (access(dir, W_OK | X_OK) != 0) {
-        fprintf(stderr, "demq-engine %s: cannot write '%s': directory '%s': %s\n", cmd, path,
-                dir, strerror(errno));
+        fprintf(stderr, "demq-engine %s: cannot write '%s': directory '%s': %s\n", cmd, path, dir,
+                strerror(errno));
         return EX_CANTCREAT;
     }
     return 0;

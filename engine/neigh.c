@@ -183,8 +183,7 @@ static size_t collect_row(struct dem_system *s, uint32_t i, size_t cx, size_t cy
         const size_t bb = (b + cy - 1 + db) % cy;
         for (size_t da = 0; da < 3; da++) {
             const size_t aa = (a + cx - 1 + da) % cx;
-            for (uint32_t j = nl->cell_head[bb * cx + aa]; j != UINT32_MAX;
-                 j = nl->cell_next[j])
+            for (uint32_t j = nl->cell_head[bb * cx + aa]; j != UINT32_MAX; j = nl->cell_next[j])
                 if (j > i && is_candidate(s, i, j, nl->skin))
                     nl->scratch[count++] = j;
         }

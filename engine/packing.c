@@ -94,8 +94,7 @@ static void unpack2(const void *in, void *a, void *b, size_t n, size_t size)
 {
     for (size_t i = 0; i < n; i++) {
         memcpy((unsigned char *)a + i * size, (const unsigned char *)in + (2 * i) * size, size);
-        memcpy((unsigned char *)b + i * size, (const unsigned char *)in + (2 * i + 1) * size,
-               size);
+        memcpy((unsigned char *)b + i * size, (const unsigned char *)in + (2 * i + 1) * size, size);
     }
 }
 
@@ -285,8 +284,8 @@ int dem_packing_read(struct dem_system *s, const char *path, struct dem_history 
     h5u_get_u64(&h, "/", "format_version", &version);
     h5u_get_u64(&h, "/", "n", &n);
     if (!h.failed && (strcmp(format, PACKING_FORMAT) != 0 || version != PACKING_VERSION))
-        rc = DEM_EFORMAT, snprintf(msg, sizeof msg, "'%.300s': not a %s file of version %d",
-                                   path, PACKING_FORMAT, PACKING_VERSION);
+        rc = DEM_EFORMAT, snprintf(msg, sizeof msg, "'%.300s': not a %s file of version %d", path,
+                                   PACKING_FORMAT, PACKING_VERSION);
     if (!rc && !h.failed && (n < 1 || n > UINT32_MAX - 1))
         rc = DEM_EFORMAT, snprintf(msg, sizeof msg, "'%.300s': invalid particle count", path);
     if (!rc && !h.failed)

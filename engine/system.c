@@ -16,8 +16,8 @@ int dem_system_init(struct dem_system *s, size_t n)
         return DEM_EINVAL;
     }
     s->n = n;
-    double **d[] = {&s->x, &s->y, &s->vx, &s->vy, &s->w, &s->fx, &s->fy,
-                    &s->tq, &s->r, &s->m, &s->dtfm, &s->dtir, &s->dtv};
+    double **d[] = {&s->x,  &s->y, &s->vx, &s->vy,   &s->w,    &s->fx, &s->fy,
+                    &s->tq, &s->r, &s->m,  &s->dtfm, &s->dtir, &s->dtv};
     for (size_t k = 0; k < sizeof d / sizeof d[0]; k++)
         *d[k] = calloc(n, sizeof(double));
     s->ix = calloc(n, sizeof(int32_t));
@@ -42,8 +42,8 @@ int dem_system_init(struct dem_system *s, size_t n)
 
 void dem_system_release(struct dem_system *s)
 {
-    void *p[] = {s->x, s->y, s->vx, s->vy, s->w, s->fx, s->fy, s->tq, s->r, s->m,
-                 s->dtfm, s->dtir, s->dtv, s->ix, s->iy, s->id, s->type, s->is_driven};
+    void *p[] = {s->x, s->y,    s->vx,   s->vy,  s->w,  s->fx, s->fy, s->tq,   s->r,
+                 s->m, s->dtfm, s->dtir, s->dtv, s->ix, s->iy, s->id, s->type, s->is_driven};
     for (size_t k = 0; k < sizeof p / sizeof p[0]; k++)
         free(p[k]);
     dem_neigh_release(&s->nl);
@@ -68,8 +68,8 @@ static int validate(struct dem_system *s, double skin)
     }
     if (!isfinite(b->xlo) || !isfinite(b->ylo) || !(b->lx > 0.0) || !(b->ly > 0.0) ||
         !isfinite(b->lx) || !isfinite(b->ly)) {
-        snprintf(s->errmsg, sizeof s->errmsg, "invalid box (%g, %g) + (%g, %g)", b->xlo,
-                 b->ylo, b->lx, b->ly);
+        snprintf(s->errmsg, sizeof s->errmsg, "invalid box (%g, %g) + (%g, %g)", b->xlo, b->ylo,
+                 b->lx, b->ly);
         return DEM_EINVAL;
     }
     double rmax = 0.0;
@@ -94,8 +94,8 @@ static int validate(struct dem_system *s, double skin)
     const double cut = 2.0 * rmax + skin;
     if (b->lx <= 2.0 * cut || b->ly <= 2.0 * cut) {
         snprintf(s->errmsg, sizeof s->errmsg,
-                 "box %g x %g is too small for particles of radius %g (needs more than %g)",
-                 b->lx, b->ly, rmax, 2.0 * cut);
+                 "box %g x %g is too small for particles of radius %g (needs more than %g)", b->lx,
+                 b->ly, rmax, 2.0 * cut);
         return DEM_EINVAL;
     }
     return DEM_OK;
@@ -212,8 +212,7 @@ static int apply_history(struct dem_system *s, const struct dem_history *h)
     struct dem_neigh *nl = &s->nl;
     for (size_t c = 0; c < h->n; c++) {
         uint32_t i = h->pair[2 * c], j = h->pair[2 * c + 1];
-        if (i >= j || j >= s->n || !isfinite(h->spring[2 * c]) ||
-            !isfinite(h->spring[2 * c + 1])) {
+        if (i >= j || j >= s->n || !isfinite(h->spring[2 * c]) || !isfinite(h->spring[2 * c + 1])) {
             snprintf(s->errmsg, sizeof s->errmsg,
                      "contact %zu: invalid pair (%u, %u) or spring for %zu particles", c, i, j,
                      s->n);
@@ -265,10 +264,10 @@ int dem_system_clone(struct dem_system *dst, const struct dem_system *src)
     if (rc)
         return rc;
     const size_t n = src->n, nd = n * sizeof(double);
-    double *const d_dst[] = {dst->x, dst->y, dst->vx, dst->vy, dst->w, dst->fx, dst->fy,
-                             dst->tq, dst->r, dst->m, dst->dtfm, dst->dtir, dst->dtv};
-    const double *const d_src[] = {src->x, src->y, src->vx, src->vy, src->w, src->fx, src->fy,
-                                   src->tq, src->r, src->m, src->dtfm, src->dtir, src->dtv};
+    double *const d_dst[] = {dst->x,  dst->y, dst->vx, dst->vy,   dst->w,    dst->fx, dst->fy,
+                             dst->tq, dst->r, dst->m,  dst->dtfm, dst->dtir, dst->dtv};
+    const double *const d_src[] = {src->x,  src->y, src->vx, src->vy,   src->w,    src->fx, src->fy,
+                                   src->tq, src->r, src->m,  src->dtfm, src->dtir, src->dtv};
     for (size_t k = 0; k < sizeof d_dst / sizeof d_dst[0]; k++)
         memcpy(d_dst[k], d_src[k], nd);
     memcpy(dst->ix, src->ix, n * sizeof *src->ix);

@@ -18,11 +18,11 @@
 #include "dem.h"
 
 struct sums {
-    double f_dot_del;   /* sum_c F . del */
-    double cross_del;   /* sum_c (del x F): sigma_yx - sigma_xy times A, with del */
+    double f_dot_del;    /* sum_c F . del */
+    double cross_del;    /* sum_c (del x F): sigma_yx - sigma_xy times A, with del */
     double cross_branch; /* the same with branch (R_i + R_j) n */
-    double delta_t;     /* sum_c delta_c t_c */
-    double scale;       /* sum_c |F| |del|, for relative checks */
+    double delta_t;      /* sum_c delta_c t_c */
+    double scale;        /* sum_c |F| |del|, for relative checks */
 };
 
 static void contact_sums(const struct dem_system *s, struct sums *out)
@@ -115,8 +115,8 @@ static void test_j2(void)
     }
     NOTE("J2 mu 0, P %.3e: N' = %zu non-rattlers, N_c = %zu contacts among them (need >= %zu),"
          " Z %.4f, phi %.5f",
-         r.pressure, r.coord.n_kept, r.coord.n_contacts_kept, 2 * r.coord.n_kept - 1,
-         r.coord.z, r.phi);
+         r.pressure, r.coord.n_kept, r.coord.n_contacts_kept, 2 * r.coord.n_kept - 1, r.coord.z,
+         r.phi);
     CHECK_REL(r.pressure, 1e-5, 0.02);
     CHECK(r.coord.n_contacts_kept >= 2 * r.coord.n_kept - 1);
     CHECK(r.coord.n_kept > s.n / 2);

@@ -50,8 +50,7 @@ int main(void)
         phi[k] = r.phi;
         z[k] = r.coord.z;
         NOTE("mu %-5g phi_0 %.4f Z %.3f rattlers %.3f P %.4e (%llu DEM steps)", mus[k], r.phi,
-             r.coord.z, r.coord.rattler_fraction, r.pressure,
-             (unsigned long long)r.n_dem_steps);
+             r.coord.z, r.coord.rattler_fraction, r.pressure, (unsigned long long)r.n_dem_steps);
         dem_system_release(&s);
     }
     const double tau_phi = kendall_tau(phi, N_MU), tau_z = kendall_tau(z, N_MU);

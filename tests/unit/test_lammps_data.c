@@ -72,10 +72,9 @@ static void round_trip(void)
     CHECK_EQ_INT(b.n, a.n);
     int same = b.n == a.n;
     for (size_t i = 0; same && i < a.n; i++)
-        same = a.x[i] == b.x[i] && a.y[i] == b.y[i] && a.vx[i] == b.vx[i] &&
-               a.vy[i] == b.vy[i] && a.w[i] == b.w[i] && a.r[i] == b.r[i] &&
-               a.ix[i] == b.ix[i] && a.iy[i] == b.iy[i] && a.id[i] == b.id[i] &&
-               a.type[i] == b.type[i];
+        same = a.x[i] == b.x[i] && a.y[i] == b.y[i] && a.vx[i] == b.vx[i] && a.vy[i] == b.vy[i] &&
+               a.w[i] == b.w[i] && a.r[i] == b.r[i] && a.ix[i] == b.ix[i] && a.iy[i] == b.iy[i] &&
+               a.id[i] == b.id[i] && a.type[i] == b.type[i];
     CHECK(same);
     CHECK(memcmp(&a.box, &b.box, sizeof a.box) == 0);
     /* no temporary file is left behind */
@@ -122,8 +121,8 @@ int main(void)
     expect_error("Atoms\n\n1 1 2.0 1.0 5 5 0\n2 1 2.0 1.0 9 5 0\n\nVelocities\n\n"
                  "1 0 0 0 0 0 0\n9 0 0 0 0 0 0\n",
                  ":18:", "not in the Atoms");
-    expect_error("Atoms\n\n1 1 2.0 1.0 5 5 0\n2 1 2.0 1.0 9 5 0\n\nBonds\n\n1 1 1 2\n", ":15:",
-                 "unexpected line 'Bonds'");
+    expect_error("Atoms\n\n1 1 2.0 1.0 5 5 0\n2 1 2.0 1.0 9 5 0\n\nBonds\n\n1 1 1 2\n",
+                 ":15:", "unexpected line 'Bonds'");
     expect_error("Atoms\n\n1 1 2.0 1.0 5 5 0\n2 1 2.0 1.0 9 5 0\n\nVelocities\n\n"
                  "1 0 0 0.1 0 0 0\n2 0 0 0 0 0 0\n",
                  ":17:", "vz");
@@ -138,9 +137,9 @@ int main(void)
                            msg, sizeof msg),
                  DEM_EFORMAT);
     CHECK(strstr(msg, "triclinic") != NULL && strstr(msg, ":7:") != NULL);
-    CHECK_EQ_INT(read_text("t\n\n2 atoms\n1 atom types\n10 0 xlo xhi\n0 10 ylo yhi\n", msg,
-                           sizeof msg),
-                 DEM_EFORMAT);
+    CHECK_EQ_INT(
+        read_text("t\n\n2 atoms\n1 atom types\n10 0 xlo xhi\n0 10 ylo yhi\n", msg, sizeof msg),
+        DEM_EFORMAT);
     CHECK(strstr(msg, "box bounds") != NULL);
     CHECK_EQ_INT(read_text("", msg, sizeof msg), DEM_EFORMAT);
 

@@ -22,10 +22,10 @@
 #include "dem.h"
 
 struct ledger {
-    double elastic_n, spring_t;    /* stored now */
-    double damp_n, work_t;         /* accumulated */
+    double elastic_n, spring_t;      /* stored now */
+    double damp_n, work_t;           /* accumulated */
     double last_damp_n, last_work_t; /* the newest evaluation's contributions */
-    double damp_t, slide_and_open; /* the split of work_t - spring_t, for the record */
+    double damp_t, slide_and_open;   /* the split of work_t - spring_t, for the record */
 };
 
 struct vel {
@@ -153,12 +153,13 @@ int main(void)
     }
     const double ke = dem_observe_kinetic(&s);
     NOTE("E0 %.6e, kinetic now %.6e; dissipated: normal damping %.4e, tangential damping of "
-         "sticking contacts %.4e, sliding + opened springs %.4e; stored spring %.3e", e0, ke, L.damp_n, L.damp_t,
-         L.slide_and_open, L.spring_t);
+         "sticking contacts %.4e, sliding + opened springs %.4e; stored spring %.3e",
+         e0, ke, L.damp_n, L.damp_t, L.slide_and_open, L.spring_t);
     NOTE("worst ledger error %.3e of E0, worst momentum change %.3e of sum m|v|, up to %zu "
-         "contacts at once", worst_e, worst_p, max_contacts);
-    CHECK(ke < 0.9 * e0);            /* the disks did collide and dissipate */
-    CHECK(L.damp_t > 0.0);           /* friction acted */
+         "contacts at once",
+         worst_e, worst_p, max_contacts);
+    CHECK(ke < 0.9 * e0);  /* the disks did collide and dissipate */
+    CHECK(L.damp_t > 0.0); /* friction acted */
     CHECK(max_contacts >= 2);
     CHECK(L.slide_and_open > -1e-3 * e0); /* dissipation is not negative */
     CHECK(worst_e <= 1e-3);

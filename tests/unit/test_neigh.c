@@ -17,9 +17,8 @@ static int same_state(const struct dem_system *a, const struct dem_system *b)
 {
     size_t n = a->n;
     return a->n == b->n && same_bits(a->x, b->x, n) && same_bits(a->y, b->y, n) &&
-           same_bits(a->vx, b->vx, n) && same_bits(a->vy, b->vy, n) &&
-           same_bits(a->w, b->w, n) && same_bits(a->fx, b->fx, n) &&
-           same_bits(a->fy, b->fy, n) && same_bits(a->tq, b->tq, n);
+           same_bits(a->vx, b->vx, n) && same_bits(a->vy, b->vy, n) && same_bits(a->w, b->w, n) &&
+           same_bits(a->fx, b->fx, n) && same_bits(a->fy, b->fy, n) && same_bits(a->tq, b->tq, n);
 }
 
 /* A dense packing, then random velocities and spins so that every contact slides or sticks
@@ -79,8 +78,8 @@ int main(void)
     check_complete(&a, a.nl.skin);
     CHECK_EQ_INT(dem_neigh_build(&c), DEM_OK);
     check_complete(&c, c.nl.skin);
-    NOTE("n = %zu, pairs in list: %zu (skin 0.05), %zu (skin 1.5); contacts %zu", a.n,
-         a.nl.n_pairs, c.nl.n_pairs, dem_observe_n_contacts(&a));
+    NOTE("n = %zu, pairs in list: %zu (skin 0.05), %zu (skin 1.5); contacts %zu", a.n, a.nl.n_pairs,
+         c.nl.n_pairs, dem_observe_n_contacts(&a));
 
     /* forces of the same configuration with three skins */
     dem_contact_forces(&a, 0);
