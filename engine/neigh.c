@@ -291,7 +291,8 @@ int dem_neigh_build(struct dem_system *s)
 int dem_neigh_update(struct dem_system *s)
 {
     const struct dem_neigh *nl = &s->nl;
-    if (memcmp(&nl->box0, &s->box, sizeof s->box) != 0)
+    if (nl->box0.xlo != s->box.xlo || nl->box0.ylo != s->box.ylo || nl->box0.lx != s->box.lx ||
+        nl->box0.ly != s->box.ly)
         return dem_neigh_build(s);
     const double limit = 0.25 * nl->skin * nl->skin; /* (skin / 2)^2 */
     /* the largest squared displacement, in one branch-free (vectorisable) pass */
