@@ -2,6 +2,7 @@
  * stress and pressure, packing fraction. One implementation, used by every command. */
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "dem.h"
 
@@ -59,58 +60,86 @@ int dem_rattler_min_contacts(double mu)
     return mu > 0.0 ? 2 : 3;
 }
 
+/* Builds the contact graph as adjacency lists in both directions (CSR) so that removing a
+ * rattler costs its own contacts, not a scan of the list: O(contacts) in all. */
 int dem_observe_coordination(const struct dem_system *s, int min_contacts,
                              struct dem_coordination *out)
 {
     const struct dem_neigh *nl = &s->nl;
-    uint32_t *count = calloc(s->n, sizeof *count);
-    uint8_t *gone = calloc(s->n, 1);
-    if (!count || !gone) {
-        free(count);
-        free(gone);
-        return DEM_ENOMEM;
-    }
+    const size_t n = s->n;
+    size_t *start = calloc(n + 1, sizeof *start);
+    uint32_t *count = calloc(n, sizeof *count);
+    uint8_t *gone = calloc(n, 1);
     size_t n_contacts = 0;
-    for (size_t i = 0; i < s->n; i++)
+    for (size_t i = 0; start && count && i < n; i++)
         for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++)
             if (nl->is_touching[k]) {
                 count[i]++;
                 count[nl->j[k]]++;
                 n_contacts++;
             }
+    uint32_t *adj = malloc((2 * n_contacts + 1) * sizeof *adj);
+    uint32_t *stack = malloc((n + 1) * sizeof *stack);
+    if (!start || !count || !gone || !adj || !stack) {
+        free(start);
+        free(count);
+        free(gone);
+        free(adj);
+        free(stack);
+        return DEM_ENOMEM;
+    }
+    for (size_t i = 0; i < n; i++)
+        start[i + 1] = start[i] + count[i];
+    size_t *fill = start; /* reuse: fill[i] runs from start[i] up to start[i + 1] */
+    size_t *pos = malloc((n + 1) * sizeof *pos);
+    if (!pos) {
+        free(start);
+        free(count);
+        free(gone);
+        free(adj);
+        free(stack);
+        return DEM_ENOMEM;
+    }
+    memcpy(pos, fill, (n + 1) * sizeof *pos);
+    for (size_t i = 0; i < n; i++)
+        for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++)
+            if (nl->is_touching[k]) {
+                adj[pos[i]++] = nl->j[k];
+                adj[pos[nl->j[k]]++] = (uint32_t)i;
+            }
+    free(pos);
+
     /* remove rattlers until every remaining disk has enough contacts among the remaining */
-    size_t kept_contacts = n_contacts, kept = s->n;
-    for (int changed = 1; changed;) {
-        changed = 0;
-        for (size_t i = 0; i < s->n; i++) {
-            if (gone[i] || count[i] >= (uint32_t)min_contacts)
-                continue;
+    size_t top = 0, kept = n, kept_contacts = n_contacts;
+    for (size_t i = 0; i < n; i++)
+        if (count[i] < (uint32_t)min_contacts) {
             gone[i] = 1;
-            kept--;
-            changed = 1;
-            /* drop i's contacts: as row owner and as partner */
-            for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++)
-                if (nl->is_touching[k] && !gone[nl->j[k]]) {
-                    count[nl->j[k]]--;
-                    kept_contacts--;
-                }
-            for (size_t a = 0; a < i; a++) {
-                if (gone[a] && a != i)
-                    continue;
-                for (size_t k = nl->first[a]; k < nl->first[a + 1]; k++)
-                    if (nl->j[k] == i && nl->is_touching[k]) {
-                        count[a]--;
-                        kept_contacts--;
-                    }
+            stack[top++] = (uint32_t)i;
+        }
+    while (top > 0) {
+        const uint32_t i = stack[--top];
+        kept--;
+        for (size_t a = start[i]; a < start[i + 1]; a++) {
+            const uint32_t p = adj[a];
+            if (gone[p] == 2)
+                continue; /* that contact went with p */
+            kept_contacts--;
+            if (!gone[p] && --count[p] < (uint32_t)min_contacts) {
+                gone[p] = 1;
+                stack[top++] = p;
             }
         }
+        gone[i] = 2; /* removed, with all its contacts */
     }
     out->n_contacts = n_contacts;
     out->n_kept = kept;
     out->n_contacts_kept = kept_contacts;
     out->z = kept ? 2.0 * (double)kept_contacts / (double)kept : 0.0;
-    out->rattler_fraction = (double)(s->n - kept) / (double)s->n;
+    out->rattler_fraction = (double)(n - kept) / (double)n;
+    free(start);
     free(count);
     free(gone);
+    free(adj);
+    free(stack);
     return DEM_OK;
 }
