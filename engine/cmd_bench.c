@@ -12,13 +12,14 @@
 static const char bench_usage[] =
     "usage: demq-engine bench [--input FILE | --n N [--phi PHI] [--seed S]] [--steps K]\n"
     "                         [--warmup W] [--mu MU] [--skin S] [--write-data FILE]\n"
+    "                         [--replicate K]\n"
     "\n"
     "Times K steps (after W untimed warm-up steps) of the force + integrate loop and prints\n"
     "one JSON object: n, steps, wall_s, ns_per_particle_step, contacts_per_particle,\n"
     "neighbors_per_particle, neighbor_builds, build (compiler and flags), the cost split of a\n"
     "further steps/4 timed phase by phase, engine_bytes_per_particle and max_rss_kb.\n"
     "\n"
-    "  --input FILE       a LAMMPS data file (e.g. ../shared/bench/lammps/dense5000.data)\n"
+    "  --input FILE       a packing (.h5) or LAMMPS data file (e.g. dense5000.data)\n"
     "  --n N              else: a generated dense packing of N disks (default 5000)\n"
     "  --phi PHI          its packing fraction (default 0.845)\n"
     "  --seed S           its seed (default 1)\n"
@@ -27,12 +28,13 @@ static const char bench_usage[] =
     "  --mu MU            friction (default 0.1)\n"
     "  --skin S           neighbour-list skin (default 0.3)\n"
     "  --write-data FILE  also write the benchmarked start configuration as a data file\n"
+    "  --replicate K      with --input: K x K periodic copies of it (same local structure)\n"
     "\n"
     "example: taskset -c 0 demq-engine bench --input dense5000.data --steps 20000\n";
 
 struct bench_opts {
     const char *input, *write_data;
-    uint64_t n, seed, steps, warmup;
+    uint64_t n, seed, steps, warmup, replicate;
     double phi, mu, skin;
 };
 
@@ -47,10 +49,17 @@ static int parse(int argc, char **argv, struct bench_opts *o)
                                              {"mu", required_argument, 0, 'm'},
                                              {"skin", required_argument, 0, 's'},
                                              {"write-data", required_argument, 0, 'd'},
+                                             {"replicate", required_argument, 0, 'r'},
                                              {"help", no_argument, 0, 'h'},
                                              {0, 0, 0, 0}};
-    *o = (struct bench_opts){
-        .n = 5000, .seed = 1, .steps = 20000, .warmup = 2000, .phi = 0.845, .mu = 0.1, .skin = 0.3};
+    *o = (struct bench_opts){.n = 5000,
+                             .seed = 1,
+                             .steps = 20000,
+                             .warmup = 2000,
+                             .replicate = 1,
+                             .phi = 0.845,
+                             .mu = 0.1,
+                             .skin = 0.3};
     int c, rc = 0, has_n = 0;
     while (!rc && (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
         switch (c) {
@@ -82,6 +91,9 @@ static int parse(int argc, char **argv, struct bench_opts *o)
         case 'd':
             o->write_data = optarg;
             break;
+        case 'r':
+            rc = cli_parse_u64("--replicate", optarg, &o->replicate);
+            break;
         case 'h':
             fputs(bench_usage, stdout);
             return -1;
@@ -91,6 +103,10 @@ static int parse(int argc, char **argv, struct bench_opts *o)
     }
     if (!rc && optind < argc) {
         fprintf(stderr, "demq-engine bench: unexpected argument '%s'\n", argv[optind]);
+        rc = EX_USAGE;
+    }
+    if (!rc && (o->replicate < 1 || o->replicate > 100 || (o->replicate > 1 && !o->input))) {
+        fprintf(stderr, "demq-engine bench: --replicate K (1 to 100) needs --input\n");
         rc = EX_USAGE;
     }
     if (!rc && o->input && has_n) {
@@ -106,6 +122,35 @@ static int parse(int argc, char **argv, struct bench_opts *o)
     return rc;
 }
 
+/* K x K periodic copies of a periodic configuration: the same local structure at K^2 times
+ * the size, for a clean O(N) check. Velocities and spins are copied; ids renumbered. */
+static int replicate(struct dem_system *s, uint64_t k)
+{
+    struct dem_system t;
+    const size_t n = s->n, m = n * (size_t)(k * k);
+    int rc = dem_system_init(&t, m);
+    if (rc)
+        return rc;
+    t.law = s->law;
+    t.box = (struct dem_box){s->box.xlo, s->box.ylo, s->box.lx * (double)k, s->box.ly * (double)k};
+    size_t c = 0;
+    for (uint64_t a = 0; a < k; a++)
+        for (uint64_t b = 0; b < k; b++)
+            for (size_t i = 0; i < n; i++, c++) {
+                t.x[c] = s->x[i] + (double)a * s->box.lx;
+                t.y[c] = s->y[i] + (double)b * s->box.ly;
+                t.vx[c] = s->vx[i];
+                t.vy[c] = s->vy[i];
+                t.w[c] = s->w[i];
+                t.r[c] = s->r[i];
+                t.type[c] = s->type[i];
+                t.id[c] = (int64_t)c + 1;
+            }
+    dem_system_release(s);
+    *s = t;
+    return dem_system_sort_spatial(s);
+}
+
 static int load(const struct bench_opts *o, struct dem_system *s)
 {
     struct dem_law law;
@@ -116,13 +161,30 @@ static int load(const struct bench_opts *o, struct dem_system *s)
             fprintf(stderr, "demq-engine bench: cannot make a packing: %s\n", s->errmsg);
         return err ? EX_SOFTWARE : 0;
     }
-    int err = dem_lammps_read(s, o->input);
+    struct dem_history hist = {0};
+    int is_h5 = dem_file_is_hdf5(o->input);
+    int err = is_h5 < 0 ? DEM_EIO : DEM_OK;
+    if (is_h5 < 0)
+        snprintf(s->errmsg, sizeof s->errmsg, "cannot open '%.400s'", o->input);
+    else if (is_h5)
+        err = dem_packing_read(s, o->input, &hist, NULL);
+    else
+        err = dem_lammps_read(s, o->input);
     if (err) {
         fprintf(stderr, "demq-engine bench: %s\n", s->errmsg);
         return err == DEM_EIO ? EX_NOINPUT : EX_DATAERR;
     }
     s->law = law;
-    err = dem_system_setup(s, o->skin);
+    if (o->replicate > 1 && replicate(s, o->replicate)) {
+        fprintf(stderr, "demq-engine bench: cannot replicate '%s' %llu times\n", o->input,
+                (unsigned long long)o->replicate);
+        dem_history_release(&hist);
+        dem_system_release(s);
+        return EX_SOFTWARE;
+    }
+    /* copies lose the springs: the history is kept only for the file as it is */
+    err = dem_system_setup_history(s, o->skin, o->replicate > 1 ? NULL : &hist);
+    dem_history_release(&hist);
     if (err) {
         fprintf(stderr, "demq-engine bench: '%s': %s\n", o->input, s->errmsg);
         dem_system_release(s);
