@@ -63,6 +63,10 @@ expect 64 "finite number" -- "$engine" integrate --input start.data --output x.d
   --steps 3 --mu nan
 expect 64 "" -- "$engine" integrate --input start.data --output x.data --steps 3 --mu 0.1 --bogus
 expect 64 "not both" -- "$engine" bench --input start.data --n 10
+expect 64 "needs --input" -- "$engine" bench --replicate 2
+expect 0 "" -- "$engine" bench --input start.data --replicate 2 --steps 20 --warmup 0
+python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["n"] == 1200, d' out.txt \
+  && ok || bad "bench --replicate 2 of 300 disks did not make 1200"
 
 # bad parameters or data: 65, and nothing written
 expect 65 "must be >= 0" -- "$engine" integrate --input start.data --output x.data \
