@@ -4,6 +4,8 @@
 #define DEMQ_ENGINE_CLI_H
 
 #include <jansson.h>
+
+#include "dem.h"
 #include <stdint.h>
 #include <sysexits.h>
 
@@ -16,6 +18,10 @@ int cli_parse_u64(const char *opt, const char *text, uint64_t *out);
 /* Checks, before a long computation, that path's directory exists and is writable: 0 or
  * EX_CANTCREAT with a message. */
 int cli_check_writable(const char *cmd, const char *path);
+/* Reads a packing file (HDF5, with its contact history) or a LAMMPS data file into s (not
+ * set up): 0, or EX_NOINPUT / EX_DATAERR after a message naming the file. */
+int cli_read_configuration(const char *cmd, const char *path, struct dem_system *s,
+                           struct dem_history *hist);
 /* Prints the object as one line on stdout and frees it; returns 0 or EX_SOFTWARE. */
 int cli_print_json(json_t *obj);
 double cli_now_s(void);

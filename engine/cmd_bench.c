@@ -161,19 +161,10 @@ static int load(const struct bench_opts *o, struct dem_system *s)
             fprintf(stderr, "demq-engine bench: cannot make a packing: %s\n", s->errmsg);
         return err ? EX_SOFTWARE : 0;
     }
-    struct dem_history hist = {0};
-    int is_h5 = dem_file_is_hdf5(o->input);
-    int err = is_h5 < 0 ? DEM_EIO : DEM_OK;
-    if (is_h5 < 0)
-        snprintf(s->errmsg, sizeof s->errmsg, "cannot open '%.400s'", o->input);
-    else if (is_h5)
-        err = dem_packing_read(s, o->input, &hist, NULL);
-    else
-        err = dem_lammps_read(s, o->input);
-    if (err) {
-        fprintf(stderr, "demq-engine bench: %s\n", s->errmsg);
-        return err == DEM_EIO ? EX_NOINPUT : EX_DATAERR;
-    }
+    struct dem_history hist;
+    int rc = cli_read_configuration("bench", o->input, s, &hist);
+    if (rc)
+        return rc;
     s->law = law;
     if (o->replicate > 1 && replicate(s, o->replicate)) {
         fprintf(stderr, "demq-engine bench: cannot replicate '%s' %llu times\n", o->input,
@@ -183,7 +174,7 @@ static int load(const struct bench_opts *o, struct dem_system *s)
         return EX_SOFTWARE;
     }
     /* copies lose the springs: the history is kept only for the file as it is */
-    err = dem_system_setup_history(s, o->skin, o->replicate > 1 ? NULL : &hist);
+    int err = dem_system_setup_history(s, o->skin, o->replicate > 1 ? NULL : &hist);
     dem_history_release(&hist);
     if (err) {
         fprintf(stderr, "demq-engine bench: '%s': %s\n", o->input, s->errmsg);

@@ -1,7 +1,6 @@
 /* cmd_integrate.c - demq-engine integrate: K plain DEM steps (no protocol) on a configuration
  * read from a packing file (HDF5) or a LAMMPS data file, written as either. The like-for-like
  * counterpart of the LAMMPS kit's in.nve, and what the LAMMPS cross-check runs. */
-#include <errno.h>
 #include <getopt.h>
 #include <stdio.h>
 #include <string.h>
@@ -104,21 +103,12 @@ int cmd_integrate(int argc, char **argv)
     if (rc)
         return rc;
     struct dem_system s;
-    struct dem_history hist = {0};
-    int is_h5 = dem_file_is_hdf5(o.input);
-    int err = is_h5 < 0 ? DEM_EIO : DEM_OK;
-    if (is_h5 < 0)
-        snprintf(s.errmsg, sizeof s.errmsg, "cannot open '%.400s': %s", o.input, strerror(errno));
-    else if (is_h5)
-        err = dem_packing_read(&s, o.input, &hist, NULL);
-    else
-        err = dem_lammps_read(&s, o.input);
-    if (err) {
-        fprintf(stderr, "demq-engine integrate: %s\n", s.errmsg);
-        return err == DEM_EIO ? EX_NOINPUT : EX_DATAERR;
-    }
+    struct dem_history hist;
+    rc = cli_read_configuration("integrate", o.input, &s, &hist);
+    if (rc)
+        return rc;
     dem_law_paper(&s.law, o.mu);
-    err = dem_system_setup_history(&s, o.skin, &hist);
+    int err = dem_system_setup_history(&s, o.skin, &hist);
     dem_history_release(&hist);
     if (err) {
         fprintf(stderr, "demq-engine integrate: '%s': %s\n", o.input, s.errmsg);

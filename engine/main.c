@@ -56,6 +56,27 @@ int cli_check_writable(const char *cmd, const char *path)
     return 0;
 }
 
+int cli_read_configuration(const char *cmd, const char *path, struct dem_system *s,
+                           struct dem_history *hist)
+{
+    memset(hist, 0, sizeof *hist);
+    int is_h5 = dem_file_is_hdf5(path);
+    int err = DEM_OK;
+    if (is_h5 < 0) {
+        err = DEM_EIO;
+        snprintf(s->errmsg, sizeof s->errmsg, "cannot open '%.400s': %s", path, strerror(errno));
+    } else if (is_h5) {
+        err = dem_packing_read(s, path, hist, NULL);
+    } else {
+        err = dem_lammps_read(s, path);
+    }
+    if (err) {
+        fprintf(stderr, "demq-engine %s: %s\n", cmd, s->errmsg);
+        return err == DEM_EIO ? EX_NOINPUT : EX_DATAERR;
+    }
+    return 0;
+}
+
 int cli_print_json(json_t *obj)
 {
     if (!obj)

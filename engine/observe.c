@@ -80,37 +80,22 @@ int dem_observe_coordination(const struct dem_system *s, int min_contacts,
             }
     uint32_t *adj = malloc((2 * n_contacts + 1) * sizeof *adj);
     uint32_t *stack = malloc((n + 1) * sizeof *stack);
-    if (!start || !count || !gone || !adj || !stack) {
-        free(start);
-        free(count);
-        free(gone);
-        free(adj);
-        free(stack);
-        return DEM_ENOMEM;
-    }
+    size_t *pos = malloc((n + 1) * sizeof *pos);
+    size_t top = 0, kept = n, kept_contacts = n_contacts;
+    int rc = DEM_ENOMEM;
+    if (!start || !count || !gone || !adj || !stack || !pos)
+        goto out;
     for (size_t i = 0; i < n; i++)
         start[i + 1] = start[i] + count[i];
-    size_t *fill = start; /* reuse: fill[i] runs from start[i] up to start[i + 1] */
-    size_t *pos = malloc((n + 1) * sizeof *pos);
-    if (!pos) {
-        free(start);
-        free(count);
-        free(gone);
-        free(adj);
-        free(stack);
-        return DEM_ENOMEM;
-    }
-    memcpy(pos, fill, (n + 1) * sizeof *pos);
+    memcpy(pos, start, (n + 1) * sizeof *pos);
     for (size_t i = 0; i < n; i++)
         for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++)
             if (nl->is_touching[k]) {
                 adj[pos[i]++] = nl->j[k];
                 adj[pos[nl->j[k]]++] = (uint32_t)i;
             }
-    free(pos);
 
     /* remove rattlers until every remaining disk has enough contacts among the remaining */
-    size_t top = 0, kept = n, kept_contacts = n_contacts;
     for (size_t i = 0; i < n; i++)
         if (count[i] < (uint32_t)min_contacts) {
             gone[i] = 1;
@@ -136,10 +121,13 @@ int dem_observe_coordination(const struct dem_system *s, int min_contacts,
     out->n_contacts_kept = kept_contacts;
     out->z = kept ? 2.0 * (double)kept_contacts / (double)kept : 0.0;
     out->rattler_fraction = (double)(n - kept) / (double)n;
+    rc = DEM_OK;
+out:
     free(start);
     free(count);
     free(gone);
     free(adj);
     free(stack);
-    return DEM_OK;
+    free(pos);
+    return rc;
 }
