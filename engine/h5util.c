@@ -113,20 +113,35 @@ int h5u_write(struct h5u *h, const char *name, hid_t type, size_t rows, size_t c
     return st < 0 ? h5u_fail(h, "cannot write dataset '%s'", name) : DEM_OK;
 }
 
-int h5u_rows(struct h5u *h, const char *name, size_t *rows)
+/* Opens dataset name and reads its shape; the caller closes the returned id (or gets < 0
+ * after the failure was recorded). */
+static hid_t open_dataset(struct h5u *h, const char *name, hsize_t dims[2], int *rank)
 {
     if (h->failed)
-        return DEM_EFORMAT;
-    if (H5Lexists(h->file, name, H5P_DEFAULT) <= 0)
-        return h5u_fail(h, "no dataset '%s'", name);
+        return -1;
+    if (H5Lexists(h->file, name, H5P_DEFAULT) <= 0) {
+        h5u_fail(h, "no dataset '%s'", name);
+        return -1;
+    }
     hid_t d = H5Dopen2(h->file, name, H5P_DEFAULT);
     hid_t space = d >= 0 ? H5Dget_space(d) : -1;
-    hsize_t dims[2] = {0, 0};
-    int rank = space >= 0 ? H5Sget_simple_extent_dims(space, dims, NULL) : -1;
+    dims[0] = dims[1] = 0;
+    *rank = space >= 0 ? H5Sget_simple_extent_dims(space, dims, NULL) : -1;
     if (space >= 0)
         H5Sclose(space);
-    if (d >= 0)
-        H5Dclose(d);
+    if (d < 0)
+        h5u_fail(h, "cannot open dataset '%s'", name);
+    return d;
+}
+
+int h5u_rows(struct h5u *h, const char *name, size_t *rows)
+{
+    hsize_t dims[2];
+    int rank;
+    hid_t d = open_dataset(h, name, dims, &rank);
+    if (d < 0)
+        return DEM_EFORMAT;
+    H5Dclose(d);
     if (rank < 1 || rank > 2)
         return h5u_fail(h, "dataset '%s' has rank %d", name, rank);
     *rows = (size_t)dims[0];
@@ -135,21 +150,15 @@ int h5u_rows(struct h5u *h, const char *name, size_t *rows)
 
 int h5u_read(struct h5u *h, const char *name, hid_t type, size_t rows, size_t cols, void *data)
 {
-    if (h->failed)
+    hsize_t dims[2];
+    int rank;
+    hid_t d = open_dataset(h, name, dims, &rank);
+    if (d < 0)
         return DEM_EFORMAT;
-    if (H5Lexists(h->file, name, H5P_DEFAULT) <= 0)
-        return h5u_fail(h, "no dataset '%s'", name);
-    hid_t d = H5Dopen2(h->file, name, H5P_DEFAULT);
-    hid_t space = d >= 0 ? H5Dget_space(d) : -1;
-    hsize_t dims[2] = {0, 0};
-    int rank = space >= 0 ? H5Sget_simple_extent_dims(space, dims, NULL) : -1;
     int ok = rank == (cols ? 2 : 1) && dims[0] == rows && (!cols || dims[1] == cols);
     if (ok && rows)
         ok = H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0;
-    if (space >= 0)
-        H5Sclose(space);
-    if (d >= 0)
-        H5Dclose(d);
+    H5Dclose(d);
     if (!ok)
         return h5u_fail(h, "dataset '%s' is not %zu x %zu of the expected type", name, rows,
                         cols ? cols : 1);

@@ -16,6 +16,7 @@
 
 #include "check.h"
 #include "dem.h"
+#include "pair_geom.h"
 
 #define PI 3.14159265358979323846
 
@@ -27,15 +28,6 @@
 #define MAX_STEPS 8192
 
 /* The state of the pair after a step, in the contact frame. */
-struct geom {
-    double nx, ny;  /* unit normal from disk 1 to disk 0 */
-    double overlap; /* R_0 + R_1 - r */
-    double vn;      /* (v_0 - v_1) . n */
-    double vt;      /* (v_0 - v_1) . t, centre velocities */
-    double vc;      /* contact slip velocity vtr . t (MODEL.md 2) */
-    double fn;      /* F_0 . n */
-    double ft;      /* F_0 . t */
-};
 
 /* One collision, step by step. */
 struct trace {
@@ -46,36 +38,6 @@ struct trace {
 };
 
 static struct trace tr;
-
-/* One step; a failure (DEM_ENOMEM from a list rebuild) is reported and ends the run. */
-static int step(struct dem_system *s)
-{
-    const int rc = dem_system_step(s);
-    if (rc)
-        printf("step %llu failed: %s (%s)\n", (unsigned long long)s->step, dem_strerror(rc),
-               s->errmsg);
-    return rc;
-}
-
-static void geom_of(const struct dem_system *s, struct geom *g)
-{
-    double delx = s->x[0] - s->x[1], dely = s->y[0] - s->y[1];
-    dem_box_min_image(&s->box, &delx, &dely);
-    const double r = sqrt(delx * delx + dely * dely);
-    g->nx = delx / r;
-    g->ny = dely / r;
-    const double tx = -g->ny, ty = g->nx;
-    g->overlap = s->r[0] + s->r[1] - r;
-    const double vrx = s->vx[0] - s->vx[1], vry = s->vy[0] - s->vy[1];
-    g->vn = vrx * g->nx + vry * g->ny;
-    g->vt = vrx * tx + vry * ty;
-    const double wr = (s->r[0] * s->w[0] + s->r[1] * s->w[1]) / r;
-    const double vtrx = vrx - g->vn * g->nx + dely * wr;
-    const double vtry = vry - g->vn * g->ny - delx * wr;
-    g->vc = vtrx * tx + vtry * ty;
-    g->fn = s->fx[0] * g->nx + s->fy[0] * g->ny;
-    g->ft = s->fx[0] * tx + s->fy[0] * ty;
-}
 
 /* Two disks of radii ri (left) and rj (right) with the centre of mass at rest, a relative
  * approach speed vn along x and a relative tangential speed vt along y, starting a fraction

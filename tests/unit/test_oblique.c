@@ -24,19 +24,11 @@
 
 #include "check.h"
 #include "dem.h"
+#include "pair_geom.h"
 
 #define PI 3.14159265358979323846
 #define V_N0 1e-7
 #define MAX_STEPS 4096
-
-struct geom {
-    double nx, ny;
-    double overlap; /* R_0 + R_1 - r */
-    double vn;      /* (v_0 - v_1) . n */
-    double vt;      /* (v_0 - v_1) . t, centre velocities */
-    double vc;      /* vtr . t */
-    double fn;      /* F_0 . n, positive = repulsive */
-};
 
 struct collision {
     struct geom before, after;
@@ -45,35 +37,6 @@ struct collision {
     int n_contact;
     int has_separated;
 };
-
-/* One step; a failure (DEM_ENOMEM from a list rebuild) is reported and ends the run. */
-static int step(struct dem_system *s)
-{
-    const int rc = dem_system_step(s);
-    if (rc)
-        printf("step %llu failed: %s (%s)\n", (unsigned long long)s->step, dem_strerror(rc),
-               s->errmsg);
-    return rc;
-}
-
-static void geom_of(const struct dem_system *s, struct geom *g)
-{
-    double delx = s->x[0] - s->x[1], dely = s->y[0] - s->y[1];
-    dem_box_min_image(&s->box, &delx, &dely);
-    const double r = sqrt(delx * delx + dely * dely);
-    g->nx = delx / r;
-    g->ny = dely / r;
-    const double tx = -g->ny, ty = g->nx;
-    g->overlap = s->r[0] + s->r[1] - r;
-    const double vrx = s->vx[0] - s->vx[1], vry = s->vy[0] - s->vy[1];
-    g->vn = vrx * g->nx + vry * g->ny;
-    g->vt = vrx * tx + vry * ty;
-    const double wr = (s->r[0] * s->w[0] + s->r[1] * s->w[1]) / r;
-    const double vtrx = vrx - g->vn * g->nx + dely * wr;
-    const double vtry = vry - g->vn * g->ny - delx * wr;
-    g->vc = vtrx * tx + vtry * ty;
-    g->fn = s->fx[0] * g->nx + s->fy[0] * g->ny;
-}
 
 /* Two small disks, centre of mass at rest, relative velocity (v_n0, vt) in (x, y), starting
  * phase steps of approach apart; runs until two steps after they separate. */
