@@ -30,5 +30,6 @@ int cli_exit_for(int dem_code);
 int cmd_integrate(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
 int cmd_jam(int argc, char **argv);
+int cmd_run(int argc, char **argv);
 
 #endif

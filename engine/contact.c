@@ -29,6 +29,7 @@ void dem_contact_forces(struct dem_system *s, int update_history)
     uint8_t *restrict touch = s->nl.is_touching;
     double *restrict shx = s->nl.sx, *restrict shy = s->nl.sy;
     double vxx = 0.0, vxy = 0.0, vyx = 0.0, vyy = 0.0;
+    double dxx = 0.0, dxy = 0.0, dyx = 0.0, dyy = 0.0; /* pairs with a driven partner */
 
     memset(fx, 0, n * sizeof *fx);
     memset(fy, 0, n * sizeof *fy);
@@ -68,9 +69,10 @@ void dem_contact_forces(struct dem_system *s, int update_history)
             /* effective mass; a driven partner counts as infinitely heavy */
             const double mj = mass[j];
             double meff = mi * mj / (mi + mj);
+            const int drv_j = driven[j];
             if (drv_i)
                 meff = mj;
-            if (driven[j])
+            if (drv_j)
                 meff = mi;
 
             /* normal force: Hookean spring + velocity damping, not clamped */
@@ -136,6 +138,12 @@ void dem_contact_forces(struct dem_system *s, int update_history)
             vxy += f1 * dely;
             vyx += f2 * delx;
             vyy += f2 * dely;
+            if (drv_i | drv_j) {
+                dxx += f1 * delx;
+                dxy += f1 * dely;
+                dyx += f2 * delx;
+                dyy += f2 * dely;
+            }
         }
         fx[i] = fxi;
         fy[i] = fyi;
@@ -145,6 +153,10 @@ void dem_contact_forces(struct dem_system *s, int update_history)
     s->virial[1] = vxy;
     s->virial[2] = vyx;
     s->virial[3] = vyy;
+    s->virial_driven[0] = dxx;
+    s->virial_driven[1] = dxy;
+    s->virial_driven[2] = dyx;
+    s->virial_driven[3] = dyy;
 
     if (s->gx != 0.0 || s->gy != 0.0)
         for (size_t i = 0; i < n; i++)

@@ -108,6 +108,7 @@ struct dem_system {
     struct dem_neigh nl;
     uint64_t step;
     double virial[4]; /* sum over contacts of F_a del_b of the last evaluation: xx, xy, yx, yy */
+    double virial_driven[4]; /* the part of virial from pairs with one driven partner */
     int is_setup;
     char errmsg[512];
 };
@@ -203,6 +204,12 @@ struct dem_coordination {
 };
 int dem_observe_coordination(const struct dem_system *s, int min_contacts,
                              struct dem_coordination *out);
+/* The same where disks with fixed[i] != 0 (e.g. the driven boundary) are never removed and
+ * not counted: z = (contact ends on kept counted disks) / (kept counted disks), so a contact
+ * with a fixed disk counts once; n_contacts_kept counts the contacts with at least one
+ * counted end; rattler_fraction is over counted disks. fixed = NULL is the plain rule. */
+int dem_observe_coordination_fixed(const struct dem_system *s, int min_contacts,
+                                   const uint8_t *fixed, struct dem_coordination *out);
 /* The rattler rule of MODEL.md section 4 for friction mu. */
 int dem_rattler_min_contacts(double mu);
 
@@ -258,6 +265,103 @@ struct dem_jam_result {
 /* Makes the packing: on success s is a set-up system holding it (velocities zero, springs of
  * the touching pairs kept, background damping off). */
 int dem_jam(const struct dem_jam_params *p, struct dem_system *s, struct dem_jam_result *r);
+
+/* ---- quasi-static cyclic shear at constant pressure (MODEL.md section 5; shear.c) ------ */
+
+/* The cell: the jammed L x L packing becomes a parallelogram of width L, height H and tilt
+ * gamma. Disks whose centres lie within `layer` of its edges are the boundary: driven rigidly
+ * (affinely with H and gamma, zero spin), never integrated, no contacts among themselves. The
+ * cell sits in a periodic container three times its size, so that no pair ever sees a periodic
+ * image: the contact kernel is the periodic one, the geometry is not periodic. */
+struct dem_shear_params {
+    double gamma_amp;      /* strain amplitude Gamma, in (0, 1] */
+    double pressure;       /* target pressure P */
+    double inertial;       /* inertial number I: |gammadot| = I sqrt(P) (a = rho = 1) */
+    double layer;          /* boundary layer thickness (default 4) */
+    double barostat_time;  /* response time tau_p of the barostat; 0: sqrt(t_acoustic t_cycle) */
+};
+void dem_shear_defaults(struct dem_shear_params *p);
+int dem_shear_check(const struct dem_shear_params *p, char *errmsg, size_t size);
+
+struct dem_shear {
+    struct dem_shear_params p;
+    double L, H0;        /* cell width (fixed) and initial height */
+    double xc, yc;       /* cell centre in the container */
+    size_t n_boundary;   /* driven disks ... */
+    uint32_t *boundary;  /* ... their indices, ascending */
+    double *bx0, *bY;    /* per boundary disk: x at gamma = 0 and Y = y - yc at H = H0 */
+    double mobile_area_fraction; /* disk area of the mobile disks / disk area of all */
+    double disk_area;            /* sum of pi R^2 over all disks */
+    uint64_t n_quarter;  /* steps per quarter cycle (0 -> Gamma) */
+    double dgamma;       /* strain per step, Gamma / n_quarter */
+    double t_acoustic, t_cycle; /* L / sqrt(k_n / rho) and 4 n_quarter dt */
+    double tau_p;        /* barostat response time in use */
+    /* dynamic state (with the system's: what a checkpoint must hold) */
+    uint64_t cycle;      /* completed cycles */
+    uint64_t k;          /* steps into the current cycle, 0 .. 4 n_quarter - 1 */
+    double H, hdot;      /* cell height and its rate, set by the barostat */
+    /* measurements of the last force evaluation (derived from the state) */
+    double gamma;        /* strain of the current state */
+    double p_mobile, sxy_mobile; /* pressure and shear stress of the mobile disks */
+};
+
+/* Turns a packing (system initialised and filled, not set up; positions in its periodic
+ * L x L box) into the shear cell: marks the boundary disks and moves the box to the
+ * container. The caller then sets the system up (dem_system_setup_history) and calls
+ * dem_shear_start(). */
+int dem_shear_prepare(struct dem_shear *sh, struct dem_system *s, const struct dem_shear_params *p);
+/* After set-up: measures the stress and sets the barostat rate for the first step. */
+int dem_shear_start(struct dem_shear *sh, struct dem_system *s);
+void dem_shear_release(struct dem_shear *sh);
+/* One step of the protocol: drift, drive the boundary to the new strain and height, forces,
+ * kick, barostat. Returns 1 when the step completed a cycle (the state is at gamma = 0),
+ * 0 otherwise, negative on error. */
+int dem_shear_step(struct dem_shear *sh, struct dem_system *s);
+/* Strain after k steps into a cycle (exact: an integer times dgamma, 0 at k = 0, 2 n_q, 4 n_q) */
+double dem_shear_gamma_at(const struct dem_shear *sh, uint64_t k);
+/* Packing fraction of the cell: disk area / (L H). */
+double dem_shear_phi(const struct dem_shear *sh);
+/* Coordination of the mobile disks (contacts with boundary disks count). */
+int dem_shear_coordination(const struct dem_shear *sh, const struct dem_system *s,
+                           struct dem_coordination *out);
+
+int dem_shear_escaped(const struct dem_shear *sh, const struct dem_system *s);
+
+/* ---- trajectories: H5MD 1.1 segment files (traj.c; layout in schema/trajectory.md) ----- */
+
+/* The scalars recorded with each frame. */
+struct dem_frame {
+    uint64_t step, cycle;
+    double time, gamma, L, H;
+    double phi, pressure, pressure_mean, sigma_xy, z, rattler_fraction, dx2;
+};
+
+/* Frames are kept in memory and written out as whole, never-reopened segment files of
+ * per_segment frames: DIR/PREFIX-FFFFFF.h5, FFFFFF the index of its first frame (or, with
+ * per_segment = 0, one file DIR/PREFIX.h5 on dem_traj_flush). A segment is written to a
+ * temporary name, fsync'ed and renamed, so a file with a final name is always complete. */
+struct dem_traj {
+    char dir[2048], prefix[64];
+    size_t n, per_segment;
+    double *radius;
+    int64_t *id;
+    uint8_t *boundary;
+    size_t n_params;
+    const char *const *param_names; /* the run's parameters, written as attributes */
+    const double *param_values;
+    uint64_t n_committed; /* frames in segment files */
+    size_t n_pending, cap;
+    double *pos; /* pending positions, n_pending x n x 2 */
+    struct dem_frame *frames;
+    char errmsg[512];
+};
+int dem_traj_open(struct dem_traj *t, const char *dir, const char *prefix,
+                  const struct dem_system *s, size_t per_segment);
+/* Adds a frame of s (positions unwrapped); writes a segment when per_segment are pending. */
+int dem_traj_add(struct dem_traj *t, const struct dem_system *s, const struct dem_frame *f);
+/* Writes the pending frames as a segment (nothing if none are pending). */
+int dem_traj_flush(struct dem_traj *t);
+void dem_traj_release(struct dem_traj *t);
 
 /* ---- packing files (HDF5; layout in schema/packing.md) ------------------------------- */
 

@@ -3,6 +3,7 @@
  * and the HDF5 error stack is never printed (the library does not write to stderr). */
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "dem.h"
@@ -90,18 +91,25 @@ int h5u_group(struct h5u *h, const char *name)
     return DEM_OK;
 }
 
-int h5u_write(struct h5u *h, const char *name, hid_t type, size_t rows, size_t cols,
-              const void *data)
+int h5u_write_nd(struct h5u *h, const char *name, hid_t type, int rank, const size_t *shape,
+                 const void *data)
 {
     if (h->failed)
         return DEM_EFORMAT;
-    hsize_t dims[2] = {rows, cols};
-    hid_t space = H5Screate_simple(cols ? 2 : 1, dims, NULL);
+    hsize_t dims[8];
+    hsize_t count = 1;
+    if (rank < 1 || rank > 8)
+        return h5u_fail(h, "dataset '%s': rank %d", name, rank);
+    for (int d = 0; d < rank; d++) {
+        dims[d] = shape[d];
+        count *= dims[d];
+    }
+    hid_t space = H5Screate_simple(rank, dims, NULL);
     hid_t dcpl = no_times(H5P_DATASET_CREATE);
     hid_t d = (space >= 0 && dcpl >= 0)
                   ? H5Dcreate2(h->file, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT)
                   : -1;
-    herr_t st = d >= 0 && (rows == 0 || H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0)
+    herr_t st = d >= 0 && (count == 0 || H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0)
                     ? 0
                     : -1;
     if (d >= 0 && H5Dclose(d) < 0)
@@ -111,6 +119,13 @@ int h5u_write(struct h5u *h, const char *name, hid_t type, size_t rows, size_t c
     if (space >= 0)
         H5Sclose(space);
     return st < 0 ? h5u_fail(h, "cannot write dataset '%s'", name) : DEM_OK;
+}
+
+int h5u_write(struct h5u *h, const char *name, hid_t type, size_t rows, size_t cols,
+              const void *data)
+{
+    const size_t shape[2] = {rows, cols};
+    return h5u_write_nd(h, name, type, cols ? 2 : 1, shape, data);
 }
 
 /* Opens dataset name and reads its shape; the caller closes the returned id (or gets < 0
@@ -184,6 +199,43 @@ int h5u_attr_doubles(struct h5u *h, const char *obj, const char *name, const dou
     hsize_t dims[1] = {n};
     hid_t space = n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, dims, NULL);
     int rc = attr_write(h, obj, name, H5T_NATIVE_DOUBLE, space, v);
+    if (space >= 0)
+        H5Sclose(space);
+    return rc;
+}
+
+int h5u_attr_ints(struct h5u *h, const char *obj, const char *name, const int32_t *v, size_t n)
+{
+    hsize_t dims[1] = {n};
+    hid_t space = n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, dims, NULL);
+    int rc = attr_write(h, obj, name, H5T_NATIVE_INT32, space, v);
+    if (space >= 0)
+        H5Sclose(space);
+    return rc;
+}
+
+int h5u_attr_strings(struct h5u *h, const char *obj, const char *name, const char *const *v,
+                     size_t n)
+{
+    size_t len = 1;
+    for (size_t k = 0; k < n; k++)
+        if (strlen(v[k]) + 1 > len)
+            len = strlen(v[k]) + 1;
+    char *buf = calloc(n ? n : 1, len);
+    hsize_t dims[1] = {n};
+    hid_t type = H5Tcopy(H5T_C_S1);
+    hid_t space = H5Screate_simple(1, dims, NULL);
+    int rc;
+    if (!buf || type < 0 || H5Tset_size(type, len) < 0) {
+        rc = h5u_fail(h, "cannot make a string type");
+    } else {
+        for (size_t k = 0; k < n; k++)
+            memcpy(buf + k * len, v[k], strlen(v[k]));
+        rc = attr_write(h, obj, name, type, space, buf);
+    }
+    free(buf);
+    if (type >= 0)
+        H5Tclose(type);
     if (space >= 0)
         H5Sclose(space);
     return rc;

@@ -25,12 +25,19 @@ int h5u_group(struct h5u *h, const char *name);
 /* rank-1 (cols = 0) or rank-2 (rows x cols) datasets */
 int h5u_write(struct h5u *h, const char *name, hid_t type, size_t rows, size_t cols,
               const void *data);
+/* any rank (1 to 8), shape[0..rank-1] */
+int h5u_write_nd(struct h5u *h, const char *name, hid_t type, int rank, const size_t *shape,
+                 const void *data);
 int h5u_read(struct h5u *h, const char *name, hid_t type, size_t rows, size_t cols, void *data);
 /* the number of rows of a dataset, or a negative code */
 int h5u_rows(struct h5u *h, const char *name, size_t *rows);
 
 int h5u_attr_double(struct h5u *h, const char *obj, const char *name, double v);
 int h5u_attr_doubles(struct h5u *h, const char *obj, const char *name, const double *v, size_t n);
+int h5u_attr_ints(struct h5u *h, const char *obj, const char *name, const int32_t *v, size_t n);
+/* a 1-D array of fixed-length strings */
+int h5u_attr_strings(struct h5u *h, const char *obj, const char *name, const char *const *v,
+                     size_t n);
 int h5u_attr_u64(struct h5u *h, const char *obj, const char *name, uint64_t v);
 int h5u_attr_string(struct h5u *h, const char *obj, const char *name, const char *v);
 int h5u_get_double(struct h5u *h, const char *obj, const char *name, double *v);

@@ -122,6 +122,7 @@ static const struct command commands[] = {
     {"integrate", cmd_integrate, "plain DEM steps on a packing or LAMMPS data file"},
     {"jam", cmd_jam, "a jammed packing by quasi-static compression"},
     {"bench", cmd_bench, "time the force + integrate loop"},
+    {"run", cmd_run, "a whole cyclic-shear job in a job directory"},
 };
 
 static void usage(FILE *fp)

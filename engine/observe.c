@@ -65,18 +65,25 @@ int dem_rattler_min_contacts(double mu)
 int dem_observe_coordination(const struct dem_system *s, int min_contacts,
                              struct dem_coordination *out)
 {
+    return dem_observe_coordination_fixed(s, min_contacts, NULL, out);
+}
+
+int dem_observe_coordination_fixed(const struct dem_system *s, int min_contacts,
+                                   const uint8_t *fixed, struct dem_coordination *out)
+{
     const struct dem_neigh *nl = &s->nl;
     const size_t n = s->n;
     size_t *start = calloc(n + 1, sizeof *start);
     uint32_t *count = calloc(n, sizeof *count);
     uint8_t *gone = calloc(n, 1);
-    size_t n_contacts = 0;
+    size_t n_contacts = 0, n_fixed_pairs = 0, n_counted = n;
     for (size_t i = 0; start && count && i < n; i++)
         for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++)
             if (nl->is_touching[k]) {
                 count[i]++;
                 count[nl->j[k]]++;
                 n_contacts++;
+                n_fixed_pairs += fixed && fixed[i] && fixed[nl->j[k]];
             }
     uint32_t *adj = malloc((2 * n_contacts + 1) * sizeof *adj);
     uint32_t *stack = malloc((n + 1) * sizeof *stack);
@@ -96,8 +103,11 @@ int dem_observe_coordination(const struct dem_system *s, int min_contacts,
             }
 
     /* remove rattlers until every remaining disk has enough contacts among the remaining */
+    for (size_t i = 0; fixed && i < n; i++)
+        n_counted -= fixed[i] != 0;
+    kept = n_counted;
     for (size_t i = 0; i < n; i++)
-        if (count[i] < (uint32_t)min_contacts) {
+        if (count[i] < (uint32_t)min_contacts && !(fixed && fixed[i])) {
             gone[i] = 1;
             stack[top++] = (uint32_t)i;
         }
@@ -109,18 +119,22 @@ int dem_observe_coordination(const struct dem_system *s, int min_contacts,
             if (gone[p] == 2)
                 continue; /* that contact went with p */
             kept_contacts--;
-            if (!gone[p] && --count[p] < (uint32_t)min_contacts) {
+            if (!gone[p] && --count[p] < (uint32_t)min_contacts && !(fixed && fixed[p])) {
                 gone[p] = 1;
                 stack[top++] = p;
             }
         }
         gone[i] = 2; /* removed, with all its contacts */
     }
+    size_t ends = 0; /* contact ends on kept counted disks */
+    for (size_t i = 0; i < n; i++)
+        if (!gone[i] && !(fixed && fixed[i]))
+            ends += count[i];
     out->n_contacts = n_contacts;
     out->n_kept = kept;
-    out->n_contacts_kept = kept_contacts;
-    out->z = kept ? 2.0 * (double)kept_contacts / (double)kept : 0.0;
-    out->rattler_fraction = (double)(n - kept) / (double)n;
+    out->n_contacts_kept = kept_contacts - n_fixed_pairs;
+    out->z = kept ? (double)ends / (double)kept : 0.0;
+    out->rattler_fraction = n_counted ? (double)(n_counted - kept) / (double)n_counted : 0.0;
     rc = DEM_OK;
 out:
     free(start);

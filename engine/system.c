@@ -282,6 +282,7 @@ int dem_system_clone(struct dem_system *dst, const struct dem_system *src)
     dst->damping = src->damping;
     dst->step = src->step;
     memcpy(dst->virial, src->virial, sizeof src->virial);
+    memcpy(dst->virial_driven, src->virial_driven, sizeof src->virial_driven);
     dst->is_setup = src->is_setup;
 
     const struct dem_neigh *a = &src->nl;

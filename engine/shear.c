@@ -1,0 +1,299 @@
+/* shear.c - quasi-static cyclic simple shear at constant pressure (MODEL.md section 5).
+ *
+ * The jammed L x L packing becomes a cell of width L, height H(t) and tilt gamma(t). Disks
+ * whose centres lie within `layer` (4a) of its edges are the boundary: four rigid layers,
+ * driven, not integrated. A boundary disk with reference coordinates (X, Y) relative to the
+ * cell centre sits at
+ *     x = xc + X + gamma Y H / H0,    y = yc + Y H / H0,
+ * with the time derivative of that as its velocity and zero spin, so the side layers tilt with
+ * gamma and all four follow H. The mobile disks between them feel only contacts.
+ *
+ * Geometry: the cell is put in the middle of a periodic container three times its size. The
+ * boundary layers are dense, so no mobile disk reaches the container's edge and no pair ever
+ * sees a periodic image: the hot loop is the periodic kernel unchanged, the geometry is that of
+ * a closed cell (dem_shear_escaped() checks it every frame).
+ *
+ * Strain: gamma = 0 -> Gamma -> 0 -> -Gamma -> 0 is one cycle, at constant |gammadot|. A
+ * quarter cycle is n_q = round(Gamma / (I sqrt(P) dt)) steps and the strain after k steps of a
+ * cycle is an integer multiple of dgamma = Gamma / n_q, so gamma is exactly 0 at the start,
+ * middle and end of every cycle and the strain path is a pure function of the step counter.
+ * The rate differs from I sqrt(P) by less than 1/(2 n_q) relative (n_q = 81,696 at the paper's
+ * Gamma = 0.05).
+ *
+ * Pressure of the mobile disks: the Love-Weber contact stress of the disks that are
+ * integrated, each contact's F (x) del shared half and half between its two disks:
+ *     sigma = (W_all - W_driven / 2) / A_m,
+ * W_all the sum over every computed contact (mobile-mobile and mobile-boundary, boundary pairs
+ * are never computed), W_driven the part from mobile-boundary contacts, and A_m = f_m L H the
+ * share of the cell the mobile disks fill, f_m their disk area over the disk area of all. In a
+ * uniform packing this is the cell's stress; dividing by L H instead would count the rigid
+ * layers' area with no stress in it (about 10% of the cell at N = 5000, 40% at N = 256).
+ *
+ * The barostat (first order, overdamped):
+ *     dH/dt = H (P_m - P) / (B_ref tau_p),     B_ref = k_n / 2,
+ * explicit in time (H advances with the rate set after the previous force evaluation).
+ * Linearised about the target, P_m relaxes as exp(-t / tau) with tau = tau_p B_ref / B, B the
+ * packing's bulk modulus; B_ref = k_n / 2 is the affine estimate sum_c k_n l_c^2 / (4 A) for
+ * these packings (Z about 4, l_c about 2.4 a, phi about 0.84: 0.52 k_n), so tau is about
+ * tau_p. The default tau_p = sqrt(t_ac t_cycle), the geometric mean of the acoustic time
+ * across the cell, t_ac = L / sqrt(k_n / rho), and the cycle time: slower than sound crosses
+ * the cell, faster than the strain cycle, as MODEL.md asks. At the paper's scale (N = 5000,
+ * L = 166, I = 2e-4, Gamma = 0.05) t_ac = 166, t_cycle = 15,800 and tau_p = 1,620.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dem.h"
+
+#define BAROSTAT_B_REF 0.5 /* x k_n, see above */
+
+void dem_shear_defaults(struct dem_shear_params *p)
+{
+    *p = (struct dem_shear_params){
+        .gamma_amp = 0.05, .pressure = 4e-3, .inertial = 2e-4, .layer = 4.0, .barostat_time = 0.0};
+}
+
+int dem_shear_check(const struct dem_shear_params *p, char *errmsg, size_t size)
+{
+    const char *bad = NULL;
+    double v = 0.0;
+    if (!(p->gamma_amp > 0.0 && p->gamma_amp <= 1.0))
+        bad = "strain amplitude Gamma must be in (0, 1]", v = p->gamma_amp;
+    else if (!(p->pressure > 0.0 && isfinite(p->pressure)))
+        bad = "pressure must be > 0", v = p->pressure;
+    else if (!(p->inertial > 0.0 && p->inertial <= 1.0))
+        bad = "inertial number must be in (0, 1]", v = p->inertial;
+    else if (!(p->layer > 0.0 && isfinite(p->layer)))
+        bad = "boundary layer thickness must be > 0", v = p->layer;
+    else if (!(p->barostat_time >= 0.0 && isfinite(p->barostat_time)))
+        bad = "barostat time must be >= 0 (0: automatic)", v = p->barostat_time;
+    if (bad) {
+        snprintf(errmsg, size, "%s, got %g", bad, v);
+        return DEM_EINVAL;
+    }
+    return DEM_OK;
+}
+
+void dem_shear_release(struct dem_shear *sh)
+{
+    free(sh->boundary);
+    free(sh->bx0);
+    free(sh->bY);
+    sh->boundary = NULL;
+    sh->bx0 = sh->bY = NULL;
+}
+
+static double wrap_into(double x, double lo, double l)
+{
+    double u = fmod(x - lo, l);
+    if (u < 0.0)
+        u += l;
+    return lo + u;
+}
+
+int dem_shear_prepare(struct dem_shear *sh, struct dem_system *s, const struct dem_shear_params *p)
+{
+    memset(sh, 0, sizeof *sh);
+    int rc = dem_shear_check(p, s->errmsg, sizeof s->errmsg);
+    if (rc)
+        return rc;
+    rc = dem_law_check(&s->law);
+    if (rc) {
+        snprintf(s->errmsg, sizeof s->errmsg, "invalid contact law");
+        return rc;
+    }
+    sh->p = *p;
+    const size_t n = s->n;
+    const struct dem_box b = s->box;
+    sh->L = b.lx;
+    sh->H0 = b.ly;
+    sh->xc = b.xlo + 0.5 * b.lx;
+    sh->yc = b.ylo + 0.5 * b.ly;
+    double rmax = 0.0, area = 0.0, area_mobile = 0.0;
+    size_t nb = 0;
+    for (size_t i = 0; i < n; i++) {
+        s->x[i] = wrap_into(s->x[i], b.xlo, b.lx);
+        s->y[i] = wrap_into(s->y[i], b.ylo, b.ly);
+        s->ix[i] = s->iy[i] = 0;
+        const double X = s->x[i] - sh->xc, Y = s->y[i] - sh->yc;
+        const int edge = X < -0.5 * sh->L + p->layer || X > 0.5 * sh->L - p->layer ||
+                         Y < -0.5 * sh->H0 + p->layer || Y > 0.5 * sh->H0 - p->layer;
+        s->is_driven[i] = (uint8_t)edge;
+        nb += (size_t)edge;
+        const double a = DEM_PI * s->r[i] * s->r[i];
+        area += a;
+        if (!edge)
+            area_mobile += a;
+        if (s->r[i] > rmax)
+            rmax = s->r[i];
+    }
+    /* the mobile region must hold a few disks across: L - 2 layer >= 4 r_max */
+    const double need = 2.0 * p->layer + 4.0 * rmax;
+    if (sh->L < need || sh->H0 < need || nb == n || n - nb < 2) {
+        snprintf(s->errmsg, sizeof s->errmsg,
+                 "%zu disks make a %.4g x %.4g cell: too small for boundary layers of %g "
+                 "(each side must exceed %.4g; about %.0f disks are needed)",
+                 n, sh->L, sh->H0, p->layer, need,
+                 ceil((double)n * (need * need) / (sh->L * sh->H0)));
+        return DEM_EINVAL;
+    }
+    sh->n_boundary = nb;
+    sh->boundary = malloc((nb + 1) * sizeof *sh->boundary);
+    sh->bx0 = malloc((nb + 1) * sizeof *sh->bx0);
+    sh->bY = malloc((nb + 1) * sizeof *sh->bY);
+    if (!sh->boundary || !sh->bx0 || !sh->bY) {
+        dem_shear_release(sh);
+        snprintf(s->errmsg, sizeof s->errmsg, "out of memory");
+        return DEM_ENOMEM;
+    }
+    for (size_t i = 0, k = 0; i < n; i++)
+        if (s->is_driven[i]) {
+            sh->boundary[k] = (uint32_t)i;
+            sh->bx0[k] = s->x[i];
+            sh->bY[k] = s->y[i] - sh->yc;
+            s->vx[i] = s->vy[i] = s->w[i] = 0.0;
+            k++;
+        }
+    sh->disk_area = area;
+    sh->mobile_area_fraction = area_mobile / area;
+
+    /* the container: three times the cell, centred on it */
+    const double side = 3.0 * (sh->L > sh->H0 ? sh->L : sh->H0);
+    s->box = (struct dem_box){sh->xc - 0.5 * side, sh->yc - 0.5 * side, side, side};
+
+    const double dt = s->law.dt;
+    const double rate = p->inertial * sqrt(p->pressure);
+    double nq = round(p->gamma_amp / (rate * dt));
+    if (nq < 1.0)
+        nq = 1.0;
+    if (nq > 1e15) {
+        snprintf(s->errmsg, sizeof s->errmsg, "a quarter cycle of %.3g steps is too long", nq);
+        dem_shear_release(sh);
+        return DEM_EINVAL;
+    }
+    sh->n_quarter = (uint64_t)nq;
+    sh->dgamma = p->gamma_amp / nq;
+    sh->t_acoustic = sh->L / sqrt(s->law.kn);
+    sh->t_cycle = 4.0 * nq * dt;
+    sh->tau_p = p->barostat_time > 0.0 ? p->barostat_time : sqrt(sh->t_acoustic * sh->t_cycle);
+    sh->H = sh->H0;
+    sh->hdot = 0.0;
+    sh->cycle = 0;
+    sh->k = 0;
+    sh->gamma = 0.0;
+    return DEM_OK;
+}
+
+double dem_shear_gamma_at(const struct dem_shear *sh, uint64_t k)
+{
+    const int64_t q = (int64_t)sh->n_quarter, kk = (int64_t)k;
+    const int64_t m = kk <= q ? kk : (kk <= 3 * q ? 2 * q - kk : kk - 4 * q);
+    return (double)m * sh->dgamma;
+}
+
+double dem_shear_phi(const struct dem_shear *sh)
+{
+    return sh->disk_area / (sh->L * sh->H);
+}
+
+/* Stress of the mobile disks from the last force evaluation, and the barostat's next rate. */
+static void measure(struct dem_shear *sh, const struct dem_system *s)
+{
+    const double am = sh->mobile_area_fraction * sh->L * sh->H;
+    const double wxx = s->virial[0] - 0.5 * s->virial_driven[0];
+    const double wxy = s->virial[1] - 0.5 * s->virial_driven[1];
+    const double wyx = s->virial[2] - 0.5 * s->virial_driven[2];
+    const double wyy = s->virial[3] - 0.5 * s->virial_driven[3];
+    sh->p_mobile = 0.5 * (wxx + wyy) / am;
+    sh->sxy_mobile = 0.5 * (wxy + wyx) / am; /* symmetric part, as jam reports */
+    sh->hdot = sh->H * (sh->p_mobile - sh->p.pressure) / (BAROSTAT_B_REF * s->law.kn * sh->tau_p);
+}
+
+int dem_shear_start(struct dem_shear *sh, struct dem_system *s)
+{
+    if (!s->is_setup) {
+        snprintf(s->errmsg, sizeof s->errmsg, "dem_shear_start: system not set up");
+        return DEM_EINVAL;
+    }
+    sh->gamma = dem_shear_gamma_at(sh, sh->k);
+    measure(sh, s);
+    return DEM_OK;
+}
+
+/* Boundary disks at strain gamma and height H, moving with rates gdot and hdot. */
+static void drive(const struct dem_shear *sh, struct dem_system *s, double gamma, double gdot)
+{
+    const double h = sh->H / sh->H0, hd = sh->hdot / sh->H0, yc = sh->yc;
+    const uint32_t *restrict idx = sh->boundary;
+    const double *restrict bx0 = sh->bx0, *restrict bY = sh->bY;
+    double *restrict x = s->x, *restrict y = s->y, *restrict vx = s->vx, *restrict vy = s->vy;
+    double *restrict w = s->w;
+    for (size_t b = 0; b < sh->n_boundary; b++) {
+        const uint32_t i = idx[b];
+        const double yh = bY[b] * h;
+        y[i] = yc + yh;
+        x[i] = bx0[b] + gamma * yh;
+        vx[i] = gdot * yh + gamma * bY[b] * hd;
+        vy[i] = bY[b] * hd;
+        w[i] = 0.0;
+    }
+}
+
+int dem_shear_step(struct dem_shear *sh, struct dem_system *s)
+{
+    const double dt = s->law.dt;
+    const uint64_t q = sh->n_quarter, k1 = sh->k + 1;
+    const double sign = k1 <= q ? 1.0 : (k1 <= 3 * q ? -1.0 : 1.0);
+    const double gamma = dem_shear_gamma_at(sh, k1);
+
+    dem_integrate_first(s);
+    sh->H += dt * sh->hdot;
+    drive(sh, s, gamma, sign * sh->dgamma / dt);
+    int rc = dem_system_forces(s, 1);
+    if (rc)
+        return rc;
+    dem_integrate_second(s);
+    s->step++;
+
+    int completed = 0;
+    if (k1 == 4 * q) {
+        sh->k = 0;
+        sh->cycle++;
+        completed = 1;
+    } else {
+        sh->k = k1;
+    }
+    sh->gamma = gamma;
+    measure(sh, s);
+    if (!isfinite(sh->H) || !(sh->H > 0.0)) {
+        snprintf(s->errmsg, sizeof s->errmsg, "the barostat lost the cell (H = %g at step %llu)",
+                 sh->H, (unsigned long long)s->step);
+        return DEM_EINVAL;
+    }
+    return completed;
+}
+
+int dem_shear_coordination(const struct dem_shear *sh, const struct dem_system *s,
+                           struct dem_coordination *out)
+{
+    (void)sh;
+    return dem_observe_coordination_fixed(s, dem_rattler_min_contacts(s->law.mu), s->is_driven,
+                                          out);
+}
+
+/* Index of a mobile disk that left the cell (reduced coordinates outside it, or wrapped by
+ * the container), or -1. */
+int dem_shear_escaped(const struct dem_shear *sh, const struct dem_system *s)
+{
+    const double h = sh->H / sh->H0;
+    for (size_t i = 0; i < s->n; i++) {
+        if (s->is_driven[i])
+            continue;
+        const double v = (s->y[i] - sh->yc) / h;
+        const double u = s->x[i] - sh->xc - sh->gamma * (s->y[i] - sh->yc);
+        if (s->ix[i] || s->iy[i] || fabs(u) > 0.5 * sh->L || fabs(v) > 0.5 * sh->H0)
+            return (int)i;
+    }
+    return -1;
+}
