@@ -82,6 +82,19 @@ struct run_opts {
     double progress_interval;
 };
 
+/* A number; NaN and infinities parse here and are refused by check_params() with status 65
+ * (bad parameter), text that is no number at all is a usage error. */
+static int parse_real(const char *opt, const char *text, double *out)
+{
+    char *end;
+    *out = strtod(text, &end);
+    if (end == text || *end) {
+        fprintf(stderr, "demq-engine run: %s expects a number, got '%s'\n", opt, text);
+        return EX_USAGE;
+    }
+    return 0;
+}
+
 static int parse_hires(const char *text, struct job_params *p)
 {
     size_t cap = 8;
@@ -170,11 +183,11 @@ static int parse(int argc, char **argv, struct run_opts *o)
             o->job_dir = optarg;
             break;
         case 'm':
-            rc = cli_parse_double("--mu", optarg, &o->p.mu);
+            rc = parse_real("--mu", optarg, &o->p.mu);
             o->has_mu = 1;
             break;
         case 'G':
-            rc = cli_parse_double("--gamma", optarg, &o->p.gamma);
+            rc = parse_real("--gamma", optarg, &o->p.gamma);
             o->has_gamma = 1;
             break;
         case 'S':
@@ -186,11 +199,11 @@ static int parse(int argc, char **argv, struct run_opts *o)
             o->has_n = 1;
             break;
         case 'p':
-            rc = cli_parse_double("--pressure", optarg, &o->p.pressure);
+            rc = parse_real("--pressure", optarg, &o->p.pressure);
             o->has_pressure = 1;
             break;
         case 'I':
-            rc = cli_parse_double("--inertial-number", optarg, &o->p.inertial);
+            rc = parse_real("--inertial-number", optarg, &o->p.inertial);
             o->has_inertial = 1;
             break;
         case 'c':
@@ -198,7 +211,7 @@ static int parse(int argc, char **argv, struct run_opts *o)
             o->has_cycles = 1;
             break;
         case 'e':
-            rc = cli_parse_double("--strain", optarg, &o->p.strain);
+            rc = parse_real("--strain", optarg, &o->p.strain);
             o->has_strain = 1;
             break;
         case 'P':
@@ -215,7 +228,7 @@ static int parse(int argc, char **argv, struct run_opts *o)
             o->has_hires = 1;
             break;
         case 'b':
-            rc = cli_parse_double("--barostat-time", optarg, &o->p.barostat_time);
+            rc = parse_real("--barostat-time", optarg, &o->p.barostat_time);
             o->has_barostat = 1;
             break;
         case 'f':
@@ -430,9 +443,19 @@ static int check_params(struct run_opts *o)
         fprintf(stderr, "demq-engine run: --skin must be > 0, got %g\n", p->skin);
         return EX_USAGE;
     }
-    if (p->n < 2) {
-        fprintf(stderr, "demq-engine run: --n must be at least 2, got %llu\n",
-                (unsigned long long)p->n);
+    /* the cell must hold the boundary layers: L - 2 (4a) >= 4 R_L at phi about 0.84 (the
+     * exact test is made on the packing) */
+    const double disk = 0.5 * DEM_PI * (1.0 + 1.4 * 1.4), need = 2.0 * 4.0 + 4.0 * 1.4;
+    const double side = sqrt((double)p->n * disk / 0.84);
+    if (p->n < 2 || side < need) {
+        fprintf(stderr,
+                "demq-engine run: --n %llu disks make a cell of side about %.3g: too small for "
+                "boundary layers of 4a (the side must exceed %.3g: N >= %.0f)\n",
+                (unsigned long long)p->n, side, need, ceil(need * need * 0.84 / disk));
+        return EX_DATAERR;
+    }
+    if (p->n > UINT32_MAX) {
+        fprintf(stderr, "demq-engine run: --n %llu is too many disks\n", (unsigned long long)p->n);
         return EX_DATAERR;
     }
     if (!p->cycles) {
@@ -587,8 +610,8 @@ struct run {
     double p_sum;      /* pressure summed over the steps of the current cycle */
     uint64_t p_count;
     double wall_start;
-    const char *param_names[16];
-    double param_values[16];
+    const char *param_names[24];
+    double param_values[24];
 };
 
 static const char *jpath(struct run *r, const char *name)
@@ -707,6 +730,27 @@ static int load_packing(struct run *r, const char *path)
     return 0;
 }
 
+/* The number of disks of --packing, before anything is written (params.json holds it). */
+static int peek_packing_size(struct run_opts *o)
+{
+    struct dem_system s;
+    struct dem_history h;
+    memset(&s, 0, sizeof s);
+    int rc = cli_read_configuration("run", o->p.packing, &s, &h);
+    if (rc)
+        return rc;
+    if (o->has_n && s.n != o->p.n) {
+        fprintf(stderr, "demq-engine run: --n %llu but the packing '%s' has %zu disks\n",
+                (unsigned long long)o->p.n, o->p.packing, s.n);
+        rc = EX_DATAERR;
+    }
+    o->p.n = s.n;
+    o->has_n = 1;
+    dem_history_release(&h);
+    dem_system_release(&s);
+    return rc;
+}
+
 /* The jammed start: DIR/packing.h5 (or .data), made or copied once and then always read. */
 static int prepare_packing(struct run *r, char *used, size_t size)
 {
@@ -807,11 +851,11 @@ static int run_job(struct run *r)
         return traj_fail(&r->strobe);
     const char *names[] = {"mu", "gamma", "seed", "n", "pressure", "inertial_number", "cycles",
                            "L", "H0", "dt", "n_quarter", "dgamma", "barostat_time", "layer",
-                           "n_boundary"};
+                           "n_boundary", "xc", "yc"};
     const double values[] = {p->mu, p->gamma, (double)p->seed, (double)p->n, p->pressure,
                              p->inertial, (double)p->cycles, r->sh.L, r->sh.H0, r->s.law.dt,
                              (double)q, r->sh.dgamma, r->sh.tau_p, r->sh.p.layer,
-                             (double)r->sh.n_boundary};
+                             (double)r->sh.n_boundary, r->sh.xc, r->sh.yc};
     const size_t np = sizeof values / sizeof values[0];
     for (size_t k = 0; k < np; k++) {
         r->param_names[k] = names[k];
@@ -937,6 +981,8 @@ int cmd_run(int argc, char **argv)
                         "'demq-engine run --help'\n");
         rc = EX_USAGE;
     }
+    if (!rc && !has_params && o.p.packing[0])
+        rc = peek_packing_size(&o);
     if (!rc)
         rc = check_params(&o);
     if (!rc && finished) {

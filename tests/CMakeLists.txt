@@ -31,7 +31,9 @@ foreach(mu 0.1 1)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/lammps_crosscheck.sh
                    $<TARGET_FILE:demq-engine> ${DEMQ_SHARED_DIR} ${mu})
 endforeach()
-set_tests_properties(cli_engine lammps_crosscheck_mu0.1 lammps_crosscheck_mu1
+add_test(NAME shear_run
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/shear_run.sh $<TARGET_FILE:demq-engine>)
+set_tests_properties(cli_engine lammps_crosscheck_mu0.1 lammps_crosscheck_mu1 shear_run
                      PROPERTIES LABELS integration)
 
 # J4 jams the eight friction values of the paper: minutes, so release build only (label slow)
