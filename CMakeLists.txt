@@ -41,6 +41,7 @@ endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(ZLIB REQUIRED) # crc32 of checkpoints
 
 add_subdirectory(engine)
 

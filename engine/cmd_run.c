@@ -26,8 +26,10 @@
 
 #include "cli.h"
 #include "dem.h"
+#include "run.h"
 
 #define RUN_EXIT_INTERNAL 1
+#define RUN_EXIT_RESUME 75 /* EX_TEMPFAIL: checkpointed, resume me */
 #define MAX_CYCLES 10000
 
 static const char run_usage[] =
@@ -56,31 +58,22 @@ static const char run_usage[] =
     "  --progress-fd FD       also write progress records as JSON lines to descriptor FD\n"
     "  --progress-interval S  seconds between progress records (default 2)\n"
     "  --skin S               neighbour-list skin (default 0.3; results do not depend on it)\n"
+    "  --segment-frames F     stroboscopic frames per trajectory file (default: about 2 MiB of\n"
+    "                         positions, 512 frames at N = 256, 26 at N = 5000)\n"
+    "  --checkpoint-every K   checkpoint every K cycles (default 1)\n"
+    "  --checkpoint-wall S    and at least every S seconds of work (default 600)\n"
+    "  --exit-after-steps N   checkpoint and exit 75 once the run reaches step N (tests,\n"
+    "                         scheduling)\n"
     "\n"
-    "exit status: 0 finished (or already finished), 64 usage, 65 bad parameters, 1 internal\n"
-    "or I/O error.\n"
+    "Checkpoints (DIR/checkpoints/, the newest two kept) hold the whole state; run again on the\n"
+    "same DIR (no other option needed) to resume from the newest valid one, bit for bit as if\n"
+    "never stopped. SIGTERM, SIGINT or SIGUSR1: checkpoint at the next step and exit 75.\n"
+    "\n"
+    "exit status: 0 finished (or already finished), 64 usage, 65 bad parameters or parameters\n"
+    "that conflict with the job's params.json, 66 --packing missing, 75 checkpointed (resume\n"
+    "me), 1 internal or I/O error (e.g. disk full: the previous checkpoint is intact).\n"
     "\n"
     "example: demq-engine run --job-dir runs/mu0.1-G0.05-s1 --mu 0.1 --gamma 0.05 --seed 1\n";
-
-/* The job's parameters: what params.json holds. */
-struct job_params {
-    double mu, gamma, pressure, inertial, strain, barostat_time, skin;
-    uint64_t seed, n, cycles;
-    int has_strain; /* cycles came from --strain */
-    char packing[2048];
-    uint64_t *hires;
-    size_t n_hires;
-};
-
-struct run_opts {
-    const char *job_dir;
-    struct job_params p;
-    /* which options the command line gave (the rest come from params.json or defaults) */
-    int has_mu, has_gamma, has_seed, has_n, has_pressure, has_inertial, has_cycles, has_strain,
-        has_packing, has_hires, has_barostat;
-    int progress_fd;
-    double progress_interval;
-};
 
 /* A number; NaN and infinities parse here and are refused by check_params() with status 65
  * (bad parameter), text that is no number at all is a usage error. */
@@ -168,6 +161,10 @@ static int parse(int argc, char **argv, struct run_opts *o)
                                              {"progress-fd", required_argument, 0, 'f'},
                                              {"progress-interval", required_argument, 0, 'i'},
                                              {"skin", required_argument, 0, 's'},
+                                             {"checkpoint-every", required_argument, 0, 'K'},
+                                             {"segment-frames", required_argument, 0, 'F'},
+                                             {"checkpoint-wall", required_argument, 0, 'W'},
+                                             {"exit-after-steps", required_argument, 0, 'X'},
                                              {"help", no_argument, 0, 'h'},
                                              {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
@@ -175,6 +172,8 @@ static int parse(int argc, char **argv, struct run_opts *o)
                                .n = 5000};
     o->progress_fd = -1;
     o->progress_interval = 2.0;
+    o->checkpoint_every = 1;
+    o->checkpoint_wall = 600.0;
     int c, rc = 0;
     uint64_t fd;
     while (!rc && (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
@@ -250,6 +249,27 @@ static int parse(int argc, char **argv, struct run_opts *o)
         case 's':
             rc = cli_parse_double("--skin", optarg, &o->p.skin);
             break;
+        case 'K':
+            rc = cli_parse_u64("--checkpoint-every", optarg, &o->checkpoint_every);
+            if (!rc && o->checkpoint_every == 0) {
+                fprintf(stderr, "demq-engine run: --checkpoint-every must be at least 1\n");
+                rc = EX_USAGE;
+            }
+            break;
+        case 'W':
+            rc = cli_parse_double("--checkpoint-wall", optarg, &o->checkpoint_wall);
+            if (!rc && !(o->checkpoint_wall > 0.0)) {
+                fprintf(stderr, "demq-engine run: --checkpoint-wall must be > 0\n");
+                rc = EX_USAGE;
+            }
+            break;
+        case 'X':
+            rc = cli_parse_u64("--exit-after-steps", optarg, &o->exit_after_steps);
+            break;
+        case 'F':
+            rc = cli_parse_u64("--segment-frames", optarg, &o->p.segment_frames);
+            o->has_segment_frames = 1;
+            break;
         case 'h':
             fputs(run_usage, stdout);
             return -1;
@@ -288,6 +308,8 @@ static json_t *params_json(const struct job_params *p)
                           p->packing[0] ? json_string(p->packing) : json_null());
     if (o && p->has_strain)
         json_object_set_new(o, "strain", json_real(p->strain));
+    if (o)
+        json_object_set_new(o, "segment_frames", json_integer((json_int_t)p->segment_frames));
     return o;
 }
 
@@ -380,6 +402,7 @@ static int merge_params(const char *path, struct run_opts *o)
     MERGE_INT("cycles", cycles, o->has_cycles);
     MERGE_REAL("barostat_time", barostat_time, o->has_barostat);
     MERGE_REAL("skin", skin, 0);
+    MERGE_INT("segment_frames", segment_frames, o->has_segment_frames);
 #undef MERGE_REAL
 #undef MERGE_INT
     json_t *st = json_object_get(j, "strain");
@@ -574,9 +597,10 @@ static int make_dir(const char *path)
     return RUN_EXIT_INTERNAL;
 }
 
-/* Removes the trajectory files of an earlier, unfinished attempt (a fresh start). Only our
- * own names are touched: strobe-*.h5, hires-*.h5 and their .tmp. */
-static int clean_traj(const char *traj)
+/* Removes trajectory files the run does not (yet) have: stroboscopic segments whose first
+ * frame is >= first_frame, high-resolution cycles >= cycle, and any .tmp (an unfinished
+ * write). Only our own names are touched. */
+static int clean_traj(const char *traj, uint64_t first_frame, uint64_t cycle)
 {
     DIR *d = opendir(traj);
     if (!d)
@@ -586,7 +610,18 @@ static int clean_traj(const char *traj)
     int rc = 0;
     while ((e = readdir(d)) != NULL) {
         const char *nm = e->d_name;
-        if (strncmp(nm, "strobe-", 7) != 0 && strncmp(nm, "hires-", 6) != 0)
+        const size_t len = strlen(nm);
+        unsigned long long v;
+        int go;
+        if (strncmp(nm, "strobe-", 7) == 0)
+            go = (len > 4 && strcmp(nm + len - 4, ".tmp") == 0) ||
+                 sscanf(nm + 7, "%llu", &v) != 1 || v >= first_frame;
+        else if (strncmp(nm, "hires-c", 7) == 0)
+            go = (len > 4 && strcmp(nm + len - 4, ".tmp") == 0) ||
+                 sscanf(nm + 7, "%llu", &v) != 1 || v >= cycle;
+        else
+            continue;
+        if (!go)
             continue;
         snprintf(path, sizeof path, "%s/%s", traj, nm);
         if (unlink(path) != 0)
@@ -595,24 +630,6 @@ static int clean_traj(const char *traj)
     closedir(d);
     return rc;
 }
-
-struct run {
-    struct run_opts *o;
-    char dir[2048], path[2200];
-    struct dem_system s;
-    struct dem_history hist;
-    struct dem_shear sh;
-    struct dem_traj strobe, hires;
-    int hires_open;
-    size_t hires_next; /* index into p.hires of the next high-resolution cycle */
-    uint64_t hires_stride;
-    double *prev_x;    /* unwrapped x at the last stroboscopic frame */
-    double p_sum;      /* pressure summed over the steps of the current cycle */
-    uint64_t p_count;
-    double wall_start;
-    const char *param_names[24];
-    double param_values[24];
-};
 
 static const char *jpath(struct run *r, const char *name)
 {
@@ -688,7 +705,7 @@ static int hires_frame(struct run *r)
     return dem_traj_add(&r->hires, &r->s, &f) ? traj_fail(&r->hires) : 0;
 }
 
-static int hires_begin(struct run *r)
+int run_open_hires(struct run *r)
 {
     char name[64], traj[2200];
     snprintf(name, sizeof name, "hires-c%06llu", (unsigned long long)r->sh.cycle);
@@ -699,7 +716,13 @@ static int hires_begin(struct run *r)
     r->hires.param_names = r->strobe.param_names;
     r->hires.param_values = r->strobe.param_values;
     r->hires_open = 1;
-    return hires_frame(r);
+    return 0;
+}
+
+static int hires_begin(struct run *r)
+{
+    int rc = run_open_hires(r);
+    return rc ? rc : hires_frame(r);
 }
 
 static json_t *progress_record(struct run *r, double rate)
@@ -801,21 +824,47 @@ static int prepare_packing(struct run *r, char *used, size_t size)
     return err ? RUN_EXIT_INTERNAL : load_packing(r, used);
 }
 
-static int run_job(struct run *r)
+int run_open_traj(struct run *r)
 {
-    struct run_opts *o = r->o;
-    struct job_params *p = &o->p;
-    struct progress pr = {.path = NULL, .fd = o->progress_fd, .interval = o->progress_interval};
-    char progress_path[2200], packing[2200], traj[2200];
-    snprintf(progress_path, sizeof progress_path, "%s/progress", r->dir);
-    pr.path = progress_path;
-    r->wall_start = cli_now_s();
-    progress_emit(&pr, "starting", NULL);
+    const struct job_params *p = &r->o->p;
+    char traj[2200];
+    snprintf(traj, sizeof traj, "%s/traj", r->dir);
+    if (make_dir(traj))
+        return RUN_EXIT_INTERNAL;
+    /* segments of about 2 MiB of positions: a bounded number of frames waits in memory (and
+     * in each checkpoint); a function of N only, so a resumed run cuts the same segments */
+    size_t per_segment = (size_t)(2u << 20) / (16 * r->s.n);
+    per_segment = per_segment < 1 ? 1 : (per_segment > 1000 ? 1000 : per_segment);
+    if (p->segment_frames)
+        per_segment = (size_t)p->segment_frames;
+    if (dem_traj_open(&r->strobe, traj, "strobe", &r->s, per_segment))
+        return traj_fail(&r->strobe);
+    const char *names[] = {"mu", "gamma", "seed", "n", "pressure", "inertial_number", "cycles",
+                           "L", "H0", "dt", "n_quarter", "dgamma", "barostat_time", "layer",
+                           "n_boundary", "xc", "yc"};
+    const double values[] = {p->mu, p->gamma, (double)p->seed, (double)p->n, p->pressure,
+                             p->inertial, (double)p->cycles, r->sh.L, r->sh.H0, r->s.law.dt,
+                             (double)r->sh.n_quarter, r->sh.dgamma, r->sh.tau_p, r->sh.p.layer,
+                             (double)r->sh.n_boundary, r->sh.xc, r->sh.yc};
+    const size_t np = sizeof values / sizeof values[0];
+    for (size_t k = 0; k < np; k++) {
+        r->param_names[k] = names[k];
+        r->param_values[k] = values[k];
+    }
+    r->strobe.n_params = np;
+    r->strobe.param_names = r->param_names;
+    r->strobe.param_values = r->param_values;
+    return 0;
+}
 
+/* A fresh start: the packing, the cell, frame 0. */
+static int start_fresh(struct run *r)
+{
+    struct job_params *p = &r->o->p;
+    char packing[2200];
     int rc = prepare_packing(r, packing, sizeof packing);
     if (rc)
         return rc;
-
     struct dem_shear_params sp;
     dem_shear_defaults(&sp);
     sp.gamma_amp = p->gamma;
@@ -832,39 +881,18 @@ static int run_job(struct run *r)
         fprintf(stderr, "demq-engine run: %s\n", r->s.errmsg);
         return err == DEM_EINVAL || err == DEM_EFORMAT ? EX_DATAERR : RUN_EXIT_INTERNAL;
     }
-    const uint64_t q = r->sh.n_quarter;
     r->hires_stride = (uint64_t)llround(0.002 / r->sh.dgamma);
     if (r->hires_stride < 1)
         r->hires_stride = 1;
-
+    char traj[2200];
     snprintf(traj, sizeof traj, "%s/traj", r->dir);
-    if (make_dir(traj))
-        return RUN_EXIT_INTERNAL;
-    if (clean_traj(traj)) {
+    if (clean_traj(traj, UINT64_MAX, UINT64_MAX)) {
         fprintf(stderr, "demq-engine run: cannot clean '%s': %s\n", traj, strerror(errno));
         return RUN_EXIT_INTERNAL;
     }
-    /* segments of about 2 MiB of positions: a bounded amount of frames waits in memory */
-    size_t per_segment = (size_t)(2u << 20) / (16 * r->s.n);
-    per_segment = per_segment < 1 ? 1 : (per_segment > 1000 ? 1000 : per_segment);
-    if (dem_traj_open(&r->strobe, traj, "strobe", &r->s, per_segment))
-        return traj_fail(&r->strobe);
-    const char *names[] = {"mu", "gamma", "seed", "n", "pressure", "inertial_number", "cycles",
-                           "L", "H0", "dt", "n_quarter", "dgamma", "barostat_time", "layer",
-                           "n_boundary", "xc", "yc"};
-    const double values[] = {p->mu, p->gamma, (double)p->seed, (double)p->n, p->pressure,
-                             p->inertial, (double)p->cycles, r->sh.L, r->sh.H0, r->s.law.dt,
-                             (double)q, r->sh.dgamma, r->sh.tau_p, r->sh.p.layer,
-                             (double)r->sh.n_boundary, r->sh.xc, r->sh.yc};
-    const size_t np = sizeof values / sizeof values[0];
-    for (size_t k = 0; k < np; k++) {
-        r->param_names[k] = names[k];
-        r->param_values[k] = values[k];
-    }
-    r->strobe.n_params = np;
-    r->strobe.param_names = r->param_names;
-    r->strobe.param_values = r->param_values;
-
+    rc = run_open_traj(r);
+    if (rc)
+        return rc;
     r->prev_x = malloc((r->s.n + 1) * sizeof *r->prev_x);
     if (!r->prev_x) {
         fprintf(stderr, "demq-engine run: out of memory\n");
@@ -875,15 +903,102 @@ static int run_job(struct run *r)
     struct dem_frame f;
     if (frame_of(r, &f, NAN) || dem_traj_add(&r->strobe, &r->s, &f))
         return traj_fail(&r->strobe);
+    return 0;
+}
 
+/* Signals: SIGTERM, SIGINT and SIGUSR1 ask for a checkpoint at the next step and exit 75.
+ * Before the shear loop (jamming, loading) there is nothing to save: exit 75 at once (every
+ * file is written atomically, so nothing is half-done). */
+static volatile sig_atomic_t stop_requested, in_loop;
+
+static void on_stop(int sig)
+{
+    (void)sig;
+    if (!in_loop)
+        _exit(RUN_EXIT_RESUME);
+    stop_requested = 1;
+}
+
+static void install_signals(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_stop;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGUSR1, &sa, NULL);
+    signal(SIGPIPE, SIG_IGN);
+}
+
+static int checkpoint(struct run *r)
+{
+    if (ckpt_write(r))
+        return RUN_EXIT_INTERNAL;
+    r->t_checkpoint = cli_now_s();
+    return 0;
+}
+
+static int run_job(struct run *r)
+{
+    struct run_opts *o = r->o;
+    struct job_params *p = &o->p;
+    struct progress pr = {.path = NULL, .fd = o->progress_fd, .interval = o->progress_interval};
+    char progress_path[2200];
+    snprintf(progress_path, sizeof progress_path, "%s/progress", r->dir);
+    pr.path = progress_path;
+    r->wall_start = cli_now_s();
+    progress_emit(&pr, "starting", NULL);
+
+    int rc = ckpt_resume(r);
+    if (rc == 1) {
+        char traj[2200];
+        snprintf(traj, sizeof traj, "%s/traj", r->dir);
+        /* the trajectory as the checkpoint knows it: later segments and hires cycles go */
+        if (clean_traj(traj, r->strobe.n_committed, r->sh.cycle)) {
+            fprintf(stderr, "demq-engine run: cannot clean '%s': %s\n", traj, strerror(errno));
+            return RUN_EXIT_INTERNAL;
+        }
+        rc = 0;
+    } else if (rc == 0) {
+        if (r->resumable)
+            fprintf(stderr, "demq-engine run: job '%s' has no usable checkpoint: starting it "
+                            "over\n",
+                    r->dir);
+        rc = start_fresh(r);
+        if (!rc)
+            rc = checkpoint(r); /* the start itself: a crash now resumes without re-jamming */
+    } else {
+        rc = RUN_EXIT_INTERNAL;
+    }
+    if (rc)
+        return rc;
+
+    const uint64_t q = r->sh.n_quarter;
     const double t_loop = cli_now_s();
     const uint64_t step_loop = r->s.step;
     double t_last = t_loop;
     uint64_t step_last = r->s.step;
     double rate = 0.0;
+    struct dem_frame f;
+    memset(&f, 0, sizeof f);
+    r->t_checkpoint = t_loop;
+    in_loop = 1;
     progress_emit(&pr, "running", progress_record(r, rate));
     while (r->sh.cycle < p->cycles) {
-        if (r->sh.k == 0 && r->hires_next < p->n_hires && p->hires[r->hires_next] == r->sh.cycle) {
+        if (stop_requested || (o->exit_after_steps && r->s.step >= o->exit_after_steps)) {
+            rc = checkpoint(r);
+            if (!rc) {
+                progress_emit(&pr, "checkpointed", progress_record(r, rate));
+                fprintf(stderr, "demq-engine run: checkpointed at cycle %llu, step %llu; "
+                                "exit %d (resume me)\n",
+                        (unsigned long long)r->sh.cycle, (unsigned long long)r->s.step,
+                        RUN_EXIT_RESUME);
+            }
+            return rc ? rc : RUN_EXIT_RESUME;
+        }
+        if (r->sh.k == 0 && r->hires_next < p->n_hires && p->hires[r->hires_next] == r->sh.cycle &&
+            !r->hires_open) {
             rc = hires_begin(r);
             if (rc)
                 return rc;
@@ -907,6 +1022,7 @@ static int run_job(struct run *r)
                 r->hires_next++;
             }
         }
+        int want_checkpoint = 0;
         if (done) {
             const int esc = dem_shear_escaped(&r->sh, &r->s);
             if (esc >= 0) {
@@ -918,8 +1034,10 @@ static int run_job(struct run *r)
             }
             if (frame_of(r, &f, one_cycle_dx2(r)) || dem_traj_add(&r->strobe, &r->s, &f))
                 return traj_fail(&r->strobe);
+            r->last_p_mean = f.pressure_mean;
             r->p_sum = 0.0;
             r->p_count = 0;
+            want_checkpoint = r->sh.cycle % o->checkpoint_every == 0 && r->sh.cycle < p->cycles;
         }
         if ((r->s.step & 1023) == 0 || done) {
             const double now = cli_now_s();
@@ -929,24 +1047,46 @@ static int run_job(struct run *r)
                 step_last = r->s.step;
                 progress_emit(&pr, "running", progress_record(r, rate));
             }
+            if (now - r->t_checkpoint >= o->checkpoint_wall)
+                want_checkpoint = 1;
+        }
+        if (want_checkpoint) {
+            rc = checkpoint(r);
+            if (rc)
+                return rc;
         }
     }
+    in_loop = 0;
     if (dem_traj_flush(&r->strobe))
         return traj_fail(&r->strobe);
+    rc = checkpoint(r); /* the final state */
+    if (rc)
+        return rc;
 
     const double now = cli_now_s(), wall = now - r->wall_start, loop = now - t_loop;
     const double steps = (double)(r->s.step - step_loop);
     rate = loop > 0.0 ? steps / loop : 0.0;
+    struct dem_coordination cz;
+    if (dem_shear_coordination(&r->sh, &r->s, &cz))
+        return RUN_EXIT_INTERNAL;
+    char packing[2200];
+    snprintf(packing, sizeof packing, "%s/%s", r->dir,
+             p->packing[0] && !dem_file_is_hdf5(p->packing) ? "packing.data" : "packing.h5");
     json_t *res = json_pack(
         "{s:s, s:i, s:I, s:I, s:f, s:f, s:f, s:f, s:f, s:I, s:f, s:f, s:f, s:f, s:I, s:f, s:s}",
         "format", "demq-result", "format_version", 1, "cycles", (json_int_t)r->sh.cycle, "steps",
-        (json_int_t)r->s.step, "phi", f.phi, "pressure_cycle_mean", f.pressure_mean, "z", f.z,
-        "H", r->sh.H, "L", r->sh.L, "n_quarter", (json_int_t)q, "dgamma", r->sh.dgamma,
+        (json_int_t)r->s.step, "phi", dem_shear_phi(&r->sh), "pressure_cycle_mean", r->last_p_mean, "z",
+        cz.z, "H", r->sh.H, "L", r->sh.L, "n_quarter", (json_int_t)q, "dgamma", r->sh.dgamma,
         "barostat_time", r->sh.tau_p, "t_acoustic", r->sh.t_acoustic, "t_cycle", r->sh.t_cycle,
         "n_boundary", (json_int_t)r->sh.n_boundary, "wall_s", wall, "packing", packing);
-    if (res)
+    if (res) {
+        /* this process's share: a resumed job reports the part it ran */
+        json_object_set_new(res, "steps_this_process", json_integer((json_int_t)steps));
+        json_object_set_new(res, "checkpoints_this_process",
+                            json_integer((json_int_t)r->n_checkpoints));
         json_object_set_new(res, "ns_per_particle_step",
                             json_real(steps > 0 ? 1e9 * loop / (steps * (double)r->s.n) : 0.0));
+    }
     rc = res ? write_json_file(jpath(r, "result.json"), res, 1) : RUN_EXIT_INTERNAL;
     if (!rc) {
         json_t *fin = progress_record(r, rate);
@@ -965,7 +1105,6 @@ int cmd_run(int argc, char **argv)
         free(o.p.hires);
         return rc < 0 ? 0 : rc;
     }
-    signal(SIGPIPE, SIG_IGN);
     struct run *r = calloc(1, sizeof *r);
     if (!r)
         return RUN_EXIT_INTERNAL;
@@ -989,17 +1128,18 @@ int cmd_run(int argc, char **argv)
         fprintf(stderr, "demq-engine run: job '%s' is finished (result.json); nothing to do\n",
                 r->dir);
     } else if (!rc) {
-        if (has_params)
-            fprintf(stderr, "demq-engine run: job '%s' was started before and has no checkpoint: "
-                            "starting it over\n",
-                    r->dir);
+        r->resumable = has_params;
         rc = make_dir(r->dir);
-        json_t *pj = rc ? NULL : params_json(&o.p);
+        r->params_json = rc ? NULL : params_json(&o.p);
+        if (!rc && !r->params_json)
+            rc = RUN_EXIT_INTERNAL;
         if (!rc && !has_params)
-            rc = pj ? write_json_file(jpath(r, "params.json"), pj, 1) : RUN_EXIT_INTERNAL;
-        json_decref(pj);
-        if (!rc)
+            rc = write_json_file(jpath(r, "params.json"), r->params_json, 1);
+        if (!rc) {
+            install_signals();
             rc = run_job(r);
+        }
+        json_decref(r->params_json);
     }
     dem_traj_release(&r->strobe);
     if (r->hires_open)

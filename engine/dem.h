@@ -132,6 +132,11 @@ int dem_history_collect(const struct dem_system *s, struct dem_history *h);
 /* dem_system_setup() that first gives the listed pairs their springs (pairs that do not
  * overlap any more are dropped, as the force evaluation would). */
 int dem_system_setup_history(struct dem_system *s, double skin, const struct dem_history *h);
+/* A system exactly as a checkpoint saved it: like dem_system_setup_history(), but the forces,
+ * torques and virials already in the arrays are kept (they were computed from the half-step
+ * velocities and cannot be recomputed from the state) and no force is evaluated, so no spring
+ * changes. Positions must already be wrapped into the box. */
+int dem_system_restore(struct dem_system *s, double skin, const struct dem_history *h);
 /* A deep copy of a set-up system (arrays, list, history, counters). dst must not be set up. */
 int dem_system_clone(struct dem_system *dst, const struct dem_system *src);
 /* Affine rescaling of box and positions about the box origin by factor (> 0); velocities,
@@ -359,6 +364,9 @@ int dem_traj_open(struct dem_traj *t, const char *dir, const char *prefix,
                   const struct dem_system *s, size_t per_segment);
 /* Adds a frame of s (positions unwrapped); writes a segment when per_segment are pending. */
 int dem_traj_add(struct dem_traj *t, const struct dem_system *s, const struct dem_frame *f);
+/* Replaces the pending frames by m given ones (positions m x n x 2): what a checkpoint saved. */
+int dem_traj_set_pending(struct dem_traj *t, const double *pos, const struct dem_frame *frames,
+                         size_t m);
 /* Writes the pending frames as a segment (nothing if none are pending). */
 int dem_traj_flush(struct dem_traj *t);
 void dem_traj_release(struct dem_traj *t);

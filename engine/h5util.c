@@ -1,10 +1,13 @@
 /* h5util.c - thin, checked wrappers over the HDF5 C API for the engine's file formats: every
  * herr_t is checked, the first failure is kept as a message naming the file and the object,
  * and the HDF5 error stack is never printed (the library does not write to stderr). */
+#include <errno.h>
+#include <fcntl.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "dem.h"
 #include "h5util.h"
@@ -28,13 +31,70 @@ static void quiet(void)
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
 }
 
-int h5u_create(struct h5u *h, const char *path, char *errmsg, size_t size)
+static int create(struct h5u *h, const char *path, size_t userblock, char *errmsg, size_t size)
 {
     quiet();
-    *h = (struct h5u){.errmsg = errmsg, .errmsg_size = size, .path = path};
-    h->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    *h = (struct h5u){.errmsg = errmsg, .errmsg_size = size, .path = path, .in_memory = 1,
+                      .userblock = userblock};
+    hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    h->file = -1;
+    if (fcpl >= 0 && fapl >= 0 && (!userblock || H5Pset_userblock(fcpl, (hsize_t)userblock) >= 0) &&
+        H5Pset_fapl_core(fapl, 1 << 20, 0) >= 0)
+        h->file = H5Fcreate(path, H5F_ACC_TRUNC, fcpl, fapl);
+    if (fcpl >= 0)
+        H5Pclose(fcpl);
+    if (fapl >= 0)
+        H5Pclose(fapl);
     if (h->file < 0) {
         h5u_fail(h, "cannot create the file");
+        return DEM_EIO;
+    }
+    return DEM_OK;
+}
+
+int h5u_create(struct h5u *h, const char *path, char *errmsg, size_t size)
+{
+    return create(h, path, 0, errmsg, size);
+}
+
+int h5u_create_userblock(struct h5u *h, const char *path, size_t userblock, char *errmsg,
+                         size_t size)
+{
+    return create(h, path, userblock, errmsg, size);
+}
+
+/* Writes the in-memory image to h->path and fsyncs it. */
+static int write_image(struct h5u *h, const unsigned char *image, size_t len)
+{
+    int fd = open(h->path, O_WRONLY | O_CREAT | O_TRUNC, 0666);
+    if (fd < 0) {
+        h5u_fail(h, "cannot create: %s", strerror(errno));
+        return DEM_EIO;
+    }
+    size_t off = 0;
+    int err = 0;
+    const char *what = "write";
+    while (off < len) {
+        ssize_t w = write(fd, image + off, len - off);
+        if (w < 0 && errno == EINTR)
+            continue;
+        if (w <= 0) {
+            err = w < 0 ? errno : EIO;
+            break;
+        }
+        off += (size_t)w;
+    }
+    if (!err && fsync(fd) != 0) {
+        err = errno;
+        what = "fsync";
+    }
+    if (close(fd) != 0 && !err) {
+        err = errno;
+        what = "close";
+    }
+    if (err) {
+        h5u_fail(h, "cannot %s: %s", what, strerror(err));
         return DEM_EIO;
     }
     return DEM_OK;
@@ -60,12 +120,38 @@ int h5u_open(struct h5u *h, const char *path, char *errmsg, size_t size)
 int h5u_close(struct h5u *h)
 {
     int failed = h->failed;
+    unsigned char *image = NULL;
+    ssize_t len = 0;
+    if (h->in_memory && h->file >= 0 && !failed) {
+        if (H5Fflush(h->file, H5F_SCOPE_GLOBAL) < 0) {
+            h5u_fail(h, "cannot flush the file");
+            failed = 1;
+        }
+    }
+    if (h->in_memory && h->file >= 0 && !failed) {
+        /* the image is the HDF5 data without the user block, which goes in front of it */
+        const size_t ub = h->userblock;
+        len = H5Fget_file_image(h->file, NULL, 0);
+        image = len > 0 ? calloc(1, ub + (size_t)len) : NULL;
+        if (!image || H5Fget_file_image(h->file, image + ub, (size_t)len) != len) {
+            h5u_fail(h, "cannot take the file image");
+            failed = 1;
+        }
+    }
     if (h->file >= 0 && H5Fclose(h->file) < 0 && !failed) {
         h5u_fail(h, "cannot close the file");
         failed = 1;
     }
     h->file = -1;
-    return failed ? (h->failed ? DEM_EFORMAT : DEM_EIO) : DEM_OK;
+    int rc = failed ? (h->failed ? DEM_EFORMAT : DEM_EIO) : DEM_OK;
+    if (!rc && h->in_memory) {
+        const size_t total = h->userblock + (size_t)len;
+        if (h->fill)
+            h->fill(image, total, h->fill_ctx);
+        rc = write_image(h, image, total);
+    }
+    free(image);
+    return rc;
 }
 
 static hid_t no_times(hid_t cls)

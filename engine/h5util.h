@@ -15,9 +15,22 @@ struct h5u {
     size_t errmsg_size;
     const char *path;
     int failed; /* once set, every further call does nothing and returns the first error */
+    int in_memory;   /* created: built in memory, written to path by h5u_close() */
+    size_t userblock; /* bytes before the HDF5 data (0 or a power of two >= 512) */
+    /* called by h5u_close() on the finished file (user block, zeroed, then the HDF5 data)
+     * before it is written, e.g. to fill the user block with a checksum of the rest */
+    void (*fill)(unsigned char *image, size_t size, void *ctx);
+    void *fill_ctx;
 };
 
+/* A new file is built in memory (HDF5's core driver, no backing store) and only written, by
+ * plain write() calls, fsync'ed, in h5u_close(): a full disk or an I/O error is then an error
+ * of ours, with the file left closed. (HDF5 1.10 cannot close a file whose flush failed, and
+ * crashes at exit trying again.) */
 int h5u_create(struct h5u *h, const char *path, char *errmsg, size_t size);
+/* with a user block of that many bytes (a power of two >= 512) before the HDF5 data */
+int h5u_create_userblock(struct h5u *h, const char *path, size_t userblock, char *errmsg,
+                         size_t size);
 int h5u_open(struct h5u *h, const char *path, char *errmsg, size_t size);
 int h5u_close(struct h5u *h);
 

@@ -250,6 +250,22 @@ int dem_system_setup_history(struct dem_system *s, double skin, const struct dem
     return DEM_OK;
 }
 
+int dem_system_restore(struct dem_system *s, double skin, const struct dem_history *h)
+{
+    int rc = validate(s, skin);
+    if (rc)
+        return rc;
+    derive(s);
+    s->nl.skin = skin;
+    rc = dem_neigh_build(s);
+    if (!rc && h)
+        rc = apply_history(s, h);
+    if (rc)
+        return rc;
+    s->is_setup = 1;
+    return DEM_OK;
+}
+
 static void *dup_array(const void *src, size_t bytes)
 {
     void *p = malloc(bytes ? bytes : 1);

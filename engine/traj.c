@@ -100,6 +100,22 @@ int dem_traj_add(struct dem_traj *t, const struct dem_system *s, const struct de
     return DEM_OK;
 }
 
+int dem_traj_set_pending(struct dem_traj *t, const double *pos, const struct dem_frame *frames,
+                         size_t m)
+{
+    t->n_pending = 0;
+    if (m == 0)
+        return DEM_OK;
+    if (reserve(t, m)) {
+        snprintf(t->errmsg, sizeof t->errmsg, "out of memory for trajectory frames");
+        return DEM_ENOMEM;
+    }
+    memcpy(t->pos, pos, m * t->n * 2 * sizeof *t->pos);
+    memcpy(t->frames, frames, m * sizeof *t->frames);
+    t->n_pending = m;
+    return DEM_OK;
+}
+
 /* One time-dependent H5MD element: group with step, time and value (rows = frames). */
 static void element(struct h5u *h, const char *group, hid_t type, int rank, const size_t *shape,
                     const void *value, const int64_t *step, const double *time)

@@ -33,7 +33,10 @@ foreach(mu 0.1 1)
 endforeach()
 add_test(NAME shear_run
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/shear_run.sh $<TARGET_FILE:demq-engine>)
-set_tests_properties(cli_engine lammps_crosscheck_mu0.1 lammps_crosscheck_mu1 shear_run
+add_test(NAME restart
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/restart.sh $<TARGET_FILE:demq-engine>
+                 ${DEMQ_SHARED_DIR})
+set_tests_properties(cli_engine lammps_crosscheck_mu0.1 lammps_crosscheck_mu1 shear_run restart
                      PROPERTIES LABELS integration)
 
 # J4 jams the eight friction values of the paper: minutes, so release build only (label slow)

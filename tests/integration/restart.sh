@@ -1,0 +1,151 @@
+#!/usr/bin/env bash
+# Checkpoints and exact restart of `demq-engine run` (VERIFICATION.md R1-R3, the checkpoint
+# issue): R1 straight vs checkpoint + new process at the paper's parameters; R2 twenty
+# SIGKILLs (half inside file writes) against an uninterrupted run, trajectory and final
+# checkpoint compared; R3 truncated / byte-flipped checkpoints fall back, none valid starts
+# over; a full disk (a real tmpfs) during a checkpoint; SIGTERM mid-cycle at N = 5000.
+# usage: restart.sh DEMQ_ENGINE SHARED_DIR
+set -uo pipefail
+engine=$(readlink -f "$1")
+shared=$(readlink -f "$2")
+here=$(cd "$(dirname "$0")" && pwd)
+py=/usr/bin/python3 # Debian's, with h5py and numpy
+work=$(mktemp -d /tmp/dqr.XXXXXX)
+cleanup() {
+  mountpoint -q "$work/full" 2>/dev/null && umount "$work/full"
+  rm -rf "$work"
+}
+trap cleanup EXIT
+cd "$work"
+passed=0 failed=0
+ok() { passed=$((passed + 1)); }
+bad() { failed=$((failed + 1)); echo "FAILED: $*"; }
+check() { if "$@"; then ok; else bad "$*"; fi; }
+
+# expect STATUS PATTERN -- command...
+expect() {
+  local want=$1 pattern=$2
+  shift 3
+  "$@" >out.txt 2>err.txt
+  local got=$?
+  if [ "$got" -ne "$want" ]; then
+    bad "'$*' exited $got, want $want; stderr: $(cat err.txt)"
+  elif [ -n "$pattern" ] && ! grep -q -- "$pattern" err.txt; then
+    bad "'$*': stderr lacks '$pattern': $(cat err.txt)"
+  else
+    ok
+  fi
+}
+same() { "$py" "$here/same_content.py" "$1" "$2"; }
+newest() { ls "$1"/checkpoints/ckpt-*.h5 | sort | tail -1; }
+
+expect 0 "" -- "$engine" jam --mu 0.1 --seed 1 --n 256 --output p256.h5
+
+echo "== R1: 2K steps straight vs K, checkpoint, new process, K (paper's I, Gamma, P, mu) =="
+r1=(--packing p256.h5 --mu 0.1 --gamma 0.05 --seed 1 --cycles 1)
+expect 75 "checkpointed" -- "$engine" run --job-dir r1a "${r1[@]}" --exit-after-steps 20000
+expect 75 "checkpointed" -- "$engine" run --job-dir r1b "${r1[@]}" --exit-after-steps 10000
+expect 75 "resuming from" -- "$engine" run --job-dir r1b --exit-after-steps 20000
+check same r1a/checkpoints/ckpt-000000020000.h5 r1b/checkpoints/ckpt-000000020000.h5
+# and the comparison can fail: the state at K is not the state at 2K
+if same r1b/checkpoints/ckpt-000000010000.h5 r1b/checkpoints/ckpt-000000020000.h5 >/dev/null
+then bad "R1 comparison cannot tell two states apart"; else ok; fi
+
+echo "== R2: 20 SIGKILLs, resumed each time, against an uninterrupted run =="
+r2=(--packing p256.h5 --mu 0.1 --gamma 0.05 --seed 1 --inertial-number 1e-2 --cycles 40
+    --hires-cycles 5,20 --segment-frames 8)
+expect 0 "" -- "$engine" run --job-dir ref "${r2[@]}"
+check python3 "$here/kill_resume.py" "$engine" killed 20 7 -- "${r2[@]}"
+list() { (cd "$1" && ls traj | sort); }
+echo "  trajectory files: $(list ref | tr '\n' ' ')"
+check [ "$(list ref)" = "$(list killed)" ]
+for f in $(list ref); do check same "ref/traj/$f" "killed/traj/$f"; done
+check [ "$(basename "$(newest ref)")" = "$(basename "$(newest killed)")" ]
+check same "$(newest ref)" "$(newest killed)"
+
+echo "== R3: damaged checkpoints =="
+r3=(--packing p256.h5 --mu 0.1 --gamma 0.05 --seed 1 --inertial-number 1e-2 --cycles 3)
+# checkpoints at steps 0, 6536 (cycle 1) and 10000; the newest two are kept
+expect 75 "" -- "$engine" run --job-dir r3 "${r3[@]}" --exit-after-steps 10000
+check [ "$(ls r3/checkpoints)" = "$(printf 'ckpt-000000006536.h5\nckpt-000000010000.h5')" ]
+cp -a r3 r3-good
+truncate -s -1000 r3/checkpoints/ckpt-000000010000.h5
+expect 75 "not usable (truncated" -- "$engine" run --job-dir r3 --exit-after-steps 10000
+grep -q "resuming from 'r3/checkpoints/ckpt-000000006536.h5'" err.txt && ok || bad "no fall back: $(cat err.txt)"
+check same r3-good/checkpoints/ckpt-000000010000.h5 r3/checkpoints/ckpt-000000010000.h5
+# one flipped byte anywhere: in the user block, HDF5 metadata, the data
+size=$(stat -c %s r3-good/checkpoints/ckpt-000000010000.h5)
+for off in 40 600 $((size / 3)) $((size / 2)) $((size - 200)); do
+  rm -rf r3f && cp -a r3-good r3f
+  "$py" -c "
+import sys
+p, off = sys.argv[1], int(sys.argv[2])
+b = bytearray(open(p, 'rb').read()); b[off] ^= 0x10; open(p, 'wb').write(b)" \
+    r3f/checkpoints/ckpt-000000010000.h5 "$off"
+  expect 75 "not usable" -- "$engine" run --job-dir r3f --exit-after-steps 10000
+  grep -q "resuming from 'r3f/checkpoints/ckpt-000000006536.h5'" err.txt && ok \
+    || bad "byte $off flipped: no fall back: $(cat err.txt)"
+done
+# neither usable: start over, and say so
+rm -rf r3n && cp -a r3-good r3n
+truncate -s 100 r3n/checkpoints/ckpt-000000006536.h5
+truncate -s 100 r3n/checkpoints/ckpt-000000010000.h5
+expect 75 "no valid checkpoint" -- "$engine" run --job-dir r3n --exit-after-steps 10000
+check same r3-good/checkpoints/ckpt-000000010000.h5 r3n/checkpoints/ckpt-000000010000.h5
+
+echo "== a full disk during a checkpoint (tmpfs) =="
+mkdir full
+if mount -t tmpfs -o size=4m tmpfs full; then
+  cp p256.h5 full/
+  ( cd full && "$engine" run --job-dir job --packing p256.h5 "${r2[@]:2}" >../full.out 2>../full.err ) &
+  pid=$!
+  # once the job has checkpointed a few cycles, fill the disk
+  for _ in $(seq 1 500); do
+    [ "$(ls full/job/checkpoints 2>/dev/null | grep -c '\.h5$')" -ge 2 ] && break
+    sleep 0.01
+  done
+  dd if=/dev/zero of=full/filler bs=16k 2>/dev/null
+  wait "$pid"
+  rc=$?
+  echo "  worker exit $rc: $(grep -v '^$' full.err | tail -2 | tr '\n' ' ')"
+  check [ "$rc" -eq 1 ]
+  grep -q "No space left on device" full.err && ok || bad "no clear ENOSPC message: $(cat full.err)"
+  grep -q "previous checkpoint is intact\|trajectory" full.err && ok || bad "message: $(cat full.err)"
+  rm -f full/filler
+  ( cd full && "$engine" run --job-dir job >../full2.out 2>../full2.err )
+  check [ $? -eq 0 ]
+  grep -q "resuming from" full2.err && ok || bad "did not resume: $(cat full2.err)"
+  for f in $(list ref); do check same "ref/traj/$f" "full/job/traj/$f"; done
+  check same "$(newest ref)" "$(newest full/job)"
+  umount full
+else
+  bad "cannot mount a tmpfs (the test runs as root in CI)"
+fi
+
+echo "== SIGTERM mid-cycle at N = 5000 (the LAMMPS kit's packing) =="
+big=(--packing "$shared/bench/lammps/dense5000.data" --mu 0.1 --gamma 0.05 --seed 1
+     --inertial-number 1e-2 --cycles 1)
+expect 75 "" -- "$engine" run --job-dir bigref "${big[@]}" --exit-after-steps 4000
+"$engine" run --job-dir big "${big[@]}" --exit-after-steps 4000 >big.out 2>big.err &
+pid=$!
+for _ in $(seq 1 1000); do
+  grep -q '"running"' big/progress 2>/dev/null && break
+  sleep 0.01
+done
+sleep 0.3
+t0=$(date +%s.%N)
+kill -TERM "$pid"
+wait "$pid"
+rc=$?
+t1=$(date +%s.%N)
+secs=$("$py" -c "print('%.2f' % ($t1 - $t0))")
+step=$(basename "$(newest big)" .h5)
+echo "  exit $rc ${secs} s after SIGTERM, checkpoint $step"
+check [ "$rc" -eq 75 ]
+check "$py" -c "assert $secs < 5"
+check [ "$step" != "ckpt-000000004000" ] # the signal, not the step limit, stopped it
+expect 75 "resuming from" -- "$engine" run --job-dir big --exit-after-steps 4000
+check same bigref/checkpoints/ckpt-000000004000.h5 big/checkpoints/ckpt-000000004000.h5
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]
