@@ -88,10 +88,10 @@ static void frames_to_columns(const struct dem_frame *f, size_t m, uint64_t *fu,
     for (size_t k = 0; k < m; k++) {
         fu[2 * k] = f[k].step;
         fu[2 * k + 1] = f[k].cycle;
-        const double v[FRAME_F64] = {f[k].time,     f[k].gamma,         f[k].L,
-                                     f[k].H,        f[k].phi,           f[k].pressure,
-                                     f[k].pressure_mean, f[k].sigma_xy, f[k].z,
-                                     f[k].rattler_fraction, f[k].dx2};
+        const double v[FRAME_F64] = {
+            f[k].time,     f[k].gamma,         f[k].L,        f[k].H, f[k].phi,
+            f[k].pressure, f[k].pressure_mean, f[k].sigma_xy, f[k].z, f[k].rattler_fraction,
+            f[k].dx2};
         memcpy(ff + FRAME_F64 * k, v, sizeof v);
     }
 }
@@ -348,7 +348,8 @@ int ckpt_write(struct run *r)
     rc = h5u_create_userblock(&h, tmp, CKPT_USERBLOCK, msg, sizeof msg);
     h.fill = fill_userblock; /* the image gets its size and checksum before it is written */
     if (!rc) {
-        char *pj = json_dumps(r->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
+        char *pj =
+            json_dumps(r->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
         h5u_attr_string(&h, "/", "format", CKPT_FORMAT);
         h5u_attr_u64(&h, "/", "format_version", CKPT_VERSION);
         h5u_attr_string(&h, "/", "engine_version", DEM_VERSION);
@@ -373,12 +374,16 @@ int ckpt_write(struct run *r)
         rc = -1;
     if (rc) {
         unlink(tmp);
-        fprintf(stderr, "demq-engine run: checkpoint at step %llu not written: %s; the "
-                        "previous checkpoint is intact\n",
+        fprintf(stderr,
+                "demq-engine run: checkpoint at step %llu not written: %s; the "
+                "previous checkpoint is intact\n",
                 (unsigned long long)r->s.step, msg);
         return -1;
     }
     r->n_checkpoints++;
+    struct stat st;
+    if (stat(path, &st) == 0)
+        r->checkpoint_bytes = (uint64_t)st.st_size;
     prune(dir);
     return 0;
 }
@@ -408,8 +413,8 @@ static int verify_file(const char *path, char *why, size_t size)
         snprintf(why, size, "truncated or extended: %llu bytes, written as %llu",
                  (unsigned long long)size_now, want_size);
     else if (crc != want_crc)
-        snprintf(why, size, "checksum mismatch (crc32 %08lx, written as %08lx)",
-                 (unsigned long)crc, want_crc);
+        snprintf(why, size, "checksum mismatch (crc32 %08lx, written as %08lx)", (unsigned long)crc,
+                 want_crc);
     else
         rc = 0;
     close(fd);
@@ -550,8 +555,8 @@ int ckpt_resume(struct run *r)
     for (size_t i = 0; i < m; i++) {
         snprintf(path, sizeof path, "%s/%s", dir, names[i]);
         if (verify_file(path, why, sizeof why) == 0 && load(r, path, why, sizeof why) == 0) {
-            fprintf(stderr, "demq-engine run: resuming from '%s' (cycle %llu, step %llu)\n",
-                    path, (unsigned long long)r->sh.cycle, (unsigned long long)r->s.step);
+            fprintf(stderr, "demq-engine run: resuming from '%s' (cycle %llu, step %llu)\n", path,
+                    (unsigned long long)r->sh.cycle, (unsigned long long)r->s.step);
             return 1;
         }
         unload(r);

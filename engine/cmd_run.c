@@ -10,6 +10,7 @@
  * The engine knows nothing of the daemon: --progress-fd gives it a descriptor for the same
  * progress records as JSON lines.
  */
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <getopt.h>
@@ -18,7 +19,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <dirent.h>
 #include <sys/stat.h>
 #include <sys/types.h>
 #include <time.h>
@@ -138,8 +138,9 @@ static int parse_hires(const char *text, struct job_params *p)
     p->n_hires = u;
     return 0;
 bad:
-    fprintf(stderr, "demq-engine run: --hires-cycles expects cycles and ranges like 10,100-102, "
-                    "got '%s'\n",
+    fprintf(stderr,
+            "demq-engine run: --hires-cycles expects cycles and ranges like 10,100-102, "
+            "got '%s'\n",
             text);
     return EX_USAGE;
 }
@@ -168,8 +169,8 @@ static int parse(int argc, char **argv, struct run_opts *o)
                                              {"help", no_argument, 0, 'h'},
                                              {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
-    o->p = (struct job_params){.pressure = 4e-3, .inertial = 2e-4, .strain = 600.0, .skin = 0.3,
-                               .n = 5000};
+    o->p = (struct job_params){
+        .pressure = 4e-3, .inertial = 2e-4, .strain = 600.0, .skin = 0.3, .n = 5000};
     o->progress_fd = -1;
     o->progress_interval = 2.0;
     o->checkpoint_every = 1;
@@ -300,11 +301,11 @@ static json_t *params_json(const struct job_params *p)
     for (size_t k = 0; h && k < p->n_hires; k++)
         json_array_append_new(h, json_integer((json_int_t)p->hires[k]));
     json_t *o = json_pack("{s:s, s:i, s:s, s:f, s:f, s:I, s:I, s:f, s:f, s:I, s:o, s:f, s:f, s:o}",
-                          "format", "demq-job", "format_version", 1, "engine_version",
-                          DEM_VERSION, "mu", p->mu, "gamma", p->gamma, "seed", (json_int_t)p->seed,
-                          "n", (json_int_t)p->n, "pressure", p->pressure, "inertial_number",
-                          p->inertial, "cycles", (json_int_t)p->cycles, "hires_cycles", h,
-                          "barostat_time", p->barostat_time, "skin", p->skin, "packing",
+                          "format", "demq-job", "format_version", 1, "engine_version", DEM_VERSION,
+                          "mu", p->mu, "gamma", p->gamma, "seed", (json_int_t)p->seed, "n",
+                          (json_int_t)p->n, "pressure", p->pressure, "inertial_number", p->inertial,
+                          "cycles", (json_int_t)p->cycles, "hires_cycles", h, "barostat_time",
+                          p->barostat_time, "skin", p->skin, "packing",
                           p->packing[0] ? json_string(p->packing) : json_null());
     if (o && p->has_strain)
         json_object_set_new(o, "strain", json_real(p->strain));
@@ -363,35 +364,35 @@ static int merge_params(const char *path, struct run_opts *o)
     }
     struct job_params *p = &o->p;
     int rc = 0;
-#define MERGE_REAL(key, field, given)                                                             \
-    do {                                                                                          \
-        json_t *v = json_object_get(j, key);                                                      \
-        if (!json_is_number(v)) {                                                                 \
-            fprintf(stderr, "demq-engine run: '%s' has no number '%s'\n", path, key);             \
-            rc = EX_DATAERR;                                                                      \
-        } else if (given && json_number_value(v) != p->field) {                                   \
-            fprintf(stderr,                                                                       \
-                    "demq-engine run: --%s %.17g conflicts with the job's %s = %.17g in '%s'\n",  \
-                    key, (double)p->field, key, json_number_value(v), path);                      \
-            rc = EX_DATAERR;                                                                      \
-        } else {                                                                                  \
-            p->field = json_number_value(v);                                                      \
-        }                                                                                         \
+#define MERGE_REAL(key, field, given)                                                              \
+    do {                                                                                           \
+        json_t *v = json_object_get(j, key);                                                       \
+        if (!json_is_number(v)) {                                                                  \
+            fprintf(stderr, "demq-engine run: '%s' has no number '%s'\n", path, key);              \
+            rc = EX_DATAERR;                                                                       \
+        } else if (given && json_number_value(v) != p->field) {                                    \
+            fprintf(stderr,                                                                        \
+                    "demq-engine run: --%s %.17g conflicts with the job's %s = %.17g in '%s'\n",   \
+                    key, (double)p->field, key, json_number_value(v), path);                       \
+            rc = EX_DATAERR;                                                                       \
+        } else {                                                                                   \
+            p->field = json_number_value(v);                                                       \
+        }                                                                                          \
     } while (0)
-#define MERGE_INT(key, field, given)                                                              \
-    do {                                                                                          \
-        json_t *v = json_object_get(j, key);                                                      \
-        if (!json_is_integer(v) || json_integer_value(v) < 0) {                                   \
-            fprintf(stderr, "demq-engine run: '%s' has no count '%s'\n", path, key);              \
-            rc = EX_DATAERR;                                                                      \
-        } else if (given && (uint64_t)json_integer_value(v) != p->field) {                        \
-            fprintf(stderr, "demq-engine run: --%s %llu conflicts with the job's %s = %lld in '%s'\n", \
-                    key, (unsigned long long)p->field, key, (long long)json_integer_value(v),     \
-                    path);                                                                        \
-            rc = EX_DATAERR;                                                                      \
-        } else {                                                                                  \
-            p->field = (uint64_t)json_integer_value(v);                                           \
-        }                                                                                         \
+#define MERGE_INT(key, field, given)                                                               \
+    do {                                                                                           \
+        json_t *v = json_object_get(j, key);                                                       \
+        if (!json_is_integer(v) || json_integer_value(v) < 0) {                                    \
+            fprintf(stderr, "demq-engine run: '%s' has no count '%s'\n", path, key);               \
+            rc = EX_DATAERR;                                                                       \
+        } else if (given && (uint64_t)json_integer_value(v) != p->field) {                         \
+            fprintf(                                                                               \
+                stderr, "demq-engine run: --%s %llu conflicts with the job's %s = %lld in '%s'\n", \
+                key, (unsigned long long)p->field, key, (long long)json_integer_value(v), path);   \
+            rc = EX_DATAERR;                                                                       \
+        } else {                                                                                   \
+            p->field = (uint64_t)json_integer_value(v);                                            \
+        }                                                                                          \
     } while (0)
     MERGE_REAL("mu", mu, o->has_mu);
     MERGE_REAL("gamma", gamma, o->has_gamma);
@@ -657,8 +658,8 @@ static int frame_of(struct run *r, struct dem_frame *f, double dx2)
                             .H = r->sh.H,
                             .phi = dem_shear_phi(&r->sh),
                             .pressure = r->sh.p_mobile,
-                            .pressure_mean = r->p_count ? r->p_sum / (double)r->p_count
-                                                        : r->sh.p_mobile,
+                            .pressure_mean =
+                                r->p_count ? r->p_sum / (double)r->p_count : r->sh.p_mobile,
                             .sigma_xy = r->sh.sxy_mobile,
                             .z = c.z,
                             .rattler_fraction = c.rattler_fraction,
@@ -733,9 +734,8 @@ static json_t *progress_record(struct run *r, double rate)
     return json_pack("{s:I, s:I, s:I, s:I, s:f, s:f, s:f, s:f, s:f, s:f}", "cycle",
                      (json_int_t)r->sh.cycle, "cycles", (json_int_t)p->cycles, "step",
                      (json_int_t)r->s.step, "steps_total", (json_int_t)(p->cycles * per_cycle),
-                     "gamma", r->sh.gamma, "phi", dem_shear_phi(&r->sh), "pressure",
-                     r->sh.p_mobile, "H", r->sh.H, "steps_per_s", rate, "eta_s",
-                     rate > 0.0 ? left / rate : -1.0);
+                     "gamma", r->sh.gamma, "phi", dem_shear_phi(&r->sh), "pressure", r->sh.p_mobile,
+                     "H", r->sh.H, "steps_per_s", rate, "eta_s", rate > 0.0 ? left / rate : -1.0);
 }
 
 /* Reads the packing into r->s and r->hist. */
@@ -839,13 +839,15 @@ int run_open_traj(struct run *r)
         per_segment = (size_t)p->segment_frames;
     if (dem_traj_open(&r->strobe, traj, "strobe", &r->s, per_segment))
         return traj_fail(&r->strobe);
-    const char *names[] = {"mu", "gamma", "seed", "n", "pressure", "inertial_number", "cycles",
-                           "L", "H0", "dt", "n_quarter", "dgamma", "barostat_time", "layer",
-                           "n_boundary", "xc", "yc"};
-    const double values[] = {p->mu, p->gamma, (double)p->seed, (double)p->n, p->pressure,
-                             p->inertial, (double)p->cycles, r->sh.L, r->sh.H0, r->s.law.dt,
-                             (double)r->sh.n_quarter, r->sh.dgamma, r->sh.tau_p, r->sh.p.layer,
-                             (double)r->sh.n_boundary, r->sh.xc, r->sh.yc};
+    const char *names[] = {
+        "mu",         "gamma", "seed", "n",         "pressure", "inertial_number", "cycles",
+        "L",          "H0",    "dt",   "n_quarter", "dgamma",   "barostat_time",   "layer",
+        "n_boundary", "xc",    "yc"};
+    const double values[] = {p->mu,       p->gamma,      (double)p->seed,          (double)p->n,
+                             p->pressure, p->inertial,   (double)p->cycles,        r->sh.L,
+                             r->sh.H0,    r->s.law.dt,   (double)r->sh.n_quarter,  r->sh.dgamma,
+                             r->sh.tau_p, r->sh.p.layer, (double)r->sh.n_boundary, r->sh.xc,
+                             r->sh.yc};
     const size_t np = sizeof values / sizeof values[0];
     for (size_t k = 0; k < np; k++) {
         r->param_names[k] = names[k];
@@ -933,9 +935,11 @@ static void install_signals(void)
 
 static int checkpoint(struct run *r)
 {
+    const double t0 = cli_now_s();
     if (ckpt_write(r))
         return RUN_EXIT_INTERNAL;
     r->t_checkpoint = cli_now_s();
+    r->checkpoint_s += r->t_checkpoint - t0;
     return 0;
 }
 
@@ -962,8 +966,9 @@ static int run_job(struct run *r)
         rc = 0;
     } else if (rc == 0) {
         if (r->resumable)
-            fprintf(stderr, "demq-engine run: job '%s' has no usable checkpoint: starting it "
-                            "over\n",
+            fprintf(stderr,
+                    "demq-engine run: job '%s' has no usable checkpoint: starting it "
+                    "over\n",
                     r->dir);
         rc = start_fresh(r);
         if (!rc)
@@ -990,8 +995,9 @@ static int run_job(struct run *r)
             rc = checkpoint(r);
             if (!rc) {
                 progress_emit(&pr, "checkpointed", progress_record(r, rate));
-                fprintf(stderr, "demq-engine run: checkpointed at cycle %llu, step %llu; "
-                                "exit %d (resume me)\n",
+                fprintf(stderr,
+                        "demq-engine run: checkpointed at cycle %llu, step %llu; "
+                        "exit %d (resume me)\n",
                         (unsigned long long)r->sh.cycle, (unsigned long long)r->s.step,
                         RUN_EXIT_RESUME);
             }
@@ -1075,8 +1081,8 @@ static int run_job(struct run *r)
     json_t *res = json_pack(
         "{s:s, s:i, s:I, s:I, s:f, s:f, s:f, s:f, s:f, s:I, s:f, s:f, s:f, s:f, s:I, s:f, s:s}",
         "format", "demq-result", "format_version", 1, "cycles", (json_int_t)r->sh.cycle, "steps",
-        (json_int_t)r->s.step, "phi", dem_shear_phi(&r->sh), "pressure_cycle_mean", r->last_p_mean, "z",
-        cz.z, "H", r->sh.H, "L", r->sh.L, "n_quarter", (json_int_t)q, "dgamma", r->sh.dgamma,
+        (json_int_t)r->s.step, "phi", dem_shear_phi(&r->sh), "pressure_cycle_mean", r->last_p_mean,
+        "z", cz.z, "H", r->sh.H, "L", r->sh.L, "n_quarter", (json_int_t)q, "dgamma", r->sh.dgamma,
         "barostat_time", r->sh.tau_p, "t_acoustic", r->sh.t_acoustic, "t_cycle", r->sh.t_cycle,
         "n_boundary", (json_int_t)r->sh.n_boundary, "wall_s", wall, "packing", packing);
     if (res) {
@@ -1084,6 +1090,9 @@ static int run_job(struct run *r)
         json_object_set_new(res, "steps_this_process", json_integer((json_int_t)steps));
         json_object_set_new(res, "checkpoints_this_process",
                             json_integer((json_int_t)r->n_checkpoints));
+        json_object_set_new(res, "checkpoint_s_this_process", json_real(r->checkpoint_s));
+        json_object_set_new(res, "checkpoint_bytes_last",
+                            json_integer((json_int_t)r->checkpoint_bytes));
         json_object_set_new(res, "ns_per_particle_step",
                             json_real(steps > 0 ? 1e9 * loop / (steps * (double)r->s.n) : 0.0));
     }

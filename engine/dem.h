@@ -279,34 +279,34 @@ int dem_jam(const struct dem_jam_params *p, struct dem_system *s, struct dem_jam
  * cell sits in a periodic container three times its size, so that no pair ever sees a periodic
  * image: the contact kernel is the periodic one, the geometry is not periodic. */
 struct dem_shear_params {
-    double gamma_amp;      /* strain amplitude Gamma, in (0, 1] */
-    double pressure;       /* target pressure P */
-    double inertial;       /* inertial number I: |gammadot| = I sqrt(P) (a = rho = 1) */
-    double layer;          /* boundary layer thickness (default 4) */
-    double barostat_time;  /* response time tau_p of the barostat; 0: sqrt(t_acoustic t_cycle) */
+    double gamma_amp;     /* strain amplitude Gamma, in (0, 1] */
+    double pressure;      /* target pressure P */
+    double inertial;      /* inertial number I: |gammadot| = I sqrt(P) (a = rho = 1) */
+    double layer;         /* boundary layer thickness (default 4) */
+    double barostat_time; /* response time tau_p of the barostat; 0: sqrt(t_acoustic t_cycle) */
 };
 void dem_shear_defaults(struct dem_shear_params *p);
 int dem_shear_check(const struct dem_shear_params *p, char *errmsg, size_t size);
 
 struct dem_shear {
     struct dem_shear_params p;
-    double L, H0;        /* cell width (fixed) and initial height */
-    double xc, yc;       /* cell centre in the container */
-    size_t n_boundary;   /* driven disks ... */
-    uint32_t *boundary;  /* ... their indices, ascending */
-    double *bx0, *bY;    /* per boundary disk: x at gamma = 0 and Y = y - yc at H = H0 */
+    double L, H0;                /* cell width (fixed) and initial height */
+    double xc, yc;               /* cell centre in the container */
+    size_t n_boundary;           /* driven disks ... */
+    uint32_t *boundary;          /* ... their indices, ascending */
+    double *bx0, *bY;            /* per boundary disk: x at gamma = 0 and Y = y - yc at H = H0 */
     double mobile_area_fraction; /* disk area of the mobile disks / disk area of all */
     double disk_area;            /* sum of pi R^2 over all disks */
-    uint64_t n_quarter;  /* steps per quarter cycle (0 -> Gamma) */
-    double dgamma;       /* strain per step, Gamma / n_quarter */
-    double t_acoustic, t_cycle; /* L / sqrt(k_n / rho) and 4 n_quarter dt */
-    double tau_p;        /* barostat response time in use */
+    uint64_t n_quarter;          /* steps per quarter cycle (0 -> Gamma) */
+    double dgamma;               /* strain per step, Gamma / n_quarter */
+    double t_acoustic, t_cycle;  /* L / sqrt(k_n / rho) and 4 n_quarter dt */
+    double tau_p;                /* barostat response time in use */
     /* dynamic state (with the system's: what a checkpoint must hold) */
-    uint64_t cycle;      /* completed cycles */
-    uint64_t k;          /* steps into the current cycle, 0 .. 4 n_quarter - 1 */
-    double H, hdot;      /* cell height and its rate, set by the barostat */
+    uint64_t cycle; /* completed cycles */
+    uint64_t k;     /* steps into the current cycle, 0 .. 4 n_quarter - 1 */
+    double H, hdot; /* cell height and its rate, set by the barostat */
     /* measurements of the last force evaluation (derived from the state) */
-    double gamma;        /* strain of the current state */
+    double gamma;                /* strain of the current state */
     double p_mobile, sxy_mobile; /* pressure and shear stress of the mobile disks */
 };
 

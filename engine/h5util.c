@@ -34,7 +34,10 @@ static void quiet(void)
 static int create(struct h5u *h, const char *path, size_t userblock, char *errmsg, size_t size)
 {
     quiet();
-    *h = (struct h5u){.errmsg = errmsg, .errmsg_size = size, .path = path, .in_memory = 1,
+    *h = (struct h5u){.errmsg = errmsg,
+                      .errmsg_size = size,
+                      .path = path,
+                      .in_memory = 1,
                       .userblock = userblock};
     hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
     hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
@@ -195,9 +198,9 @@ int h5u_write_nd(struct h5u *h, const char *name, hid_t type, int rank, const si
     hid_t d = (space >= 0 && dcpl >= 0)
                   ? H5Dcreate2(h->file, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT)
                   : -1;
-    herr_t st = d >= 0 && (count == 0 || H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0)
-                    ? 0
-                    : -1;
+    herr_t st =
+        d >= 0 && (count == 0 || H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0) ? 0
+                                                                                              : -1;
     if (d >= 0 && H5Dclose(d) < 0)
         st = -1;
     if (dcpl >= 0)

@@ -14,8 +14,8 @@ struct h5u {
     char *errmsg;
     size_t errmsg_size;
     const char *path;
-    int failed; /* once set, every further call does nothing and returns the first error */
-    int in_memory;   /* created: built in memory, written to path by h5u_close() */
+    int failed;       /* once set, every further call does nothing and returns the first error */
+    int in_memory;    /* created: built in memory, written to path by h5u_close() */
     size_t userblock; /* bytes before the HDF5 data (0 or a power of two >= 512) */
     /* called by h5u_close() on the finished file (user block, zeroed, then the HDF5 data)
      * before it is written, e.g. to fill the user block with a checksum of the rest */

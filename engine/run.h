@@ -12,7 +12,7 @@ struct job_params {
     double mu, gamma, pressure, inertial, strain, barostat_time, skin;
     uint64_t seed, n, cycles;
     uint64_t segment_frames; /* frames per trajectory segment (0: about 2 MiB of positions) */
-    int has_strain; /* cycles came from --strain */
+    int has_strain;          /* cycles came from --strain */
     char packing[2048];
     uint64_t *hires;
     size_t n_hires;
@@ -41,15 +41,17 @@ struct run {
     int hires_open;
     size_t hires_next; /* index into p.hires of the next high-resolution cycle */
     uint64_t hires_stride;
-    double *prev_x;    /* unwrapped x at the last stroboscopic frame */
-    double p_sum;      /* pressure summed over the steps of the current cycle */
+    double *prev_x; /* unwrapped x at the last stroboscopic frame */
+    double p_sum;   /* pressure summed over the steps of the current cycle */
     uint64_t p_count;
     double wall_start;
-    json_t *params_json;    /* params.json as written */
-    int resumable;          /* the job existed before this process */
-    double last_p_mean;     /* cycle-mean pressure of the last completed cycle */
-    uint64_t n_checkpoints; /* written by this process */
-    double t_checkpoint;    /* when the last one was written (or the run started) */
+    json_t *params_json;       /* params.json as written */
+    int resumable;             /* the job existed before this process */
+    double last_p_mean;        /* cycle-mean pressure of the last completed cycle */
+    uint64_t n_checkpoints;    /* written by this process */
+    double t_checkpoint;       /* when the last one was written (or the run started) */
+    double checkpoint_s;       /* seconds spent writing them */
+    uint64_t checkpoint_bytes; /* the last one's size */
     const char *param_names[24];
     double param_values[24];
 };
