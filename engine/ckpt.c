@@ -259,34 +259,42 @@ static int file_crc(int fd, uLong *crc, uint64_t *size)
     return 0;
 }
 
-/* Keeps the newest CKPT_KEEP checkpoints (names sort by step) and removes stray .tmp files. */
-static void prune(const char *dir)
+#define MAX_LISTED 64
+typedef char ckpt_name[64];
+
+/* The checkpoints in dir (ckpt-*.h5: not the .tmp of a write in progress, not the .damaged
+ * set aside), newest (highest step) first; how many. */
+static size_t list_checkpoints(const char *dir, ckpt_name *names)
 {
     DIR *d = opendir(dir);
     if (!d)
-        return;
-    char names[64][64];
+        return 0;
     size_t m = 0;
     struct dirent *e;
-    char path[4400];
     while ((e = readdir(d)) != NULL) {
         const char *nm = e->d_name;
-        if (strncmp(nm, "ckpt-", 5) != 0)
-            continue;
         const size_t len = strlen(nm);
-        if (len > 4 && strcmp(nm + len - 4, ".tmp") == 0)
-            continue; /* a write in progress is never ours to remove here */
-        if (len < sizeof names[0] && m < 64)
+        if (strncmp(nm, "ckpt-", 5) == 0 && len > 8 && strcmp(nm + len - 3, ".h5") == 0 &&
+            len < sizeof names[0] && m < MAX_LISTED)
             snprintf(names[m++], sizeof names[0], "%.63s", nm);
     }
     closedir(d);
     for (size_t i = 1; i < m; i++)
         for (size_t j = i; j > 0 && strcmp(names[j - 1], names[j]) < 0; j--) {
-            char t[64];
+            ckpt_name t;
             memcpy(t, names[j], sizeof t);
             memcpy(names[j], names[j - 1], sizeof t);
             memcpy(names[j - 1], t, sizeof t);
         }
+    return m;
+}
+
+/* Keeps the newest CKPT_KEEP checkpoints. */
+static void prune(const char *dir)
+{
+    ckpt_name names[MAX_LISTED];
+    const size_t m = list_checkpoints(dir, names);
+    char path[4400];
     for (size_t i = CKPT_KEEP; i < m; i++) {
         snprintf(path, sizeof path, "%s/%s", dir, names[i]);
         unlink(path);
@@ -531,27 +539,8 @@ int ckpt_resume(struct run *r)
 {
     char dir[2300], path[2400], why[600];
     ckpt_dir(r, dir, sizeof dir);
-    DIR *d = opendir(dir);
-    if (!d)
-        return 0;
-    char names[64][64];
-    size_t m = 0;
-    struct dirent *e;
-    while ((e = readdir(d)) != NULL) {
-        const char *nm = e->d_name;
-        const size_t len = strlen(nm);
-        if (strncmp(nm, "ckpt-", 5) == 0 && len > 3 && strcmp(nm + len - 3, ".h5") == 0 &&
-            len < sizeof names[0] && m < 64)
-            snprintf(names[m++], sizeof names[0], "%.63s", nm);
-    }
-    closedir(d);
-    for (size_t i = 1; i < m; i++)
-        for (size_t j = i; j > 0 && strcmp(names[j - 1], names[j]) < 0; j--) {
-            char t[64];
-            memcpy(t, names[j], sizeof t);
-            memcpy(names[j], names[j - 1], sizeof t);
-            memcpy(names[j - 1], t, sizeof t);
-        }
+    ckpt_name names[MAX_LISTED];
+    const size_t m = list_checkpoints(dir, names);
     for (size_t i = 0; i < m; i++) {
         snprintf(path, sizeof path, "%s/%s", dir, names[i]);
         if (verify_file(path, why, sizeof why) == 0 && load(r, path, why, sizeof why) == 0) {

@@ -5,28 +5,11 @@
 # usage: cli_engine.sh DEMQ_ENGINE
 set -uo pipefail
 engine=$1
+here=$(cd "$(dirname "$0")" && pwd)
 work=$(mktemp -d /tmp/dq.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 cd "$work"
-passed=0 failed=0
-
-ok() { passed=$((passed + 1)); }
-bad() { failed=$((failed + 1)); echo "FAILED: $*"; }
-
-# expect STATUS PATTERN -- command...: exit status and a stderr line matching PATTERN
-expect() {
-  local want=$1 pattern=$2
-  shift 3
-  "$@" >out.txt 2>err.txt
-  local got=$?
-  if [ "$got" -ne "$want" ]; then
-    bad "'$*' exited $got, want $want; stderr: $(cat err.txt)"
-  elif [ -n "$pattern" ] && ! grep -q -- "$pattern" err.txt; then
-    bad "'$*': stderr lacks '$pattern': $(cat err.txt)"
-  else
-    ok
-  fi
-}
+. "$here/lib.sh"
 
 json_ok() {
   if python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["n"] > 0' "$1"; then
@@ -122,5 +105,4 @@ expect 73 "cannot write '/nonexistent/p.h5'" -- timeout 120 "$engine" jam --mu 0
 printf 'garbage' > bad.h5
 expect 65 "bad.h5" -- "$engine" integrate --input bad.h5 --output y.data --steps 1 --mu 0.1
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+summary

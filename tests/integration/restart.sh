@@ -17,25 +17,7 @@ cleanup() {
 }
 trap cleanup EXIT
 cd "$work"
-passed=0 failed=0
-ok() { passed=$((passed + 1)); }
-bad() { failed=$((failed + 1)); echo "FAILED: $*"; }
-check() { if "$@"; then ok; else bad "$*"; fi; }
-
-# expect STATUS PATTERN -- command...
-expect() {
-  local want=$1 pattern=$2
-  shift 3
-  "$@" >out.txt 2>err.txt
-  local got=$?
-  if [ "$got" -ne "$want" ]; then
-    bad "'$*' exited $got, want $want; stderr: $(cat err.txt)"
-  elif [ -n "$pattern" ] && ! grep -q -- "$pattern" err.txt; then
-    bad "'$*': stderr lacks '$pattern': $(cat err.txt)"
-  else
-    ok
-  fi
-}
+. "$here/lib.sh"
 same() { "$py" "$here/same_content.py" "$1" "$2"; }
 newest() { ls "$1"/checkpoints/ckpt-*.h5 | sort | tail -1; }
 
@@ -147,5 +129,4 @@ check [ "$step" != "ckpt-000000004000" ] # the signal, not the step limit, stopp
 expect 75 "resuming from" -- "$engine" run --job-dir big --exit-after-steps 4000
 check same bigref/checkpoints/ckpt-000000004000.h5 big/checkpoints/ckpt-000000004000.h5
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+summary

@@ -13,24 +13,7 @@ py=/usr/bin/python3 # Debian's, with h5py and numpy
 work=$(mktemp -d /tmp/dqs.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 cd "$work"
-passed=0 failed=0
-ok() { passed=$((passed + 1)); }
-bad() { failed=$((failed + 1)); echo "FAILED: $*"; }
-
-# expect STATUS PATTERN -- command...
-expect() {
-  local want=$1 pattern=$2
-  shift 3
-  "$@" >out.txt 2>err.txt
-  local got=$?
-  if [ "$got" -ne "$want" ]; then
-    bad "'$*' exited $got, want $want; stderr: $(cat err.txt)"
-  elif [ -n "$pattern" ] && ! grep -q -- "$pattern" err.txt; then
-    bad "'$*': stderr lacks '$pattern': $(cat err.txt)"
-  else
-    ok
-  fi
-}
+. "$here/lib.sh"
 
 # results of the python checks count as one test each, their own lines are shown
 pycheck() {
@@ -108,5 +91,4 @@ expect 65 "conflicts" -- "$engine" run --job-dir small --gamma 0.05
 expect 65 "conflicts" -- "$engine" run --job-dir small --cycles 31
 [ "$before" = "$(sum)" ] && ok || bad "a finished job directory was rewritten"
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+summary
