@@ -461,9 +461,18 @@ static int load(struct run *r, const char *path, char *why, size_t size)
     h5u_get_u64(&h, "/", "strobe_pending", &z.strobe_pending);
     h5u_get_u64(&h, "/", "hires_pending", &z.hires_pending);
     h5u_get_u64(&h, "/", "state_crc32", &crc_want);
+    /* the job's parameters as the checkpoint recorded them must be this job's */
+    char *pj = json_dumps(r->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
+    char *stored = malloc(1 << 16);
+    const int same_job = pj && stored && !h5u_get_string(&h, "/", "params", stored, 1 << 16) &&
+                         strcmp(pj, stored) == 0;
+    free(pj);
+    free(stored);
     if (h.failed || strcmp(format, CKPT_FORMAT) != 0 || version != CKPT_VERSION ||
-        z.n != r->o->p.n || z.n_boundary > z.n) {
-        snprintf(why, size, "%s", h.failed ? msg : "not a checkpoint of this job or version");
+        z.n != r->o->p.n || z.n_boundary > z.n || !same_job) {
+        snprintf(why, size, "%s",
+                 h.failed ? msg
+                          : "not a checkpoint of this job's parameters, format or engine version");
         h5u_close(&h);
         return -1;
     }
