@@ -170,6 +170,7 @@ static size_t table(struct run *r, struct scratch *c, const struct sizes *z, str
     F("k", K_U64, &sh->k, 1);
     F("H", K_F64, &sh->H, 1);
     F("hdot", K_F64, &sh->hdot, 1);
+    F("hrate_integral", K_F64, &sh->hrate_integral, 1);
     F("gamma", K_F64, &sh->gamma, 1);
     F("p_mobile", K_F64, &sh->p_mobile, 1);
     F("sxy_mobile", K_F64, &sh->sxy_mobile, 1);

@@ -305,6 +305,7 @@ struct dem_shear {
     uint64_t cycle; /* completed cycles */
     uint64_t k;     /* steps into the current cycle, 0 .. 4 n_quarter - 1 */
     double H, hdot; /* cell height and its rate, set by the barostat */
+    double hrate_integral; /* the barostat's integral term (a strain rate, 1/time) */
     /* measurements of the last force evaluation (derived from the state) */
     double gamma;                /* strain of the current state */
     double p_mobile, sxy_mobile; /* pressure and shear stress of the mobile disks */

@@ -29,13 +29,17 @@
  * uniform packing this is the cell's stress; dividing by L H instead would count the rigid
  * layers' area with no stress in it (about 10% of the cell at N = 5000, 40% at N = 256).
  *
- * The barostat (first order, overdamped):
- *     dH/dt = H (P_m - P) / (B_ref tau_p),     B_ref = k_n / 2,
+ * The barostat (proportional-integral on the strain rate of the cell):
+ *     dH/dt = H (e + (1 / tau_i) int e dt),   e = (P_m - P) / (B_ref tau_p),  B_ref = k_n / 2,
  * explicit in time (H advances with the rate set after the previous force evaluation).
- * Linearised about the target, P_m relaxes as exp(-t / tau) with tau = tau_p B_ref / B, B the
- * packing's bulk modulus; B_ref = k_n / 2 is the affine estimate sum_c k_n l_c^2 / (4 A) for
- * these packings (Z about 4, l_c about 2.4 a, phi about 0.84: 0.52 k_n), so tau is about
- * tau_p. The default tau_p = sqrt(t_ac t_cycle), the geometric mean of the acoustic time
+ * Proportional part: linearised about the target, P_m relaxes as exp(-t / tau) with
+ * tau = tau_p B_ref / B, B the packing's bulk modulus; B_ref = k_n / 2 is the affine estimate
+ * sum_c k_n l_c^2 / (4 A) for these packings (Z about 4, l_c about 2.4 a, phi about 0.84:
+ * 0.52 k_n), so tau is about tau_p. Integral part, tau_i = 4 tau_p: while the packing compacts
+ * or dilates at a steady rate, a proportional law alone holds P_m off the target by exactly
+ * what drives that rate (B_ref tau_p (dH/dt) / H); the integral carries the rate instead, so
+ * the cycle-mean pressure stays on target during aging too. With tau_i = 4 tau the loop is
+ * critically damped (damping ratio sqrt(B / B_ref)). The default tau_p = sqrt(t_ac t_cycle), the geometric mean of the acoustic time
  * across the cell, t_ac = L / sqrt(k_n / rho), and the cycle time: slower than sound crosses
  * the cell, faster than the strain cycle, as MODEL.md asks. At the paper's scale (N = 5000,
  * L = 166, I = 2e-4, Gamma = 0.05) t_ac = 166, t_cycle = 15,800 and tau_p = 1,620.
@@ -46,7 +50,8 @@
 
 #include "dem.h"
 
-#define BAROSTAT_B_REF 0.5 /* x k_n, see above */
+#define BAROSTAT_B_REF 0.5     /* x k_n, see above */
+#define BAROSTAT_INTEGRAL 4.0 /* tau_i / tau_p, see above */
 
 void dem_shear_defaults(struct dem_shear_params *p)
 {
@@ -179,6 +184,7 @@ int dem_shear_prepare(struct dem_shear *sh, struct dem_system *s, const struct d
     sh->tau_p = p->barostat_time > 0.0 ? p->barostat_time : sqrt(sh->t_acoustic * sh->t_cycle);
     sh->H = sh->H0;
     sh->hdot = 0.0;
+    sh->hrate_integral = 0.0;
     sh->cycle = 0;
     sh->k = 0;
     sh->gamma = 0.0;
@@ -197,8 +203,9 @@ double dem_shear_phi(const struct dem_shear *sh)
     return sh->disk_area / (sh->L * sh->H);
 }
 
-/* Stress of the mobile disks from the last force evaluation, and the barostat's next rate. */
-static void measure(struct dem_shear *sh, const struct dem_system *s)
+/* Stress of the mobile disks from the last force evaluation, and the barostat's next rate;
+ * dt > 0 advances the barostat's integral term by one step. */
+static void measure(struct dem_shear *sh, const struct dem_system *s, double dt)
 {
     const double am = sh->mobile_area_fraction * sh->L * sh->H;
     const double wxx = s->virial[0] - 0.5 * s->virial_driven[0];
@@ -207,7 +214,10 @@ static void measure(struct dem_shear *sh, const struct dem_system *s)
     const double wyy = s->virial[3] - 0.5 * s->virial_driven[3];
     sh->p_mobile = 0.5 * (wxx + wyy) / am;
     sh->sxy_mobile = 0.5 * (wxy + wyx) / am; /* symmetric part, as jam reports */
-    sh->hdot = sh->H * (sh->p_mobile - sh->p.pressure) / (BAROSTAT_B_REF * s->law.kn * sh->tau_p);
+    const double e =
+        (sh->p_mobile - sh->p.pressure) / (BAROSTAT_B_REF * s->law.kn * sh->tau_p); /* 1/time */
+    sh->hrate_integral += e * dt / (BAROSTAT_INTEGRAL * sh->tau_p);
+    sh->hdot = sh->H * (e + sh->hrate_integral);
 }
 
 int dem_shear_start(struct dem_shear *sh, struct dem_system *s)
@@ -217,7 +227,7 @@ int dem_shear_start(struct dem_shear *sh, struct dem_system *s)
         return DEM_EINVAL;
     }
     sh->gamma = dem_shear_gamma_at(sh, sh->k);
-    measure(sh, s);
+    measure(sh, s, 0.0);
     return DEM_OK;
 }
 
@@ -265,7 +275,7 @@ int dem_shear_step(struct dem_shear *sh, struct dem_system *s)
         sh->k = k1;
     }
     sh->gamma = gamma;
-    measure(sh, s);
+    measure(sh, s, dt);
     if (!isfinite(sh->H) || !(sh->H > 0.0)) {
         snprintf(s->errmsg, sizeof s->errmsg, "the barostat lost the cell (H = %g at step %llu)",
                  sh->H, (unsigned long long)s->step);
