@@ -44,6 +44,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(ZLIB REQUIRED) # crc32 of checkpoints
 
 add_subdirectory(engine)
+add_subdirectory(daemon)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -1,0 +1,468 @@
+/* api.c - the routes of the HTTP API (schema/api.md): request validation, the calls into the
+ * queue and the executor, JSON responses. It never sees sockets or bytes of HTTP. Every error
+ * is {"error": "..."} with a 4xx or 5xx status. */
+#include <errno.h>
+#include <http_parser.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "demqd.h"
+
+#define SWEEP_MAX_JOBS 100000
+#define LIST_MAX 1000
+
+struct reply {
+    int status;
+    json_t *body;
+};
+
+static int reply_json(char **out, int status, json_t *body)
+{
+    *out = body ? json_dumps(body, JSON_COMPACT | JSON_REAL_PRECISION(17)) : NULL;
+    json_decref(body);
+    if (!*out) {
+        *out = strdup("{\"error\":\"out of memory\"}");
+        return 500;
+    }
+    return status;
+}
+
+static int reply_error(char **out, int status, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static int reply_error(char **out, int status, const char *fmt, ...)
+{
+    char msg[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    return reply_json(out, status, json_pack("{s:s}", "error", msg));
+}
+
+static int db_error(struct demqd *d, char **out, int rc)
+{
+    if (rc == -ENOENT)
+        return reply_error(out, 404, "%s", d->errmsg);
+    if (rc == -EBUSY)
+        return reply_error(out, 409, "%s", d->errmsg);
+    demqd_log(d, "%s", d->errmsg);
+    return reply_error(out, 500, "%s", d->errmsg);
+}
+
+static json_t *parse_body(const char *body, size_t n, char *err, size_t n_err)
+{
+    json_error_t e;
+    json_t *j = json_loadb(body, n, JSON_REJECT_DUPLICATES, &e);
+    if (!j)
+        snprintf(err, n_err, "malformed JSON: %s (line %d, column %d)", e.text, e.line, e.column);
+    else if (!json_is_object(j)) {
+        snprintf(err, n_err, "the request body must be a JSON object");
+        json_decref(j);
+        j = NULL;
+    }
+    return j;
+}
+
+/* priority and sweep, the fields of a submission that are not job parameters */
+static int extra_field(const char *name, json_t *v, long long *priority, const char **sweep,
+                       char *err, size_t n_err)
+{
+    if (!strcmp(name, "priority")) {
+        if (!json_is_integer(v) || llabs(json_integer_value(v)) > 1000000000) {
+            snprintf(err, n_err, "'priority' must be an integer in [-1e9, 1e9]");
+            return -EINVAL;
+        }
+        *priority = json_integer_value(v);
+        return 0;
+    }
+    if (sweep && !strcmp(name, "sweep")) {
+        if (!json_is_string(v) || !demq_is_valid_name(json_string_value(v))) {
+            snprintf(err, n_err, "'sweep' must be 1 to 100 characters of [A-Za-z0-9._-]");
+            return -EINVAL;
+        }
+        *sweep = json_string_value(v);
+        return 0;
+    }
+    return -ENOENT;
+}
+
+static int field(struct demq_params *p, const char *name, json_t *v, long long *priority,
+                 const char **sweep, char *err, size_t n_err)
+{
+    int rc = demq_params_set(p, name, v, err, n_err);
+    if (rc == -ENOENT)
+        rc = extra_field(name, v, priority, sweep, err, n_err);
+    if (rc == -ENOENT) {
+        snprintf(err, n_err, "unknown field '%s'", name);
+        rc = -EINVAL;
+    }
+    return rc;
+}
+
+static int submit_job(struct demqd *d, json_t *req, char **out)
+{
+    struct demq_params p;
+    demq_params_init(&p, d->engine_version);
+    long long priority = 0;
+    const char *sweep = NULL, *name;
+    char err[512], key[DEMQ_KEY_LEN + 1];
+    json_t *v;
+    json_object_foreach(req, name, v)
+    {
+        if (field(&p, name, v, &priority, &sweep, err, sizeof err))
+            return reply_error(out, 400, "%s", err);
+    }
+    if (demq_params_check(&p, err, sizeof err))
+        return reply_error(out, 400, "%s", err);
+    int is_created = 0, rc = demqd_db_begin(d);
+    if (!rc)
+        rc = demqd_db_submit(d, &p, priority, sweep, key, &is_created);
+    if (!rc)
+        rc = demqd_db_commit(d);
+    if (rc) {
+        demqd_db_rollback(d);
+        return db_error(d, out, rc);
+    }
+    if (is_created)
+        demqd_exec_schedule(d);
+    json_t *job = demqd_db_job(d, key, 0);
+    if (!job)
+        return db_error(d, out, -EIO);
+    return reply_json(out, is_created ? 201 : 200,
+                      json_pack("{s:b, s:o}", "created", is_created, "job", job));
+}
+
+struct grid {
+    json_t *axis[3]; /* mu, gamma, seeds */
+    const char *name;
+    long long priority;
+    struct demq_params base;
+};
+
+static int grid_axis(struct grid *g, const char *name, json_t *v, char *err, size_t n_err)
+{
+    static const char *const axes[] = {"mu", "gamma", "seeds"};
+    for (int i = 0; i < 3; i++)
+        if (!strcmp(name, axes[i])) {
+            if (!json_is_array(v) || json_array_size(v) == 0 || json_array_size(v) > 10000) {
+                snprintf(err, n_err, "'%s' must be a list of 1 to 10000 values", name);
+                return -EINVAL;
+            }
+            g->axis[i] = v;
+            return 0;
+        }
+    if (!strcmp(name, "name")) {
+        if (!json_is_string(v) || !demq_is_valid_name(json_string_value(v))) {
+            snprintf(err, n_err, "'name' must be 1 to 100 characters of [A-Za-z0-9._-]");
+            return -EINVAL;
+        }
+        g->name = json_string_value(v);
+        return 0;
+    }
+    if (!strcmp(name, "mu") || !strcmp(name, "gamma") || !strcmp(name, "seed") ||
+        !strcmp(name, "sweep")) {
+        snprintf(err, n_err, "unknown field '%s'", name);
+        return -EINVAL;
+    }
+    return field(&g->base, name, v, &g->priority, NULL, err, n_err);
+}
+
+/* One job of the grid: the base parameters with one mu, Gamma and seed. */
+static int grid_point(struct demqd *d, struct grid *g, size_t i, size_t j, size_t k, json_t *keys,
+                      int *n_created, char *err, size_t n_err)
+{
+    struct demq_params p = g->base;
+    int rc = demq_params_set(&p, "mu", json_array_get(g->axis[0], i), err, n_err);
+    if (!rc)
+        rc = demq_params_set(&p, "gamma", json_array_get(g->axis[1], j), err, n_err);
+    if (!rc)
+        rc = demq_params_set(&p, "seed", json_array_get(g->axis[2], k), err, n_err);
+    if (!rc)
+        rc = demq_params_check(&p, err, n_err);
+    if (rc)
+        return -EINVAL;
+    char key[DEMQ_KEY_LEN + 1];
+    int is_created;
+    rc = demqd_db_submit(d, &p, g->priority, g->name, key, &is_created);
+    if (!rc) {
+        *n_created += is_created;
+        json_array_append_new(keys, json_string(key));
+    }
+    return rc;
+}
+
+static int submit_grid(struct demqd *d, struct grid *g, json_t *keys, int *n_created, char *err,
+                       size_t n_err)
+{
+    size_t n[3] = {json_array_size(g->axis[0]), json_array_size(g->axis[1]),
+                   json_array_size(g->axis[2])};
+    int rc = demqd_db_begin(d);
+    for (size_t i = 0; !rc && i < n[0]; i++)
+        for (size_t j = 0; !rc && j < n[1]; j++)
+            for (size_t k = 0; !rc && k < n[2]; k++)
+                rc = grid_point(d, g, i, j, k, keys, n_created, err, n_err);
+    if (!rc)
+        rc = demqd_db_commit(d);
+    if (rc)
+        demqd_db_rollback(d);
+    return rc;
+}
+
+static int submit_sweep(struct demqd *d, json_t *req, char **out)
+{
+    struct grid g = {.priority = 0};
+    demq_params_init(&g.base, d->engine_version);
+    g.base.mu = g.base.gamma = 0.5; /* set per point */
+    g.base.seed = 0;
+    char err[512];
+    const char *name;
+    json_t *v;
+    json_object_foreach(req, name, v)
+    {
+        if (grid_axis(&g, name, v, err, sizeof err))
+            return reply_error(out, 400, "%s", err);
+    }
+    if (!g.name || !g.axis[0] || !g.axis[1] || !g.axis[2])
+        return reply_error(out, 400, "a sweep needs 'name', 'mu', 'gamma' and 'seeds'");
+    double total = (double)json_array_size(g.axis[0]) * (double)json_array_size(g.axis[1]) *
+                   (double)json_array_size(g.axis[2]);
+    if (total > SWEEP_MAX_JOBS)
+        return reply_error(out, 400, "a sweep of %.0f jobs is more than %d", total, SWEEP_MAX_JOBS);
+    json_t *keys = json_array();
+    int n_created = 0, rc = submit_grid(d, &g, keys, &n_created, err, sizeof err);
+    if (rc) {
+        json_decref(keys);
+        return rc == -EINVAL ? reply_error(out, 400, "%s", err) : db_error(d, out, rc);
+    }
+    if (n_created)
+        demqd_exec_schedule(d);
+    return reply_json(out, n_created ? 201 : 200,
+                      json_pack("{s:s, s:I, s:i, s:o}", "sweep", g.name, "jobs",
+                                (json_int_t)json_array_size(keys), "created", n_created, "keys",
+                                keys));
+}
+
+static int percent_decode(char *s)
+{
+    char *o = s;
+    for (; *s; s++) {
+        if (*s == '%') {
+            unsigned v;
+            if (!s[1] || !s[2] || sscanf(s + 1, "%2x", &v) != 1 || v == 0)
+                return -EINVAL;
+            *o++ = (char)v;
+            s += 2;
+        } else {
+            *o++ = *s == '+' ? ' ' : *s;
+        }
+    }
+    *o = 0;
+    return 0;
+}
+
+static int parse_number(const char *s, double *x)
+{
+    char *end;
+    *x = strtod(s, &end);
+    return *s && !*end && isfinite(*x) ? 0 : -EINVAL;
+}
+
+static int list_param(struct demqd_filter *f, char *k, char *v, char *err, size_t n_err)
+{
+    static const char *const states[] = {"queued", "running",   "succeeded",
+                                         "failed", "cancelled", "held"};
+    double x;
+    if (percent_decode(k) || percent_decode(v))
+        goto bad;
+    if (!strcmp(k, "state")) {
+        for (int i = 0; i < 6; i++)
+            if (!strcmp(v, states[i]))
+                f->state = v;
+        if (!f->state)
+            goto bad;
+    } else if (!strcmp(k, "sweep")) {
+        f->sweep = v;
+    } else if (!strcmp(k, "mu") || !strcmp(k, "gamma")) {
+        if (parse_number(v, &x))
+            goto bad;
+        *(k[0] == 'm' ? &f->mu : &f->gamma) = x;
+        *(k[0] == 'm' ? &f->has_mu : &f->has_gamma) = 1;
+    } else if (!strcmp(k, "limit") || !strcmp(k, "after")) {
+        if (parse_number(v, &x) || x != floor(x) || x < 0 || x > 9e15)
+            goto bad;
+        if (k[0] == 'l') {
+            if (x < 1 || x > LIST_MAX)
+                goto bad;
+            f->limit = (int)x;
+        } else {
+            f->after = (long long)x;
+        }
+    } else {
+        snprintf(err, n_err, "unknown query parameter '%s'", k);
+        return -EINVAL;
+    }
+    return 0;
+bad:
+    snprintf(err, n_err, "bad value for query parameter '%s'", k);
+    return -EINVAL;
+}
+
+static int list_jobs(struct demqd *d, char *query, char **out)
+{
+    struct demqd_filter f = {.limit = 100};
+    char err[256], *save = NULL;
+    for (char *kv = query ? strtok_r(query, "&", &save) : NULL; kv;
+         kv = strtok_r(NULL, "&", &save)) {
+        char *eq = strchr(kv, '=');
+        if (!eq)
+            return reply_error(out, 400, "bad query parameter '%s'", kv);
+        *eq = 0;
+        if (list_param(&f, kv, eq + 1, err, sizeof err))
+            return reply_error(out, 400, "%s", err);
+    }
+    json_t *r = demqd_db_list(d, &f);
+    return r ? reply_json(out, 200, r) : db_error(d, out, -EIO);
+}
+
+static int status(struct demqd *d, char **out)
+{
+    return reply_json(out, 200,
+                      json_pack("{s:s, s:I, s:s, s:s, s:s, s:s, s:s, s:i, s:i, s:f, s:b}",
+                                "version", DEMQD_VERSION, "pid", (json_int_t)getpid(), "host",
+                                d->host, "state_dir", d->cfg.state_dir, "socket",
+                                d->cfg.socket_path, "engine", d->cfg.engine, "engine_version",
+                                d->engine_version, "workers", d->cfg.workers, "running",
+                                d->n_workers, "uptime_s", demqd_now() - d->started_at,
+                                "is_stopping", d->is_stopping));
+}
+
+static int job_action(struct demqd *d, const char *key, const char *verb, const char *body,
+                      size_t n_body, char **out)
+{
+    static const char *const verbs[] = {"cancel", "hold", "release", "retry", "priority"};
+    int a = -1;
+    for (int i = 0; i < 5; i++)
+        if (!strcmp(verb, verbs[i]))
+            a = i;
+    if (a < 0)
+        return reply_error(out, 404, "no such action '%s'", verb);
+    long long priority = 0;
+    char err[512];
+    if (a == DEMQD_PRIORITY || n_body) {
+        json_t *req = parse_body(body, n_body, err, sizeof err);
+        if (!req)
+            return reply_error(out, 400, "%s", err);
+        const char *name;
+        json_t *v;
+        int rc = 0, has_priority = 0;
+        json_object_foreach(req, name, v)
+        {
+            if (!rc && a == DEMQD_PRIORITY && !strcmp(name, "priority")) {
+                rc = extra_field(name, v, &priority, NULL, err, sizeof err);
+                has_priority = 1;
+            } else if (!rc) {
+                snprintf(err, sizeof err, "unknown field '%s'", name);
+                rc = -EINVAL;
+            }
+        }
+        json_decref(req);
+        if (!rc && a == DEMQD_PRIORITY && !has_priority) {
+            snprintf(err, sizeof err, "'priority' is required");
+            rc = -EINVAL;
+        }
+        if (rc)
+            return reply_error(out, 400, "%s", err);
+    }
+    int is_running = 0, rc = demqd_db_action(d, key, (enum demqd_action)a, priority, &is_running);
+    if (rc)
+        return db_error(d, out, rc);
+    if (is_running && (a == DEMQD_CANCEL || a == DEMQD_HOLD))
+        demqd_exec_stop(d, key);
+    if (a == DEMQD_RELEASE || a == DEMQD_RETRY || a == DEMQD_PRIORITY)
+        demqd_exec_schedule(d);
+    json_t *job = demqd_db_job(d, key, 0);
+    return job ? reply_json(out, 200, json_pack("{s:o}", "job", job)) : db_error(d, out, -EIO);
+}
+
+static int is_key(const char *s)
+{
+    return strlen(s) == DEMQ_KEY_LEN && strspn(s, "0123456789abcdef") == DEMQ_KEY_LEN;
+}
+
+static int with_body(struct demqd *d, int (*fn)(struct demqd *, json_t *, char **),
+                     const char *body, size_t n_body, char **out)
+{
+    char err[512];
+    json_t *req = parse_body(body, n_body, err, sizeof err);
+    if (!req)
+        return reply_error(out, 400, "%s", err);
+    int status_code = fn(d, req, out);
+    json_decref(req);
+    return status_code;
+}
+
+static int route(struct demqd *d, const char *method, char *path, char *query, const char *body,
+                 size_t n_body, char **out)
+{
+    int is_get = !strcmp(method, "GET"), is_post = !strcmp(method, "POST");
+    char *seg[5] = {0};
+    int n = 0;
+    for (char *save = NULL, *s = strtok_r(path, "/", &save); s; s = strtok_r(NULL, "/", &save))
+        if (n < 5)
+            seg[n++] = s;
+        else
+            n = 6;
+    if (n < 2 || strcmp(seg[0], "v1") || n > 4)
+        return reply_error(out, 404, "no such resource (the API is under /v1/)");
+    if (n == 2 && !strcmp(seg[1], "status"))
+        return is_get ? status(d, out) : reply_error(out, 405, "use GET");
+    if (n == 2 && !strcmp(seg[1], "summary")) {
+        json_t *s = is_get ? demqd_db_summary(d) : NULL;
+        return !is_get ? reply_error(out, 405, "use GET")
+               : s     ? reply_json(out, 200, s)
+                       : db_error(d, out, -EIO);
+    }
+    if (n == 2 && !strcmp(seg[1], "sweeps"))
+        return is_post ? with_body(d, submit_sweep, body, n_body, out)
+                       : reply_error(out, 405, "use POST");
+    if (strcmp(seg[1], "jobs"))
+        return reply_error(out, 404, "no such resource '/v1/%s'", seg[1]);
+    if (n == 2)
+        return is_post  ? with_body(d, submit_job, body, n_body, out)
+               : is_get ? list_jobs(d, query, out)
+                        : reply_error(out, 405, "use GET or POST");
+    if (!is_key(seg[2]))
+        return reply_error(out, 404, "no job '%s' (a key is 16 hex digits)", seg[2]);
+    if (n == 3) {
+        if (!is_get)
+            return reply_error(out, 405, "use GET");
+        json_t *job = demqd_db_job(d, seg[2], 1);
+        return job ? reply_json(out, 200, json_pack("{s:o}", "job", job))
+                   : reply_error(out, 404, "%s", d->errmsg);
+    }
+    return is_post ? job_action(d, seg[2], seg[3], body, n_body, out)
+                   : reply_error(out, 405, "use POST");
+}
+
+int demqd_api_handle(struct demqd *d, const char *method, const char *url, const char *body,
+                     size_t n_body, char **out)
+{
+    struct http_parser_url u;
+    http_parser_url_init(&u);
+    if (http_parser_parse_url(url, strlen(url), 0, &u) || !(u.field_set & (1 << UF_PATH)))
+        return reply_error(out, 400, "bad request URL");
+    char path[8200], query[8200];
+    snprintf(path, sizeof path, "%.*s", (int)u.field_data[UF_PATH].len,
+             url + u.field_data[UF_PATH].off);
+    int has_query = u.field_set & (1 << UF_QUERY);
+    if (has_query)
+        snprintf(query, sizeof query, "%.*s", (int)u.field_data[UF_QUERY].len,
+                 url + u.field_data[UF_QUERY].off);
+    if (d->is_stopping && strcmp(method, "GET"))
+        return reply_error(out, 503, "the daemon is stopping");
+    return route(d, method, path, has_query ? query : NULL, body, n_body, out);
+}

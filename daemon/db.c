@@ -1,0 +1,883 @@
+/* db.c - the job queue in SQLite (schema/queue.md). Owns every state change of a job; does not
+ * start processes or know about HTTP.
+ *
+ * The job state machine (ARCHITECTURE.md):
+ *
+ *             claim                exit 0
+ *   queued ----------> running ------------> succeeded
+ *    ^  ^ \              | | \   exit 64/65, or a crash after max_attempts
+ *    |  |  \ hold        | |  `------------------------------------------> failed
+ *    |  |   `-> held     | |  crash (signal, other exit): failures+1,      |
+ *    |  |  release |     | |  next_eligible = now + backoff 2^(failures-1)  | retry
+ *    |  `----------+-----' `- exit 75 (checkpointed), or lost in a daemon   |
+ *    |    (queued again)       crash: no failure counted                    |
+ *    `----------------------------------------------------------------------'  (also cancelled)
+ *
+ * Cancel or hold of a running job only records stop_requested; the worker is asked to stop
+ * (SIGTERM: it checkpoints and exits 75) and the exit then lands in cancelled or held. Because
+ * the request is in the database, a daemon crash in between does not lose it (demqd_db_recover).
+ * A job is running in the database exactly while one attempt row of it has ended_at NULL.
+ *
+ * Every write is a transaction (BEGIN IMMEDIATE); WAL with synchronous=FULL makes each commit
+ * durable before the daemon acts on it. Statements are prepared per call with bound parameters. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "demqd.h"
+#include "migrations.h"
+
+static int db_fail(struct demqd *d, const char *what)
+{
+    snprintf(d->errmsg, sizeof d->errmsg, "database: %s: %s", what, sqlite3_errmsg(d->db));
+    return -EIO;
+}
+
+static sqlite3_stmt *prep(struct demqd *d, const char *sql)
+{
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(d->db, sql, -1, &st, NULL) != SQLITE_OK) {
+        db_fail(d, "prepare");
+        return NULL;
+    }
+    return st;
+}
+
+/* sqlite3_step with a retry loop on top of the busy timeout (another process may hold a read
+ * lock during a checkpoint of the WAL). */
+static int step(sqlite3_stmt *st)
+{
+    int rc;
+    for (int i = 0; i < 50; i++) {
+        rc = sqlite3_step(st);
+        if (rc != SQLITE_BUSY && rc != SQLITE_LOCKED)
+            return rc;
+        sqlite3_reset(st);
+        struct timespec ts = {0, 20 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+    }
+    return rc;
+}
+
+static int exec_sql(struct demqd *d, const char *sql)
+{
+    char *msg = NULL;
+    for (int i = 0; i < 50; i++) {
+        int rc = sqlite3_exec(d->db, sql, NULL, NULL, &msg);
+        if (rc == SQLITE_OK)
+            return 0;
+        if (rc != SQLITE_BUSY) {
+            snprintf(d->errmsg, sizeof d->errmsg, "database: %s", msg ? msg : "error");
+            sqlite3_free(msg);
+            return -EIO;
+        }
+        sqlite3_free(msg);
+        msg = NULL;
+    }
+    snprintf(d->errmsg, sizeof d->errmsg, "database: busy");
+    return -EBUSY;
+}
+
+int demqd_db_begin(struct demqd *d)
+{
+    return exec_sql(d, "BEGIN IMMEDIATE");
+}
+
+int demqd_db_commit(struct demqd *d)
+{
+    return exec_sql(d, "COMMIT");
+}
+
+void demqd_db_rollback(struct demqd *d)
+{
+    if (!sqlite3_get_autocommit(d->db))
+        sqlite3_exec(d->db, "ROLLBACK", NULL, NULL, NULL);
+}
+
+/* Run one statement that returns no rows. */
+static int run(struct demqd *d, sqlite3_stmt *st)
+{
+    if (!st)
+        return -EIO;
+    int rc = step(st) == SQLITE_DONE ? 0 : db_fail(d, "step");
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int migrate(struct demqd *d)
+{
+    sqlite3_stmt *st = prep(d, "PRAGMA user_version");
+    if (!st)
+        return -EIO;
+    int version = step(st) == SQLITE_ROW ? sqlite3_column_int(st, 0) : -1;
+    sqlite3_finalize(st);
+    if (version < 0)
+        return db_fail(d, "user_version");
+    int n = (int)(sizeof demqd_migrations / sizeof demqd_migrations[0]);
+    if (version > n) {
+        snprintf(d->errmsg, sizeof d->errmsg,
+                 "database schema version %d is newer than this demqd (%d)", version, n);
+        return -EPROTO;
+    }
+    for (int v = version; v < n; v++) {
+        char set[64];
+        snprintf(set, sizeof set, "PRAGMA user_version = %d", v + 1);
+        int rc = demqd_db_begin(d);
+        if (!rc)
+            rc = exec_sql(d, demqd_migrations[v]);
+        if (!rc)
+            rc = exec_sql(d, set);
+        if (!rc)
+            rc = demqd_db_commit(d);
+        if (rc) {
+            demqd_db_rollback(d);
+            return rc;
+        }
+    }
+    return 0;
+}
+
+int demqd_db_open(struct demqd *d, const char *path)
+{
+    int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX;
+    if (sqlite3_open_v2(path, &d->db, flags, NULL) != SQLITE_OK)
+        return d->db ? db_fail(d, path) : -ENOMEM;
+    sqlite3_busy_timeout(d->db, 5000);
+    sqlite3_stmt *st = prep(d, "PRAGMA journal_mode = WAL");
+    if (!st)
+        return -EIO;
+    int is_wal = step(st) == SQLITE_ROW && !strcmp((const char *)sqlite3_column_text(st, 0), "wal");
+    sqlite3_finalize(st);
+    if (!is_wal) {
+        snprintf(d->errmsg, sizeof d->errmsg, "database '%s': cannot use WAL mode", path);
+        return -EIO;
+    }
+    int rc = exec_sql(d, "PRAGMA synchronous = FULL; PRAGMA foreign_keys = ON");
+    return rc ? rc : migrate(d);
+}
+
+void demqd_db_close(struct demqd *d)
+{
+    if (d->db)
+        sqlite3_close(d->db);
+    d->db = NULL;
+}
+
+static void bind_text_or_null(sqlite3_stmt *st, int i, const char *s)
+{
+    if (s && s[0])
+        sqlite3_bind_text(st, i, s, -1, SQLITE_TRANSIENT);
+    else
+        sqlite3_bind_null(st, i);
+}
+
+static int find_job(struct demqd *d, const char *key, long long *id, char **canonical)
+{
+    sqlite3_stmt *st = prep(d, "SELECT id, canonical FROM jobs WHERE key = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);
+    int rc = step(st);
+    if (rc == SQLITE_ROW) {
+        *id = sqlite3_column_int64(st, 0);
+        if (canonical)
+            *canonical = strdup((const char *)sqlite3_column_text(st, 1));
+        rc = 0;
+    } else {
+        rc = rc == SQLITE_DONE ? -ENOENT : db_fail(d, "find job");
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int insert_job(struct demqd *d, const struct demq_params *p, const char *key,
+                      const char *canonical, long long priority, long long *id)
+{
+    sqlite3_stmt *st =
+        prep(d, "INSERT INTO jobs (key, canonical, engine_version, mu, gamma, seed, n, pressure, "
+                "inertial_number, cycles, strain, hires_cycles, packing, priority, created_at, "
+                "updated_at) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+    if (!st)
+        return -EIO;
+    double now = demqd_now();
+    sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, canonical, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 3, p->engine_version, -1, SQLITE_STATIC);
+    sqlite3_bind_double(st, 4, p->mu);
+    sqlite3_bind_double(st, 5, p->gamma);
+    sqlite3_bind_int64(st, 6, (sqlite3_int64)p->seed);
+    sqlite3_bind_int64(st, 7, (sqlite3_int64)p->n);
+    sqlite3_bind_double(st, 8, p->pressure);
+    sqlite3_bind_double(st, 9, p->inertial_number);
+    if (p->cycles) {
+        sqlite3_bind_int64(st, 10, (sqlite3_int64)p->cycles);
+        sqlite3_bind_null(st, 11);
+    } else {
+        sqlite3_bind_null(st, 10);
+        sqlite3_bind_double(st, 11, p->strain);
+    }
+    bind_text_or_null(st, 12, p->hires_cycles);
+    bind_text_or_null(st, 13, p->packing);
+    sqlite3_bind_int64(st, 14, priority);
+    sqlite3_bind_double(st, 15, now);
+    sqlite3_bind_double(st, 16, now);
+    int rc = run(d, st);
+    if (!rc)
+        *id = sqlite3_last_insert_rowid(d->db);
+    return rc;
+}
+
+static int add_to_sweep(struct demqd *d, const char *sweep, long long job_id)
+{
+    sqlite3_stmt *st = prep(d, "INSERT OR IGNORE INTO sweeps (name, created_at) VALUES (?, ?)");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_text(st, 1, sweep, -1, SQLITE_STATIC);
+    sqlite3_bind_double(st, 2, demqd_now());
+    int rc = run(d, st);
+    if (rc)
+        return rc;
+    st = prep(d, "INSERT OR IGNORE INTO sweep_jobs (sweep_id, job_id) "
+                 "SELECT id, ? FROM sweeps WHERE name = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_int64(st, 1, job_id);
+    sqlite3_bind_text(st, 2, sweep, -1, SQLITE_STATIC);
+    return run(d, st);
+}
+
+/* Inside the caller's transaction. The same canonical parameters give the same key: the
+ * existing job is returned, its priority untouched. */
+int demqd_db_submit(struct demqd *d, const struct demq_params *p, long long priority,
+                    const char *sweep, char key[DEMQ_KEY_LEN + 1], int *is_created)
+{
+    char *canonical = demq_params_canonical(p), *old = NULL;
+    if (!canonical)
+        return -ENOMEM;
+    demq_params_key(canonical, key);
+    long long id;
+    int rc = find_job(d, key, &id, &old);
+    *is_created = rc == -ENOENT;
+    if (rc == -ENOENT)
+        rc = insert_job(d, p, key, canonical, priority, &id);
+    else if (!rc && strcmp(old, canonical)) {
+        snprintf(d->errmsg, sizeof d->errmsg, "key %s: hash collision between '%s' and '%s'", key,
+                 old, canonical);
+        rc = -EEXIST;
+    }
+    if (!rc && sweep && sweep[0])
+        rc = add_to_sweep(d, sweep, id);
+    free(old);
+    free(canonical);
+    return rc;
+}
+
+#define JOB_COLS                                                                                   \
+    "id, key, state, engine_version, mu, gamma, seed, n, pressure, inertial_number, cycles, "      \
+    "strain, hires_cycles, packing, priority, attempts, failures, next_eligible, last_error, "     \
+    "progress, created_at, updated_at, stop_requested"
+
+static json_t *col_json(sqlite3_stmt *st, int i)
+{
+    switch (sqlite3_column_type(st, i)) {
+    case SQLITE_INTEGER:
+        return json_integer(sqlite3_column_int64(st, i));
+    case SQLITE_FLOAT:
+        return json_real(sqlite3_column_double(st, i));
+    case SQLITE_TEXT:
+        return json_string((const char *)sqlite3_column_text(st, i));
+    default:
+        return json_null();
+    }
+}
+
+static json_t *job_row(sqlite3_stmt *st)
+{
+    static const char *const names[] = {"id",
+                                        "key",
+                                        "state",
+                                        "engine_version",
+                                        "mu",
+                                        "gamma",
+                                        "seed",
+                                        "n",
+                                        "pressure",
+                                        "inertial_number",
+                                        "cycles",
+                                        "strain",
+                                        "hires_cycles",
+                                        "packing",
+                                        "priority",
+                                        "attempts",
+                                        "failures",
+                                        "next_eligible",
+                                        "last_error",
+                                        "progress",
+                                        "created_at",
+                                        "updated_at",
+                                        "stop_requested"};
+    json_t *o = json_object();
+    for (int i = 0; o && i < (int)(sizeof names / sizeof names[0]); i++) {
+        json_t *v = col_json(st, i);
+        if (!strcmp(names[i], "progress") && json_is_string(v)) {
+            json_t *pj = json_loads(json_string_value(v), 0, NULL);
+            json_decref(v);
+            v = pj ? pj : json_null();
+        }
+        json_object_set_new(o, names[i], v);
+    }
+    return o;
+}
+
+static json_t *job_attempts(struct demqd *d, long long job_id)
+{
+    sqlite3_stmt *st = prep(d, "SELECT n, started_at, ended_at, pid, host, resumed_from_step, "
+                               "exit_status, term_signal, outcome FROM attempts WHERE job_id = ? "
+                               "ORDER BY n");
+    if (!st)
+        return NULL;
+    static const char *const names[] = {"n",           "started_at",  "ended_at",
+                                        "pid",         "host",        "resumed_from_step",
+                                        "exit_status", "term_signal", "outcome"};
+    sqlite3_bind_int64(st, 1, job_id);
+    json_t *a = json_array();
+    int rc;
+    while (a && (rc = step(st)) == SQLITE_ROW) {
+        json_t *o = json_object();
+        for (int i = 0; i < 9; i++)
+            json_object_set_new(o, names[i], col_json(st, i));
+        json_array_append_new(a, o);
+    }
+    sqlite3_finalize(st);
+    return a;
+}
+
+static json_t *job_sweeps(struct demqd *d, long long job_id)
+{
+    sqlite3_stmt *st = prep(d, "SELECT s.name FROM sweeps s JOIN sweep_jobs j ON j.sweep_id = "
+                               "s.id WHERE j.job_id = ? ORDER BY s.name");
+    if (!st)
+        return NULL;
+    sqlite3_bind_int64(st, 1, job_id);
+    json_t *a = json_array();
+    while (a && step(st) == SQLITE_ROW)
+        json_array_append_new(a, json_string((const char *)sqlite3_column_text(st, 0)));
+    sqlite3_finalize(st);
+    return a;
+}
+
+json_t *demqd_db_job(struct demqd *d, const char *key, int with_attempts)
+{
+    sqlite3_stmt *st = prep(d, "SELECT " JOB_COLS " FROM jobs WHERE key = ?");
+    if (!st)
+        return NULL;
+    sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);
+    json_t *o = NULL;
+    int rc = step(st);
+    if (rc == SQLITE_ROW)
+        o = job_row(st);
+    else if (rc == SQLITE_DONE)
+        snprintf(d->errmsg, sizeof d->errmsg, "no job '%s'", key);
+    else
+        db_fail(d, "show job");
+    sqlite3_finalize(st);
+    if (o && with_attempts) {
+        long long id = json_integer_value(json_object_get(o, "id"));
+        json_object_set_new(o, "attempts_list", job_attempts(d, id));
+        json_object_set_new(o, "sweeps", job_sweeps(d, id));
+    }
+    return o;
+}
+
+json_t *demqd_db_list(struct demqd *d, const struct demqd_filter *f)
+{
+    char sql[1024] = "SELECT " JOB_COLS " FROM jobs WHERE id > ?1";
+    if (f->state)
+        strcat(sql, " AND state = ?2");
+    if (f->sweep)
+        strcat(sql, " AND id IN (SELECT j.job_id FROM sweep_jobs j JOIN sweeps s ON s.id = "
+                    "j.sweep_id WHERE s.name = ?3)");
+    if (f->has_mu)
+        strcat(sql, " AND mu = ?4");
+    if (f->has_gamma)
+        strcat(sql, " AND gamma = ?5");
+    strcat(sql, " ORDER BY id LIMIT ?6");
+    sqlite3_stmt *st = prep(d, sql);
+    if (!st)
+        return NULL;
+    sqlite3_bind_int64(st, 1, f->after);
+    if (f->state)
+        sqlite3_bind_text(st, 2, f->state, -1, SQLITE_STATIC);
+    if (f->sweep)
+        sqlite3_bind_text(st, 3, f->sweep, -1, SQLITE_STATIC);
+    if (f->has_mu)
+        sqlite3_bind_double(st, 4, f->mu);
+    if (f->has_gamma)
+        sqlite3_bind_double(st, 5, f->gamma);
+    sqlite3_bind_int(st, 6, f->limit + 1);
+    json_t *jobs = json_array();
+    int rc, n = 0;
+    long long last = 0;
+    while ((rc = step(st)) == SQLITE_ROW && n < f->limit) {
+        json_t *o = job_row(st);
+        last = sqlite3_column_int64(st, 0);
+        json_array_append_new(jobs, o);
+        n++;
+    }
+    int has_more = rc == SQLITE_ROW;
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE) {
+        db_fail(d, "list");
+        json_decref(jobs);
+        jobs = NULL;
+    }
+    sqlite3_finalize(st);
+    if (!jobs)
+        return NULL;
+    return json_pack("{s:o, s:o}", "jobs", jobs, "next",
+                     has_more ? json_integer(last) : json_null());
+}
+
+static json_t *state_counts(void)
+{
+    return json_pack("{s:i, s:i, s:i, s:i, s:i, s:i, s:i}", "queued", 0, "running", 0, "succeeded",
+                     0, "failed", 0, "cancelled", 0, "held", 0, "total", 0);
+}
+
+static void count_add(json_t *counts, const char *state, long long n)
+{
+    json_object_set_new(counts, state,
+                        json_integer(json_integer_value(json_object_get(counts, state)) + n));
+    json_object_set_new(counts, "total",
+                        json_integer(json_integer_value(json_object_get(counts, "total")) + n));
+}
+
+/* Adds the rows of st (state, count) or (sweep, state, count) to the counts. */
+static int add_counts(struct demqd *d, sqlite3_stmt *st, json_t *states, json_t *sweeps)
+{
+    if (!st)
+        return -EIO;
+    int rc;
+    while ((rc = step(st)) == SQLITE_ROW) {
+        json_t *c = states;
+        int col = 0;
+        if (sweeps) {
+            const char *name = (const char *)sqlite3_column_text(st, col++);
+            if (!(c = json_object_get(sweeps, name)))
+                json_object_set_new(sweeps, name, c = state_counts());
+        }
+        count_add(c, (const char *)sqlite3_column_text(st, col), sqlite3_column_int64(st, col + 1));
+    }
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : db_fail(d, "summary");
+}
+
+json_t *demqd_db_summary(struct demqd *d)
+{
+    json_t *states = state_counts(), *sweeps = json_object();
+    int rc =
+        add_counts(d, prep(d, "SELECT state, count(*) FROM jobs GROUP BY state"), states, NULL);
+    if (!rc)
+        rc = add_counts(d,
+                        prep(d, "SELECT s.name, j.state, count(*) FROM sweeps s JOIN sweep_jobs "
+                                "sj ON sj.sweep_id = s.id JOIN jobs j ON j.id = sj.job_id GROUP "
+                                "BY s.name, j.state"),
+                        NULL, sweeps);
+    if (rc) {
+        json_decref(states);
+        json_decref(sweeps);
+        return NULL;
+    }
+    return json_pack("{s:o, s:o}", "states", states, "sweeps", sweeps);
+}
+
+static int job_state(struct demqd *d, const char *key, long long *id, char state[16], char stop[16])
+{
+    sqlite3_stmt *st = prep(d, "SELECT id, state, coalesce(stop_requested, '') FROM jobs "
+                               "WHERE key = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);
+    int rc = step(st);
+    if (rc == SQLITE_ROW) {
+        *id = sqlite3_column_int64(st, 0);
+        snprintf(state, 16, "%s", (const char *)sqlite3_column_text(st, 1));
+        snprintf(stop, 16, "%s", (const char *)sqlite3_column_text(st, 2));
+        rc = 0;
+    } else if (rc == SQLITE_DONE) {
+        snprintf(d->errmsg, sizeof d->errmsg, "no job '%s'", key);
+        rc = -ENOENT;
+    } else {
+        rc = db_fail(d, "job state");
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int set_state(struct demqd *d, long long id, const char *state, const char *stop)
+{
+    sqlite3_stmt *st = prep(d, "UPDATE jobs SET state = ?, stop_requested = ?, updated_at = ? "
+                               "WHERE id = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_text(st, 1, state, -1, SQLITE_STATIC);
+    bind_text_or_null(st, 2, stop);
+    sqlite3_bind_double(st, 3, demqd_now());
+    sqlite3_bind_int64(st, 4, id);
+    return run(d, st);
+}
+
+static int conflict(struct demqd *d, const char *what, const char *key, const char *state)
+{
+    snprintf(d->errmsg, sizeof d->errmsg, "cannot %s job '%s': it is %s", what, key, state);
+    return -EBUSY;
+}
+
+/* The transitions asked for through the API (the diagram at the top). */
+static int action(struct demqd *d, const char *key, enum demqd_action a, long long priority,
+                  int *is_running)
+{
+    long long id;
+    char state[16], stop[16];
+    int rc = job_state(d, key, &id, state, stop);
+    if (rc)
+        return rc;
+    int running = !strcmp(state, "running");
+    *is_running = 0;
+    if (a == DEMQD_PRIORITY) {
+        sqlite3_stmt *st = prep(d, "UPDATE jobs SET priority = ?, updated_at = ? WHERE id = ?");
+        if (!st)
+            return -EIO;
+        sqlite3_bind_int64(st, 1, priority);
+        sqlite3_bind_double(st, 2, demqd_now());
+        sqlite3_bind_int64(st, 3, id);
+        return run(d, st);
+    }
+    if (a == DEMQD_CANCEL) {
+        if (running) {
+            *is_running = 1;
+            return set_state(d, id, "running", "cancel");
+        }
+        if (!strcmp(state, "queued") || !strcmp(state, "held"))
+            return set_state(d, id, "cancelled", NULL);
+        return conflict(d, "cancel", key, state);
+    }
+    if (a == DEMQD_HOLD) {
+        if (running) {
+            *is_running = 1;
+            return set_state(d, id, "running", "hold");
+        }
+        if (!strcmp(state, "queued") || !strcmp(state, "held"))
+            return set_state(d, id, "held", NULL);
+        return conflict(d, "hold", key, state);
+    }
+    if (a == DEMQD_RELEASE) {
+        if (running && !strcmp(stop, "hold"))
+            return set_state(d, id, "running", NULL); /* the worker returns to queued */
+        if (!strcmp(state, "held") || !strcmp(state, "queued"))
+            return set_state(d, id, "queued", NULL);
+        return conflict(d, "release", key, state);
+    }
+    if (strcmp(state, "failed") && strcmp(state, "cancelled"))
+        return conflict(d, "retry", key, state);
+    sqlite3_stmt *st = prep(d, "UPDATE jobs SET state = 'queued', failures = 0, next_eligible "
+                               "= 0, last_error = NULL, updated_at = ? WHERE id = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_double(st, 1, demqd_now());
+    sqlite3_bind_int64(st, 2, id);
+    return run(d, st);
+}
+
+int demqd_db_action(struct demqd *d, const char *key, enum demqd_action a, long long priority,
+                    int *is_running)
+{
+    int rc = demqd_db_begin(d);
+    if (!rc)
+        rc = action(d, key, a, priority, is_running);
+    if (!rc)
+        rc = demqd_db_commit(d);
+    if (rc)
+        demqd_db_rollback(d);
+    return rc;
+}
+
+static void row_params(sqlite3_stmt *st, struct demq_params *p)
+{
+    demq_params_init(p, (const char *)sqlite3_column_text(st, 2));
+    p->mu = sqlite3_column_double(st, 3);
+    p->gamma = sqlite3_column_double(st, 4);
+    p->seed = (uint64_t)sqlite3_column_int64(st, 5);
+    p->n = (uint64_t)sqlite3_column_int64(st, 6);
+    p->pressure = sqlite3_column_double(st, 7);
+    p->inertial_number = sqlite3_column_double(st, 8);
+    if (sqlite3_column_type(st, 9) != SQLITE_NULL)
+        p->cycles = (uint64_t)sqlite3_column_int64(st, 9);
+    else
+        p->strain = sqlite3_column_double(st, 10);
+    if (sqlite3_column_type(st, 11) != SQLITE_NULL)
+        snprintf(p->hires_cycles, sizeof p->hires_cycles, "%s", sqlite3_column_text(st, 11));
+    if (sqlite3_column_type(st, 12) != SQLITE_NULL)
+        snprintf(p->packing, sizeof p->packing, "%s", sqlite3_column_text(st, 12));
+}
+
+static int claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_step)
+{
+    sqlite3_stmt *st = prep(d, "SELECT id, key, engine_version, mu, gamma, seed, n, pressure, "
+                               "inertial_number, cycles, strain, hires_cycles, packing, attempts "
+                               "FROM jobs WHERE state = 'queued' AND next_eligible <= ? ORDER BY "
+                               "priority DESC, id LIMIT 1");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_double(st, 1, demqd_now());
+    int rc = step(st);
+    if (rc == SQLITE_ROW) {
+        c->job_id = sqlite3_column_int64(st, 0);
+        snprintf(c->key, sizeof c->key, "%s", sqlite3_column_text(st, 1));
+        row_params(st, &c->p);
+        c->attempt_n = sqlite3_column_int(st, 13) + 1;
+        rc = 0;
+    } else {
+        rc = rc == SQLITE_DONE ? -ENOENT : db_fail(d, "claim");
+    }
+    sqlite3_finalize(st);
+    if (rc)
+        return rc;
+    double now = demqd_now();
+    st = prep(d, "UPDATE jobs SET state = 'running', attempts = ?, updated_at = ? WHERE id = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_int(st, 1, c->attempt_n);
+    sqlite3_bind_double(st, 2, now);
+    sqlite3_bind_int64(st, 3, c->job_id);
+    if ((rc = run(d, st)))
+        return rc;
+    st = prep(d, "INSERT INTO attempts (job_id, n, started_at, host, resumed_from_step) VALUES "
+                 "(?, ?, ?, ?, ?)");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_int64(st, 1, c->job_id);
+    sqlite3_bind_int(st, 2, c->attempt_n);
+    sqlite3_bind_double(st, 3, now);
+    sqlite3_bind_text(st, 4, d->host, -1, SQLITE_STATIC);
+    if (resumed_from_step >= 0)
+        sqlite3_bind_int64(st, 5, resumed_from_step);
+    else
+        sqlite3_bind_null(st, 5);
+    if ((rc = run(d, st)))
+        return rc;
+    c->attempt_id = sqlite3_last_insert_rowid(d->db);
+    return 0;
+}
+
+/* The next eligible queued job becomes running with a new attempt row; -ENOENT if none. */
+int demqd_db_claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_step)
+{
+    int rc = demqd_db_begin(d);
+    if (!rc)
+        rc = claim(d, c, resumed_from_step);
+    if (!rc)
+        rc = demqd_db_commit(d);
+    if (rc)
+        demqd_db_rollback(d);
+    return rc;
+}
+
+int demqd_db_attempt_started(struct demqd *d, long long attempt_id, long long pid,
+                             long long resumed_from_step)
+{
+    sqlite3_stmt *st = prep(d, "UPDATE attempts SET pid = ?, resumed_from_step = ? WHERE id = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_int64(st, 1, pid);
+    if (resumed_from_step >= 0)
+        sqlite3_bind_int64(st, 2, resumed_from_step);
+    else
+        sqlite3_bind_null(st, 2);
+    sqlite3_bind_int64(st, 3, attempt_id);
+    return run(d, st);
+}
+
+int demqd_db_progress(struct demqd *d, long long job_id, const char *json_line)
+{
+    sqlite3_stmt *st = prep(d, "UPDATE jobs SET progress = ?, progress_at = ? WHERE id = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_text(st, 1, json_line, -1, SQLITE_STATIC);
+    sqlite3_bind_double(st, 2, demqd_now());
+    sqlite3_bind_int64(st, 3, job_id);
+    return run(d, st);
+}
+
+struct ending {
+    const char *state, *outcome;
+    int failures;
+    double next_eligible;
+    char error[640];
+};
+
+/* Where an attempt's end takes the job (the diagram at the top). */
+static void decide(struct demqd *d, const char *stop, int failures, int exit_status,
+                   int term_signal, const char *hint, struct ending *e)
+{
+    const char *stopped = !strcmp(stop, "cancel") ? "cancelled"
+                          : !strcmp(stop, "hold") ? "held"
+                                                  : "queued";
+    e->failures = failures;
+    e->next_eligible = 0;
+    e->error[0] = 0;
+    if (!term_signal && exit_status == 0) {
+        e->state = "succeeded";
+        e->outcome = "succeeded";
+    } else if (!term_signal && exit_status == 75) {
+        e->state = stopped;
+        e->outcome = "checkpointed";
+    } else if (!term_signal && (exit_status == 64 || exit_status == 65)) {
+        e->state = "failed";
+        e->outcome = "failed";
+        snprintf(e->error, sizeof e->error, "engine exited %d (%s): see the attempt's log",
+                 exit_status, exit_status == 64 ? "usage" : "bad parameters");
+    } else if (hint && !strcmp(hint, "lost")) {
+        e->state = stopped;
+        e->outcome = "lost";
+    } else {
+        e->outcome = hint ? hint : "crashed";
+        if (term_signal)
+            snprintf(e->error, sizeof e->error, "worker killed by signal %d", term_signal);
+        else if (exit_status >= 0)
+            snprintf(e->error, sizeof e->error, "worker exited %d", exit_status);
+        else
+            snprintf(e->error, sizeof e->error, "worker not started: %s", d->errmsg);
+        if (stop[0] || d->is_stopping) { /* we killed it: not the job's fault */
+            e->state = stopped;
+            return;
+        }
+        e->failures = failures + 1;
+        e->state = e->failures >= d->cfg.max_attempts ? "failed" : "queued";
+        e->next_eligible = demqd_now() + d->cfg.backoff_s * pow(2.0, e->failures - 1);
+    }
+}
+
+static int finish(struct demqd *d, long long job_id, long long attempt_id, int exit_status,
+                  int term_signal, const char *hint)
+{
+    sqlite3_stmt *st = prep(d, "SELECT coalesce(stop_requested, ''), failures FROM jobs WHERE "
+                               "id = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_int64(st, 1, job_id);
+    char stop[16] = "";
+    int failures = 0, rc = step(st);
+    if (rc == SQLITE_ROW) {
+        snprintf(stop, sizeof stop, "%s", sqlite3_column_text(st, 0));
+        failures = sqlite3_column_int(st, 1);
+    }
+    rc = rc == SQLITE_ROW ? 0 : db_fail(d, "finish");
+    sqlite3_finalize(st);
+    if (rc)
+        return rc;
+    struct ending e;
+    decide(d, stop, failures, exit_status, term_signal, hint, &e);
+    st = prep(d, "UPDATE attempts SET ended_at = ?, exit_status = ?, term_signal = ?, outcome = "
+                 "? WHERE id = ? AND ended_at IS NULL");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_double(st, 1, demqd_now());
+    if (exit_status >= 0 && !term_signal)
+        sqlite3_bind_int(st, 2, exit_status);
+    else
+        sqlite3_bind_null(st, 2);
+    if (term_signal)
+        sqlite3_bind_int(st, 3, term_signal);
+    else
+        sqlite3_bind_null(st, 3);
+    sqlite3_bind_text(st, 4, e.outcome, -1, SQLITE_STATIC);
+    sqlite3_bind_int64(st, 5, attempt_id);
+    if ((rc = run(d, st)))
+        return rc;
+    st = prep(d, "UPDATE jobs SET state = ?, stop_requested = NULL, failures = ?, next_eligible "
+                 "= ?, last_error = coalesce(?, last_error), updated_at = ? WHERE id = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_text(st, 1, e.state, -1, SQLITE_STATIC);
+    sqlite3_bind_int(st, 2, e.failures);
+    sqlite3_bind_double(st, 3, e.next_eligible);
+    bind_text_or_null(st, 4, e.error);
+    sqlite3_bind_double(st, 5, demqd_now());
+    sqlite3_bind_int64(st, 6, job_id);
+    return run(d, st);
+}
+
+/* exit_status -1: no exit status (not started, or lost); hint names such outcomes. */
+int demqd_db_finish(struct demqd *d, long long job_id, long long attempt_id, int exit_status,
+                    int term_signal, const char *hint)
+{
+    int rc = demqd_db_begin(d);
+    if (!rc)
+        rc = finish(d, job_id, attempt_id, exit_status, term_signal, hint);
+    if (!rc)
+        rc = demqd_db_commit(d);
+    if (rc)
+        demqd_db_rollback(d);
+    return rc;
+}
+
+/* The earliest time a queued job in backoff becomes eligible; 0 if there is none. */
+double demqd_db_next_eligible(struct demqd *d)
+{
+    sqlite3_stmt *st = prep(d, "SELECT min(next_eligible) FROM jobs WHERE state = 'queued' AND "
+                               "next_eligible > ?");
+    if (!st)
+        return 0;
+    sqlite3_bind_double(st, 1, demqd_now());
+    double t = step(st) == SQLITE_ROW ? sqlite3_column_double(st, 0) : 0;
+    sqlite3_finalize(st);
+    return t;
+}
+
+struct open_attempt {
+    long long job_id, attempt_id, pid;
+    char key[DEMQ_KEY_LEN + 1], host[256];
+};
+
+/* The rows are read first, then each job is finished in its own transaction. */
+int demqd_db_recover(struct demqd *d, void (*stop_old)(struct demqd *d, long long pid,
+                                                       const char *host, const char *key))
+{
+    sqlite3_stmt *st = prep(d, "SELECT j.id, j.key, a.id, a.pid, a.host FROM jobs j LEFT JOIN "
+                               "attempts a ON a.job_id = j.id AND a.ended_at IS NULL WHERE "
+                               "j.state = 'running' ORDER BY j.id");
+    if (!st)
+        return -EIO;
+    struct open_attempt *a = NULL;
+    int rc, n = 0, cap = 0;
+    while ((rc = step(st)) == SQLITE_ROW) {
+        if (n == cap) {
+            struct open_attempt *b = realloc(a, (size_t)(cap = 2 * cap + 8) * sizeof *a);
+            if (!b)
+                break;
+            a = b;
+        }
+        struct open_attempt *o = &a[n++];
+        o->job_id = sqlite3_column_int64(st, 0);
+        snprintf(o->key, sizeof o->key, "%s", sqlite3_column_text(st, 1));
+        o->attempt_id = sqlite3_column_int64(st, 2);
+        o->pid = sqlite3_column_type(st, 3) == SQLITE_NULL ? 0 : sqlite3_column_int64(st, 3);
+        snprintf(o->host, sizeof o->host, "%s",
+                 sqlite3_column_text(st, 4) ? (const char *)sqlite3_column_text(st, 4) : "");
+    }
+    rc = rc == SQLITE_DONE ? 0 : rc == SQLITE_ROW ? -ENOMEM : db_fail(d, "recover");
+    sqlite3_finalize(st);
+    for (int i = 0; !rc && i < n; i++) {
+        if (a[i].pid > 0)
+            stop_old(d, a[i].pid, a[i].host, a[i].key);
+        rc = demqd_db_finish(d, a[i].job_id, a[i].attempt_id, -1, 0, "lost");
+        if (!rc)
+            demqd_log(d, "recovery: job %s was running under a previous daemon: requeued",
+                      a[i].key);
+    }
+    free(a);
+    return rc ? rc : n;
+}

@@ -1,0 +1,109 @@
+/* demqd.h - the daemon's shared state: one struct demqd owns the loop's handles, the database,
+ * the workers and the configuration. Components: db.c (queue), exec.c (workers), http.c
+ * (connections), api.c (routes), main.c (start, stop, recovery). */
+#ifndef DEMQD_H
+#define DEMQD_H
+
+#include <jansson.h>
+#include <sqlite3.h>
+#include <stddef.h>
+#include <uv.h>
+
+#include "params.h"
+
+#define DEMQD_VERSION "0.1.0"
+
+struct demqd_worker;
+
+struct demqd_config {
+    char *state_dir;
+    char *socket_path;
+    char *engine;
+    char *self_exe; /* this demqd, for --exec-worker */
+    int workers;
+    int max_attempts;
+    double backoff_s;        /* first retry delay after a crash; doubles each time */
+    double grace_s;          /* SIGTERM -> SIGKILL */
+    size_t body_limit_bytes; /* larger request bodies: 413 */
+    double progress_interval_s;
+};
+
+struct demqd {
+    uv_loop_t *loop;
+    struct demqd_config cfg;
+    sqlite3 *db;
+    char engine_version[64];
+    char host[256];
+    double started_at;
+    int log_fd;
+    uv_pipe_t server;
+    uv_signal_t sigterm, sigint;
+    uv_timer_t sched_timer;
+    struct demqd_worker *workers; /* running, linked through next */
+    int n_workers;
+    int is_stopping;
+    int n_conns;
+    char errmsg[512];
+};
+
+double demqd_now(void);
+void demqd_log(struct demqd *d, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* db.c: the queue */
+struct demqd_claim {
+    long long job_id, attempt_id;
+    int attempt_n;
+    char key[DEMQ_KEY_LEN + 1];
+    struct demq_params p;
+};
+enum demqd_action { DEMQD_CANCEL, DEMQD_HOLD, DEMQD_RELEASE, DEMQD_RETRY, DEMQD_PRIORITY };
+struct demqd_filter {
+    const char *state, *sweep;
+    int has_mu, has_gamma;
+    double mu, gamma;
+    long long after;
+    int limit;
+};
+
+int demqd_db_open(struct demqd *d, const char *path);
+void demqd_db_close(struct demqd *d);
+int demqd_db_begin(struct demqd *d);
+int demqd_db_commit(struct demqd *d);
+void demqd_db_rollback(struct demqd *d);
+int demqd_db_submit(struct demqd *d, const struct demq_params *p, long long priority,
+                    const char *sweep, char key[DEMQ_KEY_LEN + 1], int *is_created);
+json_t *demqd_db_job(struct demqd *d, const char *key, int with_attempts);
+json_t *demqd_db_list(struct demqd *d, const struct demqd_filter *f);
+json_t *demqd_db_summary(struct demqd *d);
+int demqd_db_action(struct demqd *d, const char *key, enum demqd_action a, long long priority,
+                    int *is_running);
+int demqd_db_claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_step);
+int demqd_db_attempt_started(struct demqd *d, long long attempt_id, long long pid,
+                             long long resumed_from_step);
+int demqd_db_progress(struct demqd *d, long long job_id, const char *json_line);
+int demqd_db_finish(struct demqd *d, long long job_id, long long attempt_id, int exit_status,
+                    int term_signal, const char *outcome_hint);
+double demqd_db_next_eligible(struct demqd *d);
+/* Every job the database says is running: stop_old(pid, key) stops a live worker of a previous
+ * daemon, then the attempt is closed as lost and the job requeued (or cancelled/held). */
+int demqd_db_recover(struct demqd *d, void (*stop_old)(struct demqd *d, long long pid,
+                                                       const char *host, const char *key));
+
+/* exec.c: the local executor */
+void demqd_exec_schedule(struct demqd *d);
+void demqd_exec_stop(struct demqd *d, const char *key); /* SIGTERM, SIGKILL after grace */
+void demqd_exec_stop_all(struct demqd *d);
+int demqd_exec_worker_main(int argc, char **argv); /* demqd --exec-worker PPID -- ARGV */
+/* recovery: stop a worker left by a previous daemon (SIGTERM, SIGKILL after grace) */
+void demqd_exec_stop_old(struct demqd *d, long long pid, const char *host, const char *key);
+/* main.c: called when stopping and the last worker is gone */
+void demqd_on_drained(struct demqd *d);
+
+/* http.c and api.c */
+int demqd_http_start(struct demqd *d);
+void demqd_http_stop(struct demqd *d);
+/* Route one request: status and body (caller frees) */
+int demqd_api_handle(struct demqd *d, const char *method, const char *url, const char *body,
+                     size_t n_body, char **response);
+
+#endif
