@@ -26,7 +26,8 @@ static const char usage[] =
     "             [--progress-interval SEC]\n"
     "  --state-dir DIR         demq.db, demqd.sock, jobs/, demqd.log (default $DEMQ_STATE or\n"
     "                          ./demq-state)\n"
-    "  --workers N             concurrent workers (default: the number of cores)\n"
+    "  --workers N             concurrent workers (default: the number of cores; 0 queues\n"
+    "                          jobs and runs none)\n"
     "  --socket PATH           the API's Unix socket (default DIR/demqd.sock)\n"
     "  --engine PATH           demq-engine (default $DEMQ_ENGINE, else the one beside demqd\n"
     "                          or in ../engine/)\n"
@@ -110,7 +111,7 @@ static int parse_args(int argc, char **argv, struct demqd_config *c)
             c->engine = optarg;
             break;
         case 'w':
-            rc = parse_num("--workers", optarg, 1, 1024, &x);
+            rc = parse_num("--workers", optarg, 0, 1024, &x);
             c->workers = (int)x;
             break;
         case 'm':

@@ -45,3 +45,23 @@ target_include_directories(test_jam_mu PRIVATE unit)
 target_link_libraries(test_jam_mu PRIVATE demq-engine-lib)
 add_test(NAME test_jam_mu COMMAND test_jam_mu)
 set_tests_properties(test_jam_mu PROPERTIES LABELS slow)
+
+# demqd: unit test of its pure parts, integration tests with real daemons, workers and kills.
+# The daemon tests share one jammed packing (fixture daemon_packing, about 10 s once).
+add_executable(test_daemon_params unit/test_daemon_params.c)
+target_include_directories(test_daemon_params PRIVATE unit)
+target_link_libraries(test_daemon_params PRIVATE demqd-params)
+add_test(NAME test_daemon_params COMMAND test_daemon_params)
+set_tests_properties(test_daemon_params PROPERTIES LABELS unit)
+
+set(DEMQD_PACKING ${CMAKE_CURRENT_BINARY_DIR}/daemon-p256.h5)
+add_test(NAME daemon_packing
+         COMMAND $<TARGET_FILE:demq-engine> jam --mu 0.1 --seed 1 --n 256 --output ${DEMQD_PACKING})
+set_tests_properties(daemon_packing PROPERTIES FIXTURES_SETUP daemon_packing LABELS integration)
+foreach(t daemon_cli daemon_clients daemon_sweep daemon_kill_worker daemon_recovery)
+  add_test(NAME ${t}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/${t}.sh $<TARGET_FILE:demqd>
+                   $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
+  set_tests_properties(${t} PROPERTIES LABELS integration FIXTURES_REQUIRED daemon_packing
+                       TIMEOUT 300)
+endforeach()
