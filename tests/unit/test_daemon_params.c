@@ -92,11 +92,16 @@ static void test_canonical(void)
     free(ca);
     free(cb);
     /* every parameter is part of the identity, the engine version too */
-    static const char *const changes[][2] = {
-        {"mu", "0.10000000000000002"}, {"gamma", "0.5"},      {"seed", "2"},
-        {"n", "256"},                  {"pressure", "1e-3"},  {"inertial_number", "1e-2"},
-        {"cycles", "3"},               {"strain", "100"},     {"hires_cycles", "\"10\""},
-        {"packing", "\"/p.h5\""}};
+    static const char *const changes[][2] = {{"mu", "0.10000000000000002"},
+                                             {"gamma", "0.5"},
+                                             {"seed", "2"},
+                                             {"n", "256"},
+                                             {"pressure", "1e-3"},
+                                             {"inertial_number", "1e-2"},
+                                             {"cycles", "3"},
+                                             {"strain", "100"},
+                                             {"hires_cycles", "\"10\""},
+                                             {"packing", "\"/p.h5\""}};
     base(&a);
     ca = key_of(&a, ka);
     for (size_t i = 0; i < sizeof changes / sizeof changes[0]; i++) {
