@@ -26,7 +26,8 @@ struct conn {
     size_t n_url;
     char *body;
     size_t n_body, cap_body;
-    int is_too_large, is_url_too_long, is_closing;
+    int is_too_large, is_url_too_long, is_closing, has_last_response, is_eof;
+    int n_pending_writes;
 };
 
 struct write_req {
@@ -57,7 +58,8 @@ static void conn_close(struct conn *c)
 static void on_written(uv_write_t *req, int status)
 {
     struct write_req *w = (struct write_req *)req;
-    if ((status || w->is_last) && status != UV_ECANCELED)
+    w->c->n_pending_writes--;
+    if (status || w->is_last || (w->c->is_eof && !w->c->n_pending_writes))
         conn_close(w->c);
     free(w->data);
     free(w);
@@ -91,7 +93,7 @@ static const char *reason(int status)
 
 static void respond(struct conn *c, int status, char *body, int is_last)
 {
-    if (c->is_closing) {
+    if (c->is_closing || c->has_last_response) { /* nothing after a Connection: close */
         free(body);
         return;
     }
@@ -114,13 +116,19 @@ static void respond(struct conn *c, int status, char *body, int is_last)
     free(body);
     w->c = c;
     w->is_last = is_last;
+    if (is_last) {
+        c->has_last_response = 1;
+        uv_read_stop((uv_stream_t *)&c->h);
+    }
     w->data = data;
     uv_buf_t buf = uv_buf_init(data, (unsigned)(n + n_body + 1));
     if (uv_write(&w->req, (uv_stream_t *)&c->h, &buf, 1, on_written)) {
         free(data);
         free(w);
         conn_close(c);
+        return;
     }
+    c->n_pending_writes++;
 }
 
 static void respond_error(struct conn *c, int status, const char *msg)
@@ -202,8 +210,11 @@ static void on_alloc(uv_handle_t *h, size_t suggested, uv_buf_t *buf)
 static void on_read(uv_stream_t *s, ssize_t nread, const uv_buf_t *buf)
 {
     struct conn *c = s->data;
-    if (nread < 0) {
-        conn_close(c);
+    if (nread < 0) { /* EOF or error: close once the answers are written */
+        c->is_eof = 1;
+        uv_read_stop(s);
+        if (!c->n_pending_writes || nread != UV_EOF)
+            conn_close(c);
     } else if (nread > 0 && !c->is_closing) {
         size_t done = http_parser_execute(&c->parser, &settings, buf->base, (size_t)nread);
         enum http_errno e = HTTP_PARSER_ERRNO(&c->parser);
