@@ -30,6 +30,10 @@ CREATE TABLE jobs (
     updated_at      REAL NOT NULL
 );
 CREATE INDEX jobs_claim ON jobs (state, priority DESC, id);
+-- list filters: each index is ordered by (value, id), as the list is
+CREATE INDEX jobs_mu ON jobs (mu);
+CREATE INDEX jobs_gamma ON jobs (gamma);
+CREATE INDEX jobs_state ON jobs (state);
 
 CREATE TABLE attempts (
     id                INTEGER PRIMARY KEY,
