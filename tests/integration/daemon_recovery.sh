@@ -16,32 +16,35 @@ opts=(--workers 2 --retry-backoff 0.2 --grace 10 --progress-interval 0.1)
 
 echo "== SIGKILL the daemon mid-sweep =="
 start_daemon "${opts[@]}"
-expect 0 "" -- dq req POST /v1/sweeps '{"name":"rk","mu":[0.1,0.4,0.8],"gamma":[0.03,0.06],
-  "seeds":[1],"n":256,"inertial_number":0.01,"cycles":12,"packing":"'"$packing"'"}'
-check dq wait '/v1/jobs?state=running' 'len(j["jobs"]) == 2 and all((x["progress"] or {}).get("cycle", 0) >= 2 for x in j["jobs"])' 120
-pids=$(dq get '/v1/jobs?state=running' '[x["key"] for x in j["jobs"]]' | while read -r -d ' ' k || [ -n "$k" ]; do
-  dq get "/v1/jobs/$k" 'j["job"]["attempts_list"][-1]["pid"]'; done)
-echo "  workers: $(echo $pids)"
+expect 0 "" -- dq req POST /v1/sweeps '{"name":"rk","mu":[0.1,0.8],"gamma":[0.03,0.06],
+  "seeds":[1],"n":256,"inertial_number":0.01,"cycles":30,"packing":"'"$packing"'"}'
+check dq wait '/v1/jobs?state=running' 'len(j["jobs"]) == 2 and all((x["progress"] or {}).get("cycle", 0) >= 3 for x in j["jobs"])' 120
+running=$(dq get '/v1/jobs?state=running' '[x["key"] for x in j["jobs"]]')
+pids=$(for k in $running; do dq get "/v1/jobs/$k" 'j["job"]["attempts_list"][-1]["pid"]'; done)
+echo "  workers: $(echo $pids) of jobs $running"
 kill -KILL "$dpid"
 wait "$dpid" 2>/dev/null
 dpid=
-check pids_gone $pids # no orphan runs unsupervised
+check pids_gone $pids
+# they were killed, not left to finish unsupervised (about 3 s of work were left: a worker
+# that outlived the daemon would have written result.json by the time it is gone)
+for k in $running; do check [ ! -e "$state/jobs/$k/result.json" ]; done
 check [ "$(db "SELECT count(*) FROM jobs WHERE state = 'running'")" = 2 ]
 start_daemon "${opts[@]}"
 check grep -q "recovery: job .* requeued" "$work/demqd.err"
-check dq wait /v1/summary 'j["sweeps"]["rk"]["succeeded"] == 6' 240
+check dq wait /v1/summary 'j["sweeps"]["rk"]["succeeded"] == 4' 240
 # per job: attempts one after another, never two at once; the killed ones 'lost', no failure,
 # resumed from a checkpoint (the kill may land in a job just started: its checkpoint of step 0)
 check [ "$(db "SELECT count(*) FROM attempts a JOIN attempts b ON a.job_id = b.job_id AND b.n = a.n + 1 WHERE b.started_at < a.ended_at")" = 0 ]
 db "SELECT job_id, n, outcome, resumed_from_step, exit_status FROM attempts ORDER BY job_id, n"
 check [ "$(db "SELECT count(*) FROM attempts WHERE outcome = 'lost'")" = 2 ]
 check [ "$(db "SELECT count(*) FROM attempts WHERE ended_at IS NULL")" = 0 ]
-check [ "$(db "SELECT sum(failures), count(*) FROM jobs")" = "0 6" ]
+check [ "$(db "SELECT sum(failures), count(*) FROM jobs")" = "0 4" ]
 check [ "$(db "SELECT count(*) FROM attempts a JOIN attempts b ON a.job_id = b.job_id AND b.n = 2 AND a.n = 1 WHERE a.outcome = 'lost' AND b.resumed_from_step IS NOT NULL")" = 2 ]
 for k in $(dq get '/v1/jobs?sweep=rk' '[x["key"] for x in j["jobs"]]'); do
   read -r mu gamma < <(dq get "/v1/jobs/$k" 'repr(j["job"]["mu"]), repr(j["job"]["gamma"])')
   expect 0 "" -- "$engine" run --job-dir "alone-$k" --mu "$mu" --gamma "$gamma" --seed 1 --n 256 \
-    --inertial-number 0.01 --cycles 12 --packing "$packing"
+    --inertial-number 0.01 --cycles 30 --packing "$packing"
   check same_traj "$state/jobs/$k" "alone-$k"
 done
 
