@@ -843,8 +843,9 @@ struct open_attempt {
 };
 
 /* The rows are read first, then each job is finished in its own transaction. */
-int demqd_db_recover(struct demqd *d, void (*stop_old)(struct demqd *d, long long pid,
-                                                       const char *host, const char *key))
+int demqd_db_recover(struct demqd *d,
+                     void (*stop_old)(struct demqd *d, long long pid, const char *host,
+                                      const char *key, int phase))
 {
     sqlite3_stmt *st = prep(d, "SELECT j.id, j.key, a.id, a.pid, a.host FROM jobs j LEFT JOIN "
                                "attempts a ON a.job_id = j.id AND a.ended_at IS NULL WHERE "
@@ -870,9 +871,11 @@ int demqd_db_recover(struct demqd *d, void (*stop_old)(struct demqd *d, long lon
     }
     rc = rc == SQLITE_DONE ? 0 : rc == SQLITE_ROW ? -ENOMEM : db_fail(d, "recover");
     sqlite3_finalize(st);
+    for (int phase = 0; !rc && phase < 2; phase++)
+        for (int i = 0; i < n; i++)
+            if (a[i].pid > 0)
+                stop_old(d, a[i].pid, a[i].host, a[i].key, phase);
     for (int i = 0; !rc && i < n; i++) {
-        if (a[i].pid > 0)
-            stop_old(d, a[i].pid, a[i].host, a[i].key);
         rc = demqd_db_finish(d, a[i].job_id, a[i].attempt_id, -1, 0, "lost");
         if (!rc)
             demqd_log(d, "recovery: job %s was running under a previous daemon: requeued",

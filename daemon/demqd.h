@@ -84,18 +84,23 @@ int demqd_db_progress(struct demqd *d, long long job_id, const char *json_line);
 int demqd_db_finish(struct demqd *d, long long job_id, long long attempt_id, int exit_status,
                     int term_signal, const char *outcome_hint);
 double demqd_db_next_eligible(struct demqd *d);
-/* Every job the database says is running: stop_old(pid, key) stops a live worker of a previous
- * daemon, then the attempt is closed as lost and the job requeued (or cancelled/held). */
-int demqd_db_recover(struct demqd *d, void (*stop_old)(struct demqd *d, long long pid,
-                                                       const char *host, const char *key));
+/* Every job the database says is running: stop_old(..., phase) is called for each open
+ * attempt with phase 0 (signal a live worker of a previous daemon) and then phase 1 (wait for
+ * it), so that several old workers checkpoint in parallel; then each attempt is closed as lost
+ * and its job requeued (or cancelled/held). Returns the number of jobs requeued. */
+int demqd_db_recover(struct demqd *d,
+                     void (*stop_old)(struct demqd *d, long long pid, const char *host,
+                                      const char *key, int phase));
 
 /* exec.c: the local executor */
 void demqd_exec_schedule(struct demqd *d);
 void demqd_exec_stop(struct demqd *d, const char *key); /* SIGTERM, SIGKILL after grace */
 void demqd_exec_stop_all(struct demqd *d);
+void demqd_exec_kill_all(struct demqd *d);         /* SIGKILL, no grace */
 int demqd_exec_worker_main(int argc, char **argv); /* demqd --exec-worker PPID -- ARGV */
 /* recovery: stop a worker left by a previous daemon (SIGTERM, SIGKILL after grace) */
-void demqd_exec_stop_old(struct demqd *d, long long pid, const char *host, const char *key);
+void demqd_exec_stop_old(struct demqd *d, long long pid, const char *host, const char *key,
+                         int phase);
 /* main.c: called when stopping and the last worker is gone */
 void demqd_on_drained(struct demqd *d);
 

@@ -312,7 +312,14 @@ static int spawn(struct demqd *d, struct demqd_worker *w, const struct demqd_cla
         snprintf(d->errmsg, sizeof d->errmsg, "cannot start '%s': %s", a.argv[0], uv_strerror(rc));
         return rc;
     }
-    return uv_read_start((uv_stream_t *)&w->progress, on_alloc, on_read);
+    rc = uv_read_start((uv_stream_t *)&w->progress, on_alloc, on_read);
+    if (rc) { /* the process runs: end it, and let its exit callback record the attempt */
+        demqd_log(d, "job %s: cannot read progress: %s: stopping the worker", c->key,
+                  uv_strerror(rc));
+        w->has_eof = 1;
+        uv_process_kill(&w->proc, SIGKILL);
+    }
+    return 0;
 }
 
 static void start_worker(struct demqd *d, const struct demqd_claim *c)
@@ -414,6 +421,13 @@ void demqd_exec_stop_all(struct demqd *d)
         stop_worker(w);
 }
 
+void demqd_exec_kill_all(struct demqd *d)
+{
+    for (struct demqd_worker *w = d->workers; w; w = w->next)
+        if (!w->has_exited)
+            uv_process_kill(&w->proc, SIGKILL);
+}
+
 /* Alive and not a zombie, read from /proc/PID/stat. */
 static int is_alive(long long pid)
 {
@@ -464,18 +478,22 @@ static int wait_gone(long long pid, double timeout_s)
 /* A worker of a previous daemon that is still running is stopped, not adopted: it is not our
  * child, so we could neither wait for its exit status nor read its progress pipe. SIGTERM makes
  * it checkpoint at its next step and exit 75, so stopping it loses no work; the job is then
- * requeued and resumes from that checkpoint under this daemon. Runs before the loop starts. */
-void demqd_exec_stop_old(struct demqd *d, long long pid, const char *host, const char *key)
+ * requeued and resumes from that checkpoint under this daemon. Phase 0 signals, phase 1 waits
+ * (SIGKILL after the grace period). Runs before the loop starts. */
+void demqd_exec_stop_old(struct demqd *d, long long pid, const char *host, const char *key,
+                         int phase)
 {
     if (strcmp(host, d->host)) {
-        demqd_log(d, "recovery: job %s ran on host '%s', not here: not signalled", key, host);
+        if (phase == 0)
+            demqd_log(d, "recovery: job %s ran on host '%s', not here: not signalled", key, host);
         return;
     }
     if (!is_alive(pid) || !is_our_worker(pid, key))
         return;
-    demqd_log(d, "recovery: worker pid %lld of job %s is still running: SIGTERM", pid, key);
-    kill((pid_t)pid, SIGTERM);
-    if (!wait_gone(pid, d->cfg.grace_s)) {
+    if (phase == 0) {
+        demqd_log(d, "recovery: worker pid %lld of job %s is still running: SIGTERM", pid, key);
+        kill((pid_t)pid, SIGTERM);
+    } else if (!wait_gone(pid, d->cfg.grace_s)) {
         demqd_log(d, "recovery: pid %lld did not stop: SIGKILL", pid);
         kill((pid_t)pid, SIGKILL);
         wait_gone(pid, 5.0);

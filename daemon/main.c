@@ -265,12 +265,16 @@ void demqd_on_drained(struct demqd *d)
 }
 
 /* SIGTERM/SIGINT: no new requests or workers; every worker is asked to checkpoint (SIGTERM,
- * exit 75: its job returns to queued); the loop ends when the last one is gone. */
+ * exit 75: its job returns to queued); the loop ends when the last one is gone. A second signal
+ * kills the workers at once (their jobs resume from their last checkpoints). */
 static void on_signal(uv_signal_t *s, int signum)
 {
     struct demqd *d = s->data;
-    if (d->is_stopping)
+    if (d->is_stopping) { /* a second signal: no more waiting for checkpoints */
+        demqd_log(d, "signal %d again: SIGKILL to %d worker(s)", signum, d->n_workers);
+        demqd_exec_kill_all(d);
         return;
+    }
     demqd_log(d, "signal %d: stopping %d worker(s)", signum, d->n_workers);
     d->is_stopping = 1;
     demqd_http_stop(d);
@@ -289,6 +293,8 @@ static int start(struct demqd *d)
     rc = demqd_db_recover(d, demqd_exec_stop_old);
     if (rc < 0)
         return fail("recovery: %s", d->errmsg);
+    if (rc > 0)
+        demqd_log(d, "recovery: %d job(s) were running under a previous daemon: requeued", rc);
     if ((rc = demqd_http_start(d)))
         return fail("%s", d->errmsg);
     uv_timer_init(d->loop, &d->sched_timer);
