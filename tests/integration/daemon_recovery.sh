@@ -5,7 +5,8 @@
 # (2) SIGTERM: the running worker checkpoints (exit 75), its job is queued again, exit 0.
 # (3) A worker of a previous daemon still alive at start (made by hand: an engine started by
 # this script, recorded as the running attempt): the new daemon stops it with SIGTERM (it
-# checkpoints, exits 75), then runs the job itself from that checkpoint.
+# checkpoints, exits 75), then runs the job itself from that checkpoint. (4) A second signal
+# while draining: SIGKILL to the workers, jobs queued, no failure counted.
 # usage: daemon_recovery.sh DEMQD DEMQ_ENGINE PACKING
 set -uo pipefail
 . "$(dirname "$0")/lib.sh"
@@ -74,4 +75,19 @@ check [ "$(dq get "/v1/jobs/$key" 'j["job"]["attempts_list"][2]["resumed_from_st
 check dq req POST "/v1/jobs/$key/cancel" >/dev/null
 check dq wait "/v1/jobs/$key" 'j["job"]["state"] == "cancelled"' 60
 stop_daemon
+
+echo "== a second signal kills the workers at once =="
+start_daemon "${opts[@]}" --grace 3600
+check dq req POST "/v1/jobs/$key/retry" >/dev/null
+check dq wait "/v1/jobs/$key" 'len(j["job"]["attempts_list"]) == 4 and j["job"]["attempts_list"][-1]["pid"]' 60
+wpid=$(dq get "/v1/jobs/$key" 'j["job"]["attempts_list"][-1]["pid"]')
+kill -STOP "$wpid" # it cannot answer the SIGTERM: only the second signal's SIGKILL ends it
+kill -TERM "$dpid"
+for _ in $(seq 100); do grep -q "signal 15: stopping 1 worker" "$work/demqd.err" && break; sleep 0.1; done
+kill -INT "$dpid"
+wait "$dpid"
+check [ "$?" = 0 ]
+dpid=
+check [ "$(db "SELECT outcome, term_signal FROM attempts WHERE n = 4 AND job_id = (SELECT id FROM jobs WHERE key = '$key')")" = "crashed 9" ]
+check [ "$(db "SELECT state, failures FROM jobs WHERE key = '$key'")" = "queued 0" ]
 summary
