@@ -344,8 +344,7 @@ static json_t *job_attempts(struct demqd *d, long long job_id)
                                         "exit_status", "term_signal", "outcome"};
     sqlite3_bind_int64(st, 1, job_id);
     json_t *a = json_array();
-    int rc;
-    while (a && (rc = step(st)) == SQLITE_ROW) {
+    while (a && step(st) == SQLITE_ROW) {
         json_t *o = json_object();
         for (int i = 0; i < 9; i++)
             json_object_set_new(o, names[i], col_json(st, i));

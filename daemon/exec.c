@@ -467,7 +467,7 @@ static int is_our_worker(long long pid, const char *key)
 static int wait_gone(long long pid, double timeout_s)
 {
     struct timespec ts = {0, 50 * 1000 * 1000};
-    for (double t = 0; t < timeout_s; t += 0.05) {
+    for (int i = 0; i < (int)(timeout_s / 0.05); i++) {
         if (!is_alive(pid))
             return 1;
         nanosleep(&ts, NULL);

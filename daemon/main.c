@@ -295,7 +295,7 @@ static int start(struct demqd *d)
         return fail("recovery: %s", d->errmsg);
     if (rc > 0)
         demqd_log(d, "recovery: %d job(s) were running under a previous daemon: requeued", rc);
-    if ((rc = demqd_http_start(d)))
+    if (demqd_http_start(d))
         return fail("%s", d->errmsg);
     uv_timer_init(d->loop, &d->sched_timer);
     d->sched_timer.data = d;
