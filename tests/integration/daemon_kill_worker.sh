@@ -3,7 +3,8 @@
 # from its checkpoint and finishes with the same trajectory as the job run alone (two attempts
 # recorded); cancel and hold of a running job (SIGTERM: the worker checkpoints, exits 75) and
 # release (resumes, same bytes); exit 64 fails without a retry; a job that keeps crashing
-# (exit 66: its packing is missing) fails after --max-attempts.
+# (exit 66: its packing is missing) fails after --max-attempts, and retry starts it again; a
+# worker that does not answer SIGTERM (stopped) is SIGKILLed after --grace.
 # usage: daemon_kill_worker.sh DEMQD DEMQ_ENGINE PACKING
 set -uo pipefail
 . "$(dirname "$0")/lib.sh"
@@ -73,5 +74,18 @@ cp "$packing" "$work/missing.h5"
 check dq req POST "/v1/jobs/$e/retry" >/dev/null
 check dq wait "/v1/jobs/$e" 'j["job"]["state"] == "succeeded"' 60
 check [ "$(job "$e" 'j["job"]["attempts"], j["job"]["failures"]')" = "4 0" ]
+stop_daemon
+
+echo "== cancel of a worker that does not answer SIGTERM: SIGKILL after --grace =="
+start_daemon --workers 2 --grace 1 --progress-interval 0.1
+f=$(submit '{"mu":0.6,"gamma":0.05,"seed":1,"cycles":2000,'"$common"'}')
+check dq wait "/v1/jobs/$f" 'j["job"]["state"] == "running" and j["job"]["attempts_list"][-1]["pid"]' 60
+pf=$(job "$f" 'j["job"]["attempts_list"][-1]["pid"]')
+kill -STOP "$pf"
+check dq req POST "/v1/jobs/$f/cancel" >/dev/null
+check dq wait "/v1/jobs/$f" 'j["job"]["state"] == "cancelled"' 60
+check [ "$(job "$f" 'repr([(x["outcome"], x["term_signal"]) for x in j["job"]["attempts_list"]])')" = "[('crashed', 9)]" ]
+check [ "$(job "$f" 'j["job"]["failures"]')" = 0 ]
+check grep -q "no exit 1 s after SIGTERM: SIGKILL" "$work/demqd.err"
 stop_daemon
 summary
