@@ -65,3 +65,5 @@ foreach(t daemon_cli daemon_clients daemon_sweep daemon_kill_worker daemon_recov
   set_tests_properties(${t} PROPERTIES LABELS integration FIXTURES_REQUIRED daemon_packing
                        TIMEOUT 300)
 endforeach()
+# these run two workers each: under ctest -j they take both cores
+set_tests_properties(daemon_sweep daemon_kill_worker daemon_recovery PROPERTIES PROCESSORS 2)
