@@ -14,6 +14,14 @@ check grep -q -- "--state-dir" out.txt
 expect 64 "must be a number" -- "$demqd" --workers x
 expect 64 "unexpected argument" -- "$demqd" --state-dir "$state" extra
 expect 78 "not an executable" -- "$demqd" --state-dir "$state" --engine /nonexistent
+expect 78 "not an executable" -- env DEMQ_ENGINE=/nonexistent "$demqd" --state-dir "$state"
+long=$work/$(printf 'x%.0s' $(seq 120))
+expect 70 "longer than 107 bytes" -- "$demqd" --state-dir "$work/s3" --workers 0 --socket "$long"
+# $DEMQ_STATE is the default state dir
+(cd "$work" && DEMQ_STATE=$work/s4 exec "$demqd" --workers 0 2>>"$work/demqd.err") &
+dpid=$!
+check "$py" "$here/dq.py" up "$work/s4/demqd.sock" 30
+stop_daemon
 start_daemon --workers 0
 expect 69 "is in use by another demqd (pid $dpid)" -- "$demqd" --state-dir "$state"
 check [ "$(stat -c %a "$sock")" = 600 ]
