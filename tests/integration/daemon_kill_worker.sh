@@ -65,7 +65,7 @@ d=$(submit '{"mu":0.1,"gamma":0.05,"seed":1,"cycles":3,"hires_cycles":"5-",'"$co
 check dq wait "/v1/jobs/$d" 'j["job"]["state"] == "failed"' 60
 check [ "$(job "$d" 'j["job"]["attempts"], j["job"]["attempts_list"][0]["exit_status"]')" = "1 64" ]
 check grep -q "hires-cycles" "$state/jobs/$d/attempts/1.log"
-e=$(submit '{"mu":0.1,"gamma":0.05,"seed":1,"cycles":3,"n":256,"packing":"'"$work/missing.h5"'"}')
+e=$(submit '{"mu":0.1,"gamma":0.05,"seed":1,"cycles":3,"n":256,"inertial_number":0.01,"packing":"'"$work/missing.h5"'"}')
 check dq wait "/v1/jobs/$e" 'j["job"]["state"] == "failed"' 60
 check [ "$(job "$e" 'j["job"]["attempts"], j["job"]["failures"], [x["exit_status"] for x in j["job"]["attempts_list"]]')" = "3 3 [66, 66, 66]" ]
 check [ "$(job "$e" 'j["job"]["last_error"]')" = "worker exited 66" ]
