@@ -354,7 +354,10 @@ int ckpt_write(struct run *r)
     const size_t nf = table(r, &c, &z, f);
 
     struct h5u h;
-    rc = h5u_create_userblock(&h, tmp, CKPT_USERBLOCK, msg, sizeof msg);
+    size_t bytes = 1u << 18; /* the state plus room for HDF5's metadata */
+    for (size_t k = 0; k < nf; k++)
+        bytes += f[k].count * kind_size(f[k].kind);
+    rc = h5u_create_userblock(&h, tmp, CKPT_USERBLOCK, bytes, msg, sizeof msg);
     h.fill = fill_userblock; /* the image gets its size and checksum before it is written */
     if (!rc) {
         char *pj =

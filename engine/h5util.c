@@ -31,7 +31,8 @@ static void quiet(void)
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
 }
 
-static int create(struct h5u *h, const char *path, size_t userblock, char *errmsg, size_t size)
+static int create(struct h5u *h, const char *path, size_t userblock, size_t size_hint,
+                  char *errmsg, size_t size)
 {
     quiet();
     *h = (struct h5u){.errmsg = errmsg,
@@ -43,7 +44,7 @@ static int create(struct h5u *h, const char *path, size_t userblock, char *errms
     hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
     h->file = -1;
     if (fcpl >= 0 && fapl >= 0 && (!userblock || H5Pset_userblock(fcpl, (hsize_t)userblock) >= 0) &&
-        H5Pset_fapl_core(fapl, 1 << 20, 0) >= 0)
+        H5Pset_fapl_core(fapl, size_hint > (1u << 16) ? size_hint : (1u << 16), 0) >= 0)
         h->file = H5Fcreate(path, H5F_ACC_TRUNC, fcpl, fapl);
     if (fcpl >= 0)
         H5Pclose(fcpl);
@@ -58,13 +59,13 @@ static int create(struct h5u *h, const char *path, size_t userblock, char *errms
 
 int h5u_create(struct h5u *h, const char *path, char *errmsg, size_t size)
 {
-    return create(h, path, 0, errmsg, size);
+    return create(h, path, 0, 1u << 20, errmsg, size);
 }
 
-int h5u_create_userblock(struct h5u *h, const char *path, size_t userblock, char *errmsg,
-                         size_t size)
+int h5u_create_userblock(struct h5u *h, const char *path, size_t userblock, size_t size_hint,
+                         char *errmsg, size_t size)
 {
-    return create(h, path, userblock, errmsg, size);
+    return create(h, path, userblock, size_hint, errmsg, size);
 }
 
 /* Writes the in-memory image to h->path and fsyncs it. */

@@ -28,9 +28,10 @@ struct h5u {
  * of ours, with the file left closed. (HDF5 1.10 cannot close a file whose flush failed, and
  * crashes at exit trying again.) */
 int h5u_create(struct h5u *h, const char *path, char *errmsg, size_t size);
-/* with a user block of that many bytes (a power of two >= 512) before the HDF5 data */
-int h5u_create_userblock(struct h5u *h, const char *path, size_t userblock, char *errmsg,
-                         size_t size);
+/* with a user block of that many bytes (a power of two >= 512) before the HDF5 data; the
+ * in-memory image grows in steps of size_hint (the expected size: one allocation) */
+int h5u_create_userblock(struct h5u *h, const char *path, size_t userblock, size_t size_hint,
+                         char *errmsg, size_t size);
 int h5u_open(struct h5u *h, const char *path, char *errmsg, size_t size);
 int h5u_close(struct h5u *h);
 
