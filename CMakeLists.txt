@@ -45,6 +45,7 @@ find_package(ZLIB REQUIRED) # crc32 of checkpoints
 
 add_subdirectory(engine)
 add_subdirectory(daemon)
+add_subdirectory(client)
 
 include(CTest)
 if(BUILD_TESTING)
