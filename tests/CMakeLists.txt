@@ -67,3 +67,10 @@ foreach(t daemon_cli daemon_clients daemon_sweep daemon_kill_worker daemon_recov
 endforeach()
 # these run two workers each: under ctest -j they take both cores
 set_tests_properties(daemon_sweep daemon_kill_worker daemon_recovery PROPERTIES PROCESSORS 2)
+
+# demq, the client, through a real daemon and real workers
+add_test(NAME client
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/client.sh $<TARGET_FILE:demq>
+                 $<TARGET_FILE:demqd> $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
+set_tests_properties(client PROPERTIES LABELS integration FIXTURES_REQUIRED daemon_packing
+                     TIMEOUT 300 PROCESSORS 2)

@@ -1,0 +1,161 @@
+#!/usr/bin/env bash
+# The client demq against a real demqd and real engine workers: help and usage errors (2), no
+# daemon (69), daemon-reported errors (1), then every subcommand on its success path, and every
+# --json output parsed. Small jobs (N = 256, 2 cycles, I = 1e-2) on the shared packing.
+# usage: client.sh DEMQ DEMQD DEMQ_ENGINE PACKING
+set -uo pipefail
+. "$(dirname "$0")/lib.sh"
+demq=$(readlink -f "$1")
+export DEMQD=$(readlink -f "$2")
+packing=$(readlink -f "$4")
+work=$(mktemp -d /tmp/dqc.XXXXXX)
+state=$work/s
+cleanup() {
+  if [ -S "$state/demqd.sock" ]; then "$demq" daemon stop --state-dir "$state" >/dev/null 2>&1; fi
+  rm -rf "$work"
+}
+trap cleanup EXIT
+cd "$work"
+export DEMQ_STATE=$state
+unset DEMQ_SOCKET
+# jsonok: out.txt is one JSON document; jget EXPR: a Python expression of it (j)
+jsonok() { python3 -c 'import json,sys; json.load(sys.stdin)' <out.txt; }
+jget() { python3 -c 'import json,sys; j=json.load(sys.stdin); print('"$1"')' <out.txt; }
+J="--n 256 --cycles 2 --inertial-number 0.01 --packing $packing"
+
+echo "== help and usage =="
+expect 0 "" -- "$demq" --help
+check grep -q "submit" out.txt
+for c in submit sweep ls show watch cancel hold release retry priority logs export daemon; do
+  expect 0 "" -- "$demq" $c --help
+  check grep -q "^example: demq $c" out.txt
+done
+expect 2 "usage: demq COMMAND" -- "$demq"
+expect 2 "'frobnicate' is not a command" -- "$demq" frobnicate
+expect 2 "are required" -- "$demq" submit --gamma 0.05 --seed 1
+expect 2 "'x' is not a number" -- "$demq" submit --mu x --gamma 0.05 --seed 1
+expect 2 "unknown option '--colour'" -- "$demq" ls --colour red
+expect 2 "needs a value" -- "$demq" ls --state
+expect 2 "not a range" -- "$demq" sweep --name s --mu 0 --gamma 0.05 --seeds 5-1
+expect 2 "unknown action 'frob'" -- "$demq" daemon frob
+expect 2 "not a job id" -- "$demq" show zz
+expect 2 "which jobs" -- "$demq" cancel
+expect 2 "'csv' or 'json'" -- "$demq" export --format xml
+
+echo "== no daemon: 69 and what to do =="
+for args in "ls" "show 1" "submit --mu 0.1 --gamma 0.05 --seed 1" \
+            "sweep --name s --mu 0 --gamma 0.05 --seeds 1" "cancel 1" "hold 1" "release 1" \
+            "retry 1" "priority 3 1" "logs 1" "watch" "export" "daemon status" "daemon stop"; do
+  expect 69 "no daemon at '$state/demqd.sock'; start one with 'demq daemon start'" -- "$demq" $args
+done
+expect 69 "no daemon at '$work/x.sock'" -- "$demq" ls --socket "$work/x.sock"
+expect 69 "no daemon at '$work/e.sock'" -- env DEMQ_SOCKET="$work/e.sock" "$demq" ls
+expect 69 "no daemon at './demq-state/demqd.sock'" -- env -u DEMQ_STATE "$demq" ls
+expect 1 "demqd exited with status" -- env DEMQD=/bin/false "$demq" daemon start
+expect 69 "cannot find demqd" -- env DEMQD=/nonexistent "$demq" daemon start
+
+echo "== daemon start, no workers: the queue stays still =="
+expect 0 "" -- "$demq" daemon start --workers 0
+check grep -q "demqd started (pid [0-9]*) on '$state', 0 workers" out.txt
+check [ -S "$state/demqd.sock" ]
+expect 0 "" -- "$demq" daemon start
+check grep -q "already answers" out.txt
+expect 0 "" -- "$demq" daemon status --json
+check jsonok
+check [ "$(jget 'j["status"]["workers"], j["summary"]["states"]["total"]')" = "0 0" ]
+expect 0 "" -- "$demq" daemon status
+check grep -q "workers 0, running 0" out.txt
+
+echo "== submit and sweep =="
+expect 0 "" -- "$demq" submit --mu 0.1 --gamma 0.05 --seed 1 $J
+check grep -q "^submitted job 1 (key [0-9a-f]\{16\}): mu 0.1, Gamma 0.05, seed 1, queued" out.txt
+expect 0 "" -- "$demq" submit --mu 0.1 --gamma 0.05 --seed 1 $J --json
+check jsonok
+check [ "$(jget 'j["created"], j["job"]["id"]')" = "False 1" ]
+key=$(jget 'j["job"]["key"]')
+expect 1 "'mu' must be >= 0" -- "$demq" submit --mu -1 --gamma 0.05 --seed 1
+expect 1 "gamma" -- "$demq" submit --mu 0.1 --gamma 2 --seed 1
+expect 0 "" -- "$demq" sweep --name s --mu 0.1,1 --gamma 0.05 --seeds 1-2 $J
+check grep -q "^sweep s: 4 jobs, 3 new, 1 already existed" out.txt
+expect 0 "" -- "$demq" sweep --name s --mu 0.1,1 --gamma 0.05 --seeds 1,2 $J --json
+check jsonok
+check [ "$(jget 'j["jobs"], j["created"]')" = "4 0" ]
+expect 1 "" -- "$demq" sweep --name "bad name" --mu 0.1 --gamma 0.05 --seeds 1
+
+echo "== ls and show =="
+expect 0 "" -- "$demq" ls
+check grep -q "^ *id *key *mu *Gamma *seed *state *cycle/total *phi *rate *ETA" out.txt
+check [ "$(grep -c " queued " out.txt)" = 4 ]
+expect 0 "" -- "$demq" ls --json
+check jsonok
+check [ "$(jget 'len(j["jobs"])')" = 4 ]
+expect 0 "" -- "$demq" ls --sweep s --mu 1 --json
+check [ "$(jget 'sorted(x["seed"] for x in j["jobs"])')" = "[1, 2]" ]
+expect 0 "" -- "$demq" ls --state held
+check grep -q "(no jobs)" out.txt
+expect 1 "" -- "$demq" ls --state bogus
+expect 0 "" -- "$demq" show 1
+check grep -q "^job 1  key $key  state queued" out.txt
+check grep -q "directory $state/jobs/$key" out.txt
+expect 0 "" -- "$demq" show "$key" --json
+check jsonok
+check [ "$(jget 'j["job"]["id"], j["job"]["sweeps"], j["job"]["dir"]')" = "1 ['s'] $state/jobs/$key" ]
+expect 1 "no job 999" -- "$demq" show 999
+expect 1 "no job" -- "$demq" show 0123456789abcdef
+
+echo "== hold, release, cancel, retry, priority =="
+st() { "$demq" show 1 --json | python3 -c 'import json,sys; j=json.load(sys.stdin)["job"]; print(j["state"], j["priority"])'; }
+expect 0 "" -- "$demq" hold 1
+check grep -q "^job 1 ($key): held" out.txt
+check [ "$(st)" = "held 0" ]
+expect 0 "" -- "$demq" release "$key"
+check [ "$(st)" = "queued 0" ]
+expect 1 "cannot retry job '$key': it is queued" -- "$demq" retry 1
+expect 0 "" -- "$demq" cancel 1 --json
+check jsonok
+check [ "$(jget 'j["action"], j["jobs"][0]["state"]')" = "cancel cancelled" ]
+expect 1 "cannot hold" -- "$demq" hold 1
+expect 0 "" -- "$demq" retry 1
+check [ "$(st)" = "queued 0" ]
+expect 0 "" -- "$demq" priority 7 1
+check [ "$(st)" = "queued 7" ]
+expect 2 "not an integer" -- "$demq" priority high 1
+expect 0 "" -- "$demq" hold --sweep s --json
+check jsonok
+check [ "$(jget 'len(j["jobs"]), j["skipped"]')" = "4 0" ]
+expect 0 "" -- "$demq" release --sweep s
+check grep -q "^release: 4 jobs of sweep s, 0 skipped" out.txt
+expect 1 "sweep 'nope' has no jobs" -- "$demq" cancel --sweep nope
+expect 1 "not started yet" -- "$demq" logs 1
+
+echo "== restart with workers: watch, logs, export =="
+expect 0 "" -- "$demq" daemon stop
+check grep -q "stopped" out.txt
+check [ ! -S "$state/demqd.sock" ]
+expect 69 "no daemon" -- "$demq" ls
+expect 0 "" -- "$demq" daemon start --workers 2
+expect 0 "" -- "$demq" watch --sweep s --interval 0.2
+check grep -q "^sweep s: 4/4 jobs finished \[#*\] 8/8 cycles" out.txt
+check grep -q "^job 1 mu 0.1 Gamma 0.05 seed 1: succeeded, cycle 2/2" out.txt
+expect 1 "no jobs in sweep nope" -- "$demq" watch --sweep nope
+expect 0 "" -- "$demq" ls --state succeeded --json
+check [ "$(jget 'len(j["jobs"])')" = 4 ]
+expect 0 "" -- "$demq" ls --state succeeded
+check grep -q " succeeded  *2/2  0\.8" out.txt
+expect 0 "" -- "$demq" show 1
+check grep -q "attempt 1: succeeded" out.txt
+expect 0 "" -- "$demq" logs 1
+check [ -s out.txt ]
+expect 0 "" -- "$demq" logs 1 --attempt 1 --follow
+check [ -s out.txt ]
+expect 1 "cannot open" -- "$demq" logs 1 --attempt 9
+expect 0 "" -- "$demq" export --sweep s
+check [ "$(head -1 out.txt)" = "id,key,state,mu,gamma,seed,n,pressure,inertial_number,attempts,cycles_done,steps,phi,pressure_cycle_mean,z,wall_s,dir" ]
+check [ "$(grep -c ",succeeded,.*,2,[0-9]*,0\.8[0-9]*," out.txt)" = 4 ]
+check python3 -c 'import csv,sys; r=list(csv.DictReader(open("out.txt"))); assert len(r)==4 and all(0.7<float(x["phi"])<0.9 for x in r)'
+expect 0 "" -- "$demq" export --format json
+check jsonok
+check [ "$(jget 'len(j["jobs"]), j["jobs"][0]["mu"], j["jobs"][0]["cycles_done"]')" = "4 0.1 2" ]
+expect 0 "" -- "$demq" daemon stop
+check [ ! -S "$state/demqd.sock" ]
+summary
