@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <sys/types.h>
 #include <sys/wait.h>
@@ -1148,6 +1149,10 @@ static int cmd_watch(int argc, char **argv)
     if (o_interval && (parse_real("interval", o_interval, &interval_s) || interval_s < 0.05))
         return usage_error("--interval: give seconds, at least 0.05");
     int is_tty = isatty(1);
+    /* a drawing taller than the terminal cannot be redrawn in place: then only the jobs not
+     * finished are drawn, as many as fit, and a count of the others */
+    struct winsize ws = {0};
+    int max_rows = is_tty && !ioctl(1, TIOCGWINSZ, &ws) && ws.ws_row > 4 ? ws.ws_row - 3 : 40;
     json_t *last = json_object(); /* key -> "state cycle" last printed (not a terminal) */
     int n_lines = 0, rc;
     for (;;) {
@@ -1168,6 +1173,7 @@ static int cmd_watch(int argc, char **argv)
         if (is_tty && n_lines)
             printf("\033[%dA\033[J", n_lines); /* back to the top of the last drawing */
         n_lines = 0;
+        int is_crowded = (int)json_array_size(jobs) > max_rows, n_hidden = 0;
         json_array_foreach(jobs, i, j)
         {
             long long done, total;
@@ -1184,7 +1190,9 @@ static int cmd_watch(int argc, char **argv)
             char b[32], e[32];
             bar(b, 20, total ? (double)done / (double)total : 0);
             fmt_eta(e, sizeof e, eta);
-            if (is_tty) {
+            if (is_tty && is_crowded && (is_done_state(st) || n_lines >= max_rows)) {
+                n_hidden++;
+            } else if (is_tty) {
                 printf("%5lld mu %-6.3g Gamma %-6.3g seed %-4lld %-10s [%s] %lld/%lld ETA %s\n",
                        (long long)json_integer_value(json_object_get(j, "id")), num(j, "mu"),
                        num(j, "gamma"), (long long)json_integer_value(json_object_get(j, "seed")),
@@ -1209,6 +1217,10 @@ static int cmd_watch(int argc, char **argv)
         bar(b, 40, sum_total ? (double)sum_done / (double)sum_total : 0);
         fmt_eta(e, sizeof e, eta_max);
         int is_over = n_active == 0;
+        if (is_tty && n_hidden) {
+            printf("      (%d more jobs, finished or below)\n", n_hidden);
+            n_lines++;
+        }
         if (is_tty || is_over) {
             printf("%s%s: %lld/%zu jobs finished [%s] %lld/%lld cycles, ETA %s\n",
                    o_sweep ? "sweep " : "all jobs", o_sweep ? o_sweep : "", n_finished, n, b,
