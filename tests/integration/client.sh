@@ -156,6 +156,20 @@ check python3 -c 'import csv,sys; r=list(csv.DictReader(open("out.txt"))); asser
 expect 0 "" -- "$demq" export --format json
 check jsonok
 check [ "$(jget 'len(j["jobs"]), j["jobs"][0]["mu"], j["jobs"][0]["cycles_done"]')" = "4 0.1 2" ]
+
+echo "== after a crash: SIGKILL the daemon mid-sweep, start it again, the sweep completes =="
+expect 0 "" -- "$demq" sweep --name r --mu 0.5 --gamma 0.02,0.05 --seeds 1-2 --n 256 --cycles 3 \
+  --inertial-number 0.01 --packing "$packing"
+check grep -q "^sweep r: 4 jobs, 4 new" out.txt
+dpid=$("$demq" daemon status --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["status"]["pid"])')
+kill -KILL "$dpid"
+for _ in $(seq 100); do kill -0 "$dpid" 2>/dev/null || break; sleep 0.1; done
+expect 69 "no daemon" -- "$demq" ls
+expect 0 "" -- "$demq" daemon start --workers 2
+expect 0 "" -- "$demq" watch --sweep r --interval 0.2
+check grep -q "^sweep r: 4/4 jobs finished" out.txt
+expect 0 "" -- "$demq" ls --sweep r --state succeeded --json
+check [ "$(jget 'len(j["jobs"])')" = 4 ]
 expect 0 "" -- "$demq" daemon stop
 check [ ! -S "$state/demqd.sock" ]
 summary
