@@ -338,7 +338,7 @@ static const char *str(json_t *o, const char *k)
 }
 
 /* the shortest %g that reads back to the same double (0.1, not 0.10000000000000001) */
-static void print_real(double x)
+static void fprint_real(FILE *f, double x)
 {
     char b[64];
     for (int prec = 15; prec <= 17; prec++) {
@@ -346,7 +346,12 @@ static void print_real(double x)
         if (strtod(b, NULL) == x)
             break;
     }
-    printf("%s", b);
+    fprintf(f, "%s", b);
+}
+
+static void print_real(double x)
+{
+    fprint_real(stdout, x);
 }
 
 /* ------------------------------------------------------------------------------------------ */
@@ -1250,27 +1255,21 @@ static json_t *read_result(const char *dir, const char *key)
     return json_load_file(path, 0, NULL);
 }
 
-static void csv_num(json_t *v)
+static void csv_num(FILE *f, json_t *v)
 {
     if (json_is_integer(v))
-        printf("%lld", (long long)json_integer_value(v));
+        fprintf(f, "%lld", (long long)json_integer_value(v));
     else if (json_is_real(v))
-        print_real(json_real_value(v));
+        fprint_real(f, json_real_value(v));
     else if (json_is_string(v))
-        printf("%s", json_string_value(v)); /* keys, states, paths: no commas in them */
+        fprintf(f, "%s", json_string_value(v)); /* keys, states, paths: no commas in them */
 }
 
-static int cmd_export(int argc, char **argv)
+/* export_jobs: the per-job rows of SWEEP (or all jobs) on F, as FMT "csv" or "json" */
+static int export_jobs(FILE *f, const char *sweep, const char *fmt)
 {
-    const struct opt opts[] = {{"sweep", OPT_STR, &o_sweep, NULL},
-                               {"format", OPT_STR, &o_format, NULL},
-                               {NULL, 0, NULL, NULL}};
-    PARSE(opts, 0);
-    const char *fmt = o_format ? o_format : opt_json ? "json" : "csv";
-    if (strcmp(fmt, "csv") && strcmp(fmt, "json"))
-        return usage_error("--format: 'csv' or 'json', not '%s'", fmt);
     json_t *jobs;
-    int rc = list_jobs(NULL, o_sweep, NULL, NULL, &jobs);
+    int rc = list_jobs(NULL, sweep, NULL, NULL, &jobs);
     if (rc)
         return rc;
     char dir[PATH_MAX];
@@ -1307,7 +1306,8 @@ static int cmd_export(int argc, char **argv)
     json_decref(jobs);
     if (!strcmp(fmt, "json")) {
         json_t *o = json_pack("{s:o}", "jobs", rows);
-        print_json(o);
+        json_dumpf(o, f, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
+        fprintf(f, "\n");
         json_decref(o);
         return 0;
     }
@@ -1320,19 +1320,107 @@ static int cmd_export(int argc, char **argv)
         names[n++] = res_cols[c];
     names[n++] = "dir";
     for (size_t c = 0; c < n; c++)
-        printf("%s%s", c ? "," : "", names[c]);
-    printf("\n");
+        fprintf(f, "%s%s", c ? "," : "", names[c]);
+    fprintf(f, "\n");
     json_array_foreach(rows, i, j)
     {
         for (size_t c = 0; c < n; c++) {
             if (c)
-                printf(",");
-            csv_num(json_object_get(j, names[c]));
+                fprintf(f, ",");
+            csv_num(f, json_object_get(j, names[c]));
         }
-        printf("\n");
+        fprintf(f, "\n");
     }
     json_decref(rows);
     return 0;
+}
+
+static int cmd_export(int argc, char **argv)
+{
+    const struct opt opts[] = {{"sweep", OPT_STR, &o_sweep, NULL},
+                               {"format", OPT_STR, &o_format, NULL},
+                               {NULL, 0, NULL, NULL}};
+    PARSE(opts, 0);
+    const char *fmt = o_format ? o_format : opt_json ? "json" : "csv";
+    if (strcmp(fmt, "csv") && strcmp(fmt, "json"))
+        return usage_error("--format: 'csv' or 'json', not '%s'", fmt);
+    return export_jobs(stdout, o_sweep, fmt);
+}
+
+/* quickstart: a daemon if none answers, a small demonstration sweep, watched to the end, its
+ * summary on screen and in <state-dir>/quickstart.csv. Plots are not made here (no plotting
+ * in C); the summary says where each job's files are. */
+static int cmd_quickstart(int argc, char **argv)
+{
+    const struct opt opts[] = {{"workers", OPT_STR, &o_workers, NULL},
+                               {"n", OPT_STR, &o_n, NULL},
+                               {"cycles", OPT_STR, &o_cycles, NULL},
+                               {"packing", OPT_STR, &o_packing, NULL},
+                               {NULL, 0, NULL, NULL}};
+    PARSE(opts, 0);
+    long long w;
+    if (o_workers && (parse_int("workers", o_workers, &w) || w < 0))
+        return usage_error("--workers: give a number from 0");
+    if (!o_n)
+        o_n = "500";
+    if (!o_cycles)
+        o_cycles = "10";
+    o_inertial = "0.01";
+    opt_json = 0; /* a summary for people; the file is for scripts */
+    int rc = daemon_start(o_workers);
+    if (rc)
+        return rc;
+    json_t *req = json_pack("{s:s, s:[f,f], s:[f,f,f], s:[i]}", "name", "quickstart", "mu", 0.1,
+                            1.0, "gamma", 0.02, 0.05, 0.1, "seeds", 1);
+    if (add_job_opts(req)) {
+        json_decref(req);
+        return EXIT_USAGE;
+    }
+    json_t *r;
+    if ((rc = api("POST", "/v1/sweeps", req, &r)))
+        return rc;
+    long long n = json_integer_value(json_object_get(r, "jobs"));
+    long long c = json_integer_value(json_object_get(r, "created"));
+    json_decref(r);
+    printf("sweep quickstart: mu 0.1 and 1, Gamma 0.02, 0.05 and 0.1, N %s, %s cycles, I 0.01: "
+           "%lld jobs, %lld new, %lld already existed\n",
+           o_n, o_cycles, n, c, n - c);
+    char *wargv[] = {"watch", "--sweep", "quickstart", NULL};
+    o_sweep = NULL;
+    if ((rc = cmd_watch(3, wargv)))
+        return rc;
+    json_t *jobs;
+    if ((rc = list_jobs(NULL, "quickstart", NULL, NULL, &jobs)))
+        return rc;
+    char dir[PATH_MAX], csv[PATH_MAX + 32];
+    if ((rc = daemon_state_dir(dir, sizeof dir))) {
+        json_decref(jobs);
+        return rc;
+    }
+    snprintf(csv, sizeof csv, "%.3000s/quickstart.csv", dir);
+    FILE *f = fopen(csv, "w");
+    if (!f || export_jobs(f, "quickstart", "csv") || fclose(f)) {
+        fprintf(stderr, "demq: cannot write '%s': %s\n", csv, strerror(errno));
+        json_decref(jobs);
+        return EXIT_DAEMON;
+    }
+    printf("\n");
+    print_header();
+    size_t i;
+    json_t *j;
+    long long n_ok = 0;
+    json_array_foreach(jobs, i, j)
+    {
+        print_row(j);
+        n_ok += !strcmp(str(j, "state"), "succeeded");
+    }
+    json_decref(jobs);
+    printf("\n%lld of %lld jobs succeeded. Summary: %s\n"
+           "Each job's files (params.json, result.json, traj/ H5MD trajectory, checkpoints/,\n"
+           "attempts/*.log): %s/jobs/<key>/ ('demq show ID' prints the directory).\n"
+           "The daemon keeps running: 'demq daemon status', 'demq daemon stop'.\n",
+           n_ok, n, csv, dir);
+    return n_ok == n ? 0 : EXIT_DAEMON;
 }
 
 /* ------------------------------------------------------------------------------------------ */
@@ -1390,6 +1478,13 @@ static const struct cmd cmds[] = {
      "of result.json (phi, pressure over the last cycle, Z, wall time). Per-cycle observables\n"
      "are not exported: they live in each job's trajectory (the 'dir' column).\n"
      "example: demq export --sweep fig2 > fig2.csv\n" COMMON_HELP},
+    {"quickstart", cmd_quickstart, "a daemon, a small demonstration sweep, watched, summarised",
+     "usage: demq quickstart [--workers N] [--n 500] [--cycles 10] [--packing FILE]\n"
+     "Starts a daemon on the state directory if none answers, submits the sweep 'quickstart'\n"
+     "(mu 0.1 and 1, Gamma 0.02, 0.05, 0.1, seed 1, N 500, 10 cycles, I = 0.01: a few minutes\n"
+     "on 2 cores), watches it, prints a summary table and writes it to\n"
+     "<state-dir>/quickstart.csv (one row per job, as 'demq export'). No plots are made.\n"
+     "example: demq quickstart\n" COMMON_HELP},
     {"daemon", cmd_daemon, "start, stop or ask the daemon",
      "usage: demq daemon start [--workers N] | stop | status\n"
      "start: runs demqd (beside demq, ../daemon/, or $DEMQD) in the background on the state\n"
@@ -1402,7 +1497,7 @@ static void main_help(FILE *f)
 {
     fprintf(f, "usage: demq COMMAND [OPTIONS]\n\nCommands:\n");
     for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++)
-        fprintf(f, "  %-9s %s\n", cmds[i].name, cmds[i].summary);
+        fprintf(f, "  %-11s %s\n", cmds[i].name, cmds[i].summary);
     fprintf(f, "\nThe daemon is found at --socket PATH, $DEMQ_SOCKET, --state-dir DIR/demqd.sock,\n"
                "$DEMQ_STATE/demqd.sock or ./demq-state/demqd.sock. 'demq COMMAND --help' for "
                "more.\n"

@@ -26,7 +26,7 @@ J="--n 256 --cycles 2 --inertial-number 0.01 --packing $packing"
 echo "== help and usage =="
 expect 0 "" -- "$demq" --help
 check grep -q "submit" out.txt
-for c in submit sweep ls show watch cancel hold release retry priority logs export daemon; do
+for c in submit sweep ls show watch cancel hold release retry priority logs export daemon quickstart; do
   expect 0 "" -- "$demq" $c --help
   check grep -q "^example: demq $c" out.txt
 done
@@ -156,6 +156,14 @@ check python3 -c 'import csv,sys; r=list(csv.DictReader(open("out.txt"))); asser
 expect 0 "" -- "$demq" export --format json
 check jsonok
 check [ "$(jget 'len(j["jobs"]), j["jobs"][0]["mu"], j["jobs"][0]["cycles_done"]')" = "4 0.1 2" ]
+
+echo "== quickstart (made small): on the running daemon, its summary on screen and on disk =="
+expect 0 "" -- "$demq" quickstart --n 256 --cycles 2 --packing "$packing"
+check grep -q "^a daemon already answers" out.txt
+check grep -q "^sweep quickstart: .* 6 jobs, 4 new, 2 already existed" out.txt # Gamma 0.05, seed 1: in sweep s
+check grep -q "^6 of 6 jobs succeeded. Summary: $state/quickstart.csv" out.txt
+check python3 -c 'import csv,sys; r=list(csv.DictReader(open(sys.argv[1]))); assert len(r)==6 and all(x["state"]=="succeeded" and 0.7<float(x["phi"])<0.9 for x in r)' "$state/quickstart.csv"
+expect 2 "unknown option '--mu'" -- "$demq" quickstart --mu 1
 
 echo "== after a crash: SIGKILL the daemon mid-sweep, start it again, the sweep completes =="
 expect 0 "" -- "$demq" sweep --name r --mu 0.5 --gamma 0.02,0.05 --seeds 1-2 --n 256 --cycles 3 \
