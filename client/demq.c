@@ -458,6 +458,15 @@ static void job_cycles(json_t *j, long long *done, long long *total)
         *done = *total;
 }
 
+/* the state to show: a running job still jamming its packing says so */
+static const char *shown_state(json_t *j)
+{
+    const char *p = str(json_object_get(j, "progress"), "state");
+    if (!strcmp(str(j, "state"), "running") && !strcmp(p, "starting"))
+        return "starting";
+    return str(j, "state");
+}
+
 static void print_row(json_t *j)
 {
     json_t *p = json_object_get(j, "progress");
@@ -476,7 +485,7 @@ static void print_row(json_t *j)
     printf("%5lld  %-16s  %-8.4g %-8.4g %5lld  %-10s %11s  %-7s %9s %6s\n",
            (long long)json_integer_value(json_object_get(j, "id")), str(j, "key"), num(j, "mu"),
            num(j, "gamma"), (long long)json_integer_value(json_object_get(j, "seed")),
-           str(j, "state"), cyc, phi, rate, eta);
+           shown_state(j), cyc, phi, rate, eta);
 }
 
 static void print_header(void)
@@ -1201,17 +1210,17 @@ static int cmd_watch(int argc, char **argv)
                 printf("%5lld mu %-6.3g Gamma %-6.3g seed %-4lld %-10s [%s] %lld/%lld ETA %s\n",
                        (long long)json_integer_value(json_object_get(j, "id")), num(j, "mu"),
                        num(j, "gamma"), (long long)json_integer_value(json_object_get(j, "seed")),
-                       st, b, done, total, e);
+                       shown_state(j), b, done, total, e);
                 n_lines++;
             } else {
                 char now[64];
-                snprintf(now, sizeof now, "%s %lld", st, done);
+                snprintf(now, sizeof now, "%s %lld", shown_state(j), done);
                 if (strcmp(now, str(last, str(j, "key")))) {
                     printf("job %lld mu %g Gamma %g seed %lld: %s, cycle %lld/%lld, ETA %s\n",
                            (long long)json_integer_value(json_object_get(j, "id")), num(j, "mu"),
                            num(j, "gamma"),
-                           (long long)json_integer_value(json_object_get(j, "seed")), st, done,
-                           total, e);
+                           (long long)json_integer_value(json_object_get(j, "seed")),
+                           shown_state(j), done, total, e);
                     json_object_set_new(last, str(j, "key"), json_string(now));
                 }
             }
