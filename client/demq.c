@@ -1356,8 +1356,48 @@ static int cmd_export(int argc, char **argv)
     return export_jobs(stdout, o_sweep, fmt);
 }
 
+/* The phi(t_w) plots of the quickstart: scripts/plot-phi (Python, Debian's h5py and
+ * matplotlib), found as $DEMQ_PLOT_PHI, next to demq as demq-plot-phi, or in the source tree
+ * of a build tree (build/client/demq -> scripts/plot-phi). Prints where the plot went, or how
+ * to get one; never fails the quickstart. */
+static void quickstart_plots(const char *sdir)
+{
+    char self[PATH_MAX], script[PATH_MAX + 64] = "";
+    const char *env = getenv("DEMQ_PLOT_PHI");
+    ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+    if (env && *env) {
+        snprintf(script, sizeof script, "%s", env);
+    } else if (len > 0) {
+        self[len] = '\0';
+        char *slash = strrchr(self, '/');
+        if (slash)
+            *slash = '\0';
+        snprintf(script, sizeof script, "%.3000s/demq-plot-phi", self);
+        if (access(script, R_OK) != 0)
+            snprintf(script, sizeof script, "%.3000s/../../scripts/plot-phi", self);
+    }
+    if (!*script || access(script, R_OK) != 0 || access("/usr/bin/python3", X_OK) != 0) {
+        printf("No plot: the plotting script (scripts/plot-phi) or /usr/bin/python3 was not "
+               "found; with Debian's python3-h5py and python3-matplotlib run\n"
+               "  /usr/bin/python3 scripts/plot-phi %s\n",
+               sdir);
+        return;
+    }
+    fflush(stdout);
+    pid_t pid = fork();
+    if (pid == 0) {
+        execl("/usr/bin/python3", "python3", script, sdir, (char *)NULL);
+        _exit(127);
+    }
+    int status = 0;
+    if (pid < 0 || waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+        printf("No plot (see the message above): install Debian's python3-h5py and "
+               "python3-matplotlib, then run /usr/bin/python3 %s %s\n",
+               script, sdir);
+}
+
 /* quickstart: a daemon if none answers, a small demonstration sweep, watched to the end, its
- * summary on screen and in <state-dir>/quickstart.csv. Plots are not made here (no plotting
+ * summary on screen and in <state-dir>/quickstart.csv, plots by quickstart_plots() (no plotting
  * in C); the summary says where each job's files are. */
 static int cmd_quickstart(int argc, char **argv)
 {
@@ -1429,6 +1469,7 @@ static int cmd_quickstart(int argc, char **argv)
            "attempts/*.log): %s/jobs/<key>/ ('demq show ID' prints the directory).\n"
            "The daemon keeps running: 'demq daemon status', 'demq daemon stop'.\n",
            n_ok, n, csv, dir);
+    quickstart_plots(dir);
     return n_ok == n ? 0 : EXIT_DAEMON;
 }
 
@@ -1492,7 +1533,9 @@ static const struct cmd cmds[] = {
      "Starts a daemon on the state directory if none answers, submits the sweep 'quickstart'\n"
      "(mu 0.1 and 1, Gamma 0.02, 0.05, 0.1, seed 1, N 500, 10 cycles, I = 0.01: a few minutes\n"
      "on 2 cores), watches it, prints a summary table and writes it to\n"
-     "<state-dir>/quickstart.csv (one row per job, as 'demq export'). No plots are made.\n"
+     "<state-dir>/quickstart.csv (one row per job, as 'demq export'), and draws phi(t_w)\n"
+     "with scripts/plot-phi (Debian's python3-matplotlib and python3-h5py) into\n"
+     "<state-dir>/phi.png and each job's phi.png; without them it says how to get them.\n"
      "example: demq quickstart\n" COMMON_HELP},
     {"daemon", cmd_daemon, "start, stop or ask the daemon",
      "usage: demq daemon start [--workers N] | stop | status\n"
