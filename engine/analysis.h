@@ -12,6 +12,7 @@
 #define DEM_ANALYSIS_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #include "dem.h"
 
@@ -69,5 +70,51 @@ int dem_voronoi_areas(size_t n, const double *x, const double *y, const double *
 
 /* phi_i = pi r_i^2 / area_i; -1 where the cell is unbounded or empty. */
 void dem_voronoi_local_phi(size_t n, const double *r, const double *area, double *phi);
+
+/* ---- non-affine motion over a cycle (d2min.c) ---------------------------------------- */
+
+/* Contact-based D2min, the paper's definition (MODEL.md section 6):
+ *     d_i = dr_i - sum_{j in contacts(i)} dr_j / N_i,   D2min = < |d_i|^2 >,
+ * with the displacement taken relative to the imposed affine deformation of the cell,
+ *     dr_i = x_i - F x0_i,
+ * F the 2 x 2 deformation gradient from the reference frame (gamma = 0 at the start of the
+ * cycle) to the current one, row-major {Fxx, Fxy, Fyx, Fyy}; for the shear cell
+ * F = {1, gamma H/H0, 0, H/H0}; NULL means the identity. Without removing F, a homogeneous
+ * deformation E would leave d_i = E (x0_i - mean of x0_j) != 0 wherever a disk is off the
+ * centroid of its contacts; with it, any translation plus the cell's own affine deformation
+ * gives d_i = 0 (VERIFICATION A5). The origin of the coordinates does not matter: it shifts
+ * every dr_i by the same vector, which the neighbour mean removes.
+ * Contacts: n_pairs pairs (pi[k], pj[k]) of the reference frame, each listed once. Positions
+ * are unwrapped (continuous in time). d2[i] = |d_i|^2, or -1 for a disk without contacts;
+ * *mean averages d2 over the disks with is_included[i] (NULL: all) and N_i > 0, *n_used their
+ * number. DEM_EINVAL on a bad index or when no disk qualifies. */
+int dem_d2min_contact(size_t n, const double *x0, const double *y0, const double *x,
+                      const double *y, const double F[4], size_t n_pairs, const uint32_t *pi,
+                      const uint32_t *pj, const uint8_t *is_included, double *d2, double *mean,
+                      size_t *n_used);
+
+/* Falk-Langer D2min over the same contacts, the local best affine fit:
+ *     D2min_i = min_E sum_j |(dr_j - dr_i) - E (x0_j - x0_i)|^2 / N_i,
+ * zero for any affine field, whatever its gradient. x0_j - x0_i is taken in the minimum image
+ * of box when box is not NULL. d2[i] = -1 where the fit is undetermined (N_i < 2 or collinear
+ * contacts); mean and n_used as above. */
+int dem_d2min_falk_langer(size_t n, const double *x0, const double *y0, const double *x,
+                          const double *y, const struct dem_box *box, size_t n_pairs,
+                          const uint32_t *pi, const uint32_t *pj, const uint8_t *is_included,
+                          double *d2, double *mean, size_t *n_used);
+
+/* ---- statistics of one-cycle displacements (stats.c) --------------------------------- */
+
+/* Memory function M = - < dx_i(t_w - 1, 1) . dx_i(t_w, 1) > / < |dx_i(t_w, 1)|^2 > over the
+ * disks with is_included[i] (NULL: all): (dxp, dyp) the previous cycle's displacements,
+ * (dx, dy) this cycle's. M = 1 for exact back-and-forth motion (the paper's sign), 0 for
+ * uncorrelated steps. DEM_EINVAL if no disk or no motion. */
+int dem_stats_memory(size_t n, const double *dxp, const double *dyp, const double *dx,
+                     const double *dy, const uint8_t *is_included, double *m);
+
+/* 2D non-Gaussian parameter alpha_2 = <r^4> / (2 <r^2>^2) - 1 of displacements (dx, dy):
+ * 0 for a Gaussian, -1/2 for steps of one fixed length. DEM_EINVAL if no disk or no motion. */
+int dem_stats_alpha2(size_t n, const double *dx, const double *dy, const uint8_t *is_included,
+                     double *alpha2);
 
 #endif
