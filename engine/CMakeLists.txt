@@ -2,7 +2,7 @@
 add_library(demq-engine-lib STATIC
   error.c law.c rng.c system.c neigh.c contact.c integrate.c observe.c pack.c
   lammps_data.c file.c jam.c h5util.c packing.c shear.c traj.c voronoi.c
-  d2min.c)
+  d2min.c stats.c)
 set_target_properties(demq-engine-lib PROPERTIES OUTPUT_NAME demq-engine)
 target_include_directories(demq-engine-lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(demq-engine-lib PRIVATE ${DEMQ_ENGINE_FLAGS})

@@ -20,6 +20,7 @@ demq_unit_test(test_driven)
 demq_unit_test(test_shear)
 demq_unit_test(test_voronoi)
 demq_unit_test(test_d2min)
+demq_unit_test(test_stats)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
