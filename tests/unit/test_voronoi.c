@@ -112,6 +112,19 @@ static void test_a1_dense(void)
          s.n, sum / box_area - 1.0, amin);
     CHECK_REL(sum, box_area, 1e-12);
     CHECK(amin > 0.0);
+    /* how often the first cutoff was not enough (the regrowth path) */
+    struct dem_voronoi v;
+    CHECK_EQ_INT(dem_voronoi_init(&v, s.n, s.x, s.y, s.r, &s.box, 1), 0);
+    const double rc0 = 2.0 * v.r_max + 3.0 * v.spacing;
+    size_t n_grown = 0, n_differ = 0;
+    for (size_t i = 0; i < s.n; i++) {
+        double a = -2.0;
+        n_differ += dem_voronoi_cell(&v, i, &a) != 0 || a != area[i];
+        n_grown += v.rc_used > rc0;
+    }
+    CHECK_EQ_INT(n_differ, 0);
+    NOTE("A1 dense: %zu of %zu cells needed a cutoff beyond the first (%.3f)", n_grown, s.n, rc0);
+    dem_voronoi_release(&v);
     free(area);
     dem_system_release(&s);
 }
