@@ -1,10 +1,10 @@
 /* d2min.c - non-affine motion over a shear cycle: the paper's contact-based D2min and the
- * Falk-Langer local best-fit D2min (definitions in analysis.h). */
+ * Falk-Langer local best-fit D2min (definitions in dem.h). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "analysis.h"
+#include "dem.h"
 
 static int check_pairs(size_t n, size_t n_pairs, const uint32_t *pi, const uint32_t *pj)
 {

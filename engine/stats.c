@@ -1,8 +1,8 @@
 /* stats.c - statistics of one-cycle displacements: the memory function and the non-Gaussian
- * parameter (definitions in analysis.h). */
+ * parameter (definitions in dem.h). */
 #include <math.h>
 
-#include "analysis.h"
+#include "dem.h"
 
 int dem_stats_memory(size_t n, const double *dxp, const double *dyp, const double *dx,
                      const double *dy, const uint8_t *is_included, double *m)

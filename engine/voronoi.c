@@ -21,7 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "analysis.h"
+#include "dem.h"
 
 struct dem_voronoi_cand {
     double dx, dy, d2;

@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "analysis.h"
+#include "dem.h"
 #include "check.h"
 
 /* the touching pairs of a dense packing, as a pair list */

@@ -3,7 +3,7 @@
  * displacements. */
 #include <stdlib.h>
 
-#include "analysis.h"
+#include "dem.h"
 #include "check.h"
 
 static double gauss(struct dem_rng *g)

@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "analysis.h"
+#include "dem.h"
 #include "check.h"
 
 static double max_abs_dev(const double *a, size_t n, double want)
