@@ -2,7 +2,16 @@
 add_library(demq-engine-lib STATIC
   error.c law.c rng.c system.c neigh.c contact.c integrate.c observe.c pack.c
   lammps_data.c file.c jam.c h5util.c packing.c shear.c traj.c voronoi.c
-  d2min.c stats.c)
+  d2min.c stats.c contact_avx512.c)
+# The AVX-512 contact kernel is compiled for AVX-512 (F, DQ, BW, VL) and chosen at run time
+# from the CPU (contact.c); everything else stays x86-64 baseline.
+include(CheckCCompilerFlag)
+check_c_compiler_flag("-mavx512f -mavx512dq -mavx512bw -mavx512vl" DEMQ_CC_AVX512)
+if(DEMQ_CC_AVX512)
+  set_source_files_properties(contact_avx512.c PROPERTIES
+    COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512bw;-mavx512vl"
+    COMPILE_DEFINITIONS DEMQ_HAVE_AVX512)
+endif()
 set_target_properties(demq-engine-lib PROPERTIES OUTPUT_NAME demq-engine)
 target_include_directories(demq-engine-lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(demq-engine-lib PRIVATE ${DEMQ_ENGINE_FLAGS})

@@ -189,10 +189,15 @@ static int load(const struct bench_opts *o, struct dem_system *s)
 static double engine_bytes(const struct dem_system *s)
 {
     const struct dem_neigh *nl = &s->nl;
+    /* per particle: 16 arrays of doubles, ids, images, types, flags, the list's row offsets,
+     * lengths and column offsets, the cell chain and the 64-byte record of the AVX-512 kernel;
+     * per list entry (padding included): partner, touch flag, spring and the three per-entry
+     * results; per pair: its column entry */
     const double per_particle = 16 * sizeof(double) + 4 * sizeof(int32_t) + sizeof(int64_t) + 1 +
-                                sizeof(size_t) + 2 * sizeof(uint32_t);
-    const double per_pair = sizeof(uint32_t) + 1 + 2 * sizeof(double);
-    return per_particle * (double)s->n + per_pair * (double)nl->cap_pairs +
+                                3 * sizeof(size_t) + 3 * sizeof(uint32_t) + 8 * sizeof(double);
+    const double per_slot = sizeof(uint32_t) + 1 + 5 * sizeof(double);
+    return per_particle * (double)s->n + per_slot * (double)nl->cap_slots +
+           sizeof(uint32_t) * (double)nl->n_pairs +
            sizeof(uint32_t) * (double)nl->cap_cells;
 }
 
@@ -260,7 +265,7 @@ int cmd_bench(int argc, char **argv)
         (json_int_t)o.steps, "warmup", (json_int_t)o.warmup, "mu", o.mu, "skin", o.skin, "wall_s",
         wall, "ns_per_particle_step", wall * 1e9 / ((double)o.steps * (double)s.n),
         "contacts_per_particle", (double)dem_observe_n_contacts(&s) / (double)s.n,
-        "neighbor_builds", (json_int_t)(s.nl.n_builds - builds0), "build", DEMQ_BUILD_FLAGS,
+        "neighbor_builds", (json_int_t)(s.nl.n_builds - builds0), "build", DEMQ_BUILD_FLAGS, "kernel", dem_contact_kernel_name(),
         "version", DEM_VERSION);
     if (out) {
         json_object_set_new(out, "neighbors_per_particle",

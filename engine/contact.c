@@ -1,163 +1,235 @@
 /* contact.c - the contact law of MODEL.md section 2: linear spring-dashpot normal force and a
  * Cundall-Strack tangential spring capped by Coulomb friction, computed operation for
- * operation as LAMMPS pair gran/hooke/history does with its z components zero, so that both
- * round alike. It does not find pairs (neigh.c) or move particles (integrate.c).
+ * operation as LAMMPS pair gran/hooke/history does with its z components zero, so that each
+ * pair's force rounds alike. It does not find pairs (neigh.c) or move particles (integrate.c).
  *
- * The loop is the hot path of every run: one pass over the half list, forces on i kept in
- * registers for the row and added once, forces on j scattered. The accumulation order is
- * fixed by the list order (ascending i, then ascending j), see neigh.c.
+ * The evaluation has two passes over the half list (dem.h, struct dem_neigh):
+ * 1. rows: each pair's force, torque and new spring; the force on row particle i is summed
+ *    over its row in ascending j, starting from +0; the pair's force and the torque on j are
+ *    kept per entry (pf1, pf2, ptj);
+ * 2. columns: the force on p from each partner i < p is subtracted, in ascending i.
+ * So the sum on every disk runs in an order fixed by which pairs touch, never by the skin or
+ * by when the list was built (VERIFICATION C15), and a restart that rebuilds the list gets the
+ * same bits. The virial is summed in eight interleaved partial sums (row particle i mod 8, each
+ * in list order), added together in lane order at the end.
+ *
+ * Pass 1 has two implementations with identical IEEE operations per pair and identical order
+ * of every sum: rows_scalar() below, and the AVX-512 one in contact_avx512.c, which works a
+ * slice of eight rows at a time, one row per lane. Non-touching lanes are masked out of every
+ * sum, so both give the same bits; tests/unit/test_kernel.c checks it.
  */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
+#include "contact_kernel.h"
 #include "dem.h"
+
+/* One pair, exactly the scalar form of the vector kernel. Returns 0 if the pair does not touch
+ * (history cleared). Otherwise sets the pair force (f1, f2) on i, tor3, and the spring. */
+static inline int pair(const struct dem_law *law, const struct dem_box *box, int update_history,
+                       double xi, double yi, double vxi, double vyi, double wi, double ri,
+                       double mi, int drv_i, double xj, double yj, double vxj, double vyj,
+                       double wj, double rj, double mj, int drv_j, double *shx, double *shy,
+                       double *delx_out, double *dely_out, double *f1_out, double *f2_out,
+                       double *tor3_out)
+{
+    const double kn = law->kn, kt = law->kt, gamman = law->gamma_n, gammat = law->gamma_t;
+    const double xmu = law->mu, dt = law->dt;
+    double delx = xi - xj, dely = yi - yj;
+    dem_box_min_image(box, &delx, &dely);
+    const double rsq = delx * delx + dely * dely;
+    const double radsum = ri + rj;
+    if (rsq >= radsum * radsum) {
+        *shx = 0.0;
+        *shy = 0.0;
+        return 0;
+    }
+    const double r = sqrt(rsq);
+    const double rinv = 1.0 / r;
+    const double rsqinv = 1.0 / rsq;
+
+    /* relative translational velocity, its normal and tangential parts */
+    const double vr1 = vxi - vxj, vr2 = vyi - vyj;
+    const double vnnr = vr1 * delx + vr2 * dely;
+    const double vn1 = delx * vnnr * rsqinv, vn2 = dely * vnnr * rsqinv;
+    const double vt1 = vr1 - vn1, vt2 = vr2 - vn2;
+
+    /* relative rotational velocity (z) */
+    const double wr3 = (ri * wi + rj * wj) * rinv;
+
+    /* effective mass; a driven partner counts as infinitely heavy */
+    double meff = mi * mj / (mi + mj);
+    if (drv_i)
+        meff = mj;
+    if (drv_j)
+        meff = mi;
+
+    /* normal force: Hookean spring + velocity damping, not clamped */
+    const double damp = meff * gamman * vnnr * rsqinv;
+    const double ccel = kn * (radsum - r) * rinv - damp;
+
+    /* tangential slip velocity at the contact */
+    const double vtr1 = vt1 + dely * wr3;
+    const double vtr2 = vt2 - delx * wr3;
+
+    /* Cundall-Strack spring: advance, then project onto the tangent line */
+    double s1 = *shx, s2 = *shy;
+    if (update_history) {
+        s1 += vtr1 * dt;
+        s2 += vtr2 * dt;
+    }
+    /* LAMMPS tests shrmag = |s| != 0; |s|^2 != 0 is the same test without the root */
+    const double shrmag2 = s1 * s1 + s2 * s2;
+    const double rsht = (s1 * delx + s2 * dely) * rsqinv;
+    if (update_history) {
+        s1 -= rsht * delx;
+        s2 -= rsht * dely;
+    }
+
+    /* tangential force = spring + damping, capped at mu |F_n| */
+    double fs1 = -(kt * s1 + meff * gammat * vtr1);
+    double fs2 = -(kt * s2 + meff * gammat * vtr2);
+    /* The Coulomb test |F_t| > fn, as LAMMPS makes it (sqrt, then compare), but the root is
+     * only taken when the squares do not already decide: |F_t|^2 below fn^2 (1 - 1e-12) means
+     * sqrt(|F_t|^2) < fn after correct rounding. */
+    const double fs2sq = fs1 * fs1 + fs2 * fs2;
+    const double fn = xmu * fabs(ccel * r);
+    const int surely_below = fn > 1e-150 && fs2sq < fn * fn * (1.0 - 1e-12);
+    if (!surely_below) {
+        const double fs = sqrt(fs2sq);
+        if (fs > fn) {
+            if (shrmag2 != 0.0) {
+                const double ratio = fn / fs;
+                s1 = ratio * (s1 + meff * gammat * vtr1 / kt) - meff * gammat * vtr1 / kt;
+                s2 = ratio * (s2 + meff * gammat * vtr2 / kt) - meff * gammat * vtr2 / kt;
+                fs1 *= ratio;
+                fs2 *= ratio;
+            } else {
+                fs1 = 0.0;
+                fs2 = 0.0;
+            }
+        }
+    }
+    *shx = s1;
+    *shy = s2;
+    *delx_out = delx;
+    *dely_out = dely;
+    *f1_out = delx * ccel + fs1;
+    *f2_out = dely * ccel + fs2;
+    *tor3_out = rinv * (delx * fs2 - dely * fs1);
+    return 1;
+}
+
+static void rows_scalar(struct dem_system *s, int update_history, double acc[8][DEM_NL_W])
+{
+    struct dem_neigh *nl = &s->nl;
+    const double *x = s->x, *y = s->y, *vx = s->vx, *vy = s->vy, *w = s->w, *rad = s->r,
+                 *mass = s->m;
+    const uint8_t *driven = s->is_driven;
+    for (size_t i = 0; i < s->n; i++) {
+        const size_t lane = i % DEM_NL_W;
+        double fxi = 0.0, fyi = 0.0, tqi = 0.0;
+        DEM_NL_ROW(nl, i, k) {
+            const uint32_t j = nl->j[k];
+            double delx = 0.0, dely = 0.0, f1 = 0.0, f2 = 0.0, tor3 = 0.0;
+            nl->is_touching[k] = (uint8_t)pair(
+                &s->law, &s->box, update_history, x[i], y[i], vx[i], vy[i], w[i], rad[i],
+                mass[i], driven[i], x[j], y[j], vx[j], vy[j], w[j], rad[j], mass[j], driven[j],
+                &nl->sx[k], &nl->sy[k], &delx, &dely, &f1, &f2, &tor3);
+            if (!nl->is_touching[k]) {
+                nl->pf1[k] = nl->pf2[k] = nl->ptj[k] = 0.0;
+                continue;
+            }
+            fxi += f1;
+            fyi += f2;
+            tqi -= rad[i] * tor3;
+            nl->pf1[k] = f1;
+            nl->pf2[k] = f2;
+            nl->ptj[k] = rad[j] * tor3;
+            acc[0][lane] += f1 * delx;
+            acc[1][lane] += f1 * dely;
+            acc[2][lane] += f2 * delx;
+            acc[3][lane] += f2 * dely;
+            if (driven[i] | driven[j]) {
+                acc[4][lane] += f1 * delx;
+                acc[5][lane] += f1 * dely;
+                acc[6][lane] += f2 * delx;
+                acc[7][lane] += f2 * dely;
+            }
+        }
+        s->fx[i] = fxi;
+        s->fy[i] = fyi;
+        s->tq[i] = tqi;
+    }
+}
+
+static enum dem_kernel kernel = DEM_KERNEL_AUTO;
+
+enum dem_kernel dem_contact_kernel_select(enum dem_kernel k)
+{
+    if (k == DEM_KERNEL_AUTO) {
+        const char *e = getenv("DEMQ_KERNEL");
+        if (e && strcmp(e, "scalar") == 0)
+            k = DEM_KERNEL_SCALAR;
+        else
+            k = dem_contact_avx512_available() ? DEM_KERNEL_AVX512 : DEM_KERNEL_SCALAR;
+    } else if (k == DEM_KERNEL_AVX512 && !dem_contact_avx512_available()) {
+        k = DEM_KERNEL_SCALAR;
+    }
+    kernel = k;
+    return k;
+}
+
+const char *dem_contact_kernel_name(void)
+{
+    if (kernel == DEM_KERNEL_AUTO)
+        dem_contact_kernel_select(DEM_KERNEL_AUTO);
+    return kernel == DEM_KERNEL_AVX512 ? "avx512" : "scalar";
+}
 
 void dem_contact_forces(struct dem_system *s, int update_history)
 {
     const size_t n = s->n;
-    const struct dem_law law = s->law;
-    const double kn = law.kn, kt = law.kt, gamman = law.gamma_n, gammat = law.gamma_t;
-    const double xmu = law.mu, dt = law.dt;
-    const struct dem_box box = s->box;
-    const double *restrict x = s->x, *restrict y = s->y;
-    const double *restrict vx = s->vx, *restrict vy = s->vy, *restrict w = s->w;
-    const double *restrict rad = s->r, *restrict mass = s->m;
-    const uint8_t *restrict driven = s->is_driven;
+    struct dem_neigh *nl = &s->nl;
     double *restrict fx = s->fx, *restrict fy = s->fy, *restrict tq = s->tq;
-    const size_t *restrict first = s->nl.first;
-    const uint32_t *restrict nj = s->nl.j;
-    uint8_t *restrict touch = s->nl.is_touching;
-    double *restrict shx = s->nl.sx, *restrict shy = s->nl.sy;
-    double vxx = 0.0, vxy = 0.0, vyx = 0.0, vyy = 0.0;
-    double dxx = 0.0, dxy = 0.0, dyx = 0.0, dyy = 0.0; /* pairs with a driven partner */
+    double acc[8][DEM_NL_W] = {{0.0}};
 
-    memset(fx, 0, n * sizeof *fx);
-    memset(fy, 0, n * sizeof *fy);
-    memset(tq, 0, n * sizeof *tq);
+    if (kernel == DEM_KERNEL_AUTO)
+        dem_contact_kernel_select(DEM_KERNEL_AUTO);
+    if (kernel == DEM_KERNEL_AVX512)
+        dem_contact_rows_avx512(s, update_history, acc);
+    else
+        rows_scalar(s, update_history, acc);
 
-    for (size_t i = 0; i < n; i++) {
-        const double xtmp = x[i], ytmp = y[i], radi = rad[i];
-        const double vxi = vx[i], vyi = vy[i], wi = w[i], mi = mass[i];
-        const int drv_i = driven[i];
-        double fxi = fx[i], fyi = fy[i], tqi = tq[i];
-        for (size_t k = first[i]; k < first[i + 1]; k++) {
-            const uint32_t j = nj[k];
-            double delx = xtmp - x[j], dely = ytmp - y[j];
-            dem_box_min_image(&box, &delx, &dely);
-            const double rsq = delx * delx + dely * dely;
-            const double radj = rad[j];
-            const double radsum = radi + radj;
-            if (rsq >= radsum * radsum) {
-                touch[k] = 0;
-                shx[k] = 0.0;
-                shy[k] = 0.0;
-                continue;
-            }
-            const double r = sqrt(rsq);
-            const double rinv = 1.0 / r;
-            const double rsqinv = 1.0 / rsq;
-
-            /* relative translational velocity, its normal and tangential parts */
-            const double vr1 = vxi - vx[j], vr2 = vyi - vy[j];
-            const double vnnr = vr1 * delx + vr2 * dely;
-            const double vn1 = delx * vnnr * rsqinv, vn2 = dely * vnnr * rsqinv;
-            const double vt1 = vr1 - vn1, vt2 = vr2 - vn2;
-
-            /* relative rotational velocity (z) */
-            const double wr3 = (radi * wi + radj * w[j]) * rinv;
-
-            /* effective mass; a driven partner counts as infinitely heavy */
-            const double mj = mass[j];
-            double meff = mi * mj / (mi + mj);
-            const int drv_j = driven[j];
-            if (drv_i)
-                meff = mj;
-            if (drv_j)
-                meff = mi;
-
-            /* normal force: Hookean spring + velocity damping, not clamped */
-            const double damp = meff * gamman * vnnr * rsqinv;
-            const double ccel = kn * (radsum - r) * rinv - damp;
-
-            /* tangential slip velocity at the contact */
-            const double vtr1 = vt1 + dely * wr3;
-            const double vtr2 = vt2 - delx * wr3;
-
-            /* Cundall-Strack spring: advance, then project onto the tangent line */
-            touch[k] = 1;
-            double s1 = shx[k], s2 = shy[k];
-            if (update_history) {
-                s1 += vtr1 * dt;
-                s2 += vtr2 * dt;
-            }
-            /* LAMMPS tests shrmag = |s| != 0; |s|^2 != 0 is the same test without the root */
-            const double shrmag2 = s1 * s1 + s2 * s2;
-            const double rsht = (s1 * delx + s2 * dely) * rsqinv;
-            if (update_history) {
-                s1 -= rsht * delx;
-                s2 -= rsht * dely;
-            }
-
-            /* tangential force = spring + damping, capped at mu |F_n| */
-            double fs1 = -(kt * s1 + meff * gammat * vtr1);
-            double fs2 = -(kt * s2 + meff * gammat * vtr2);
-            /* The Coulomb test |F_t| > fn, as LAMMPS makes it (sqrt, then compare), but the
-             * root is only taken when the squares do not already decide: |F_t|^2 below
-             * fn^2 (1 - 1e-12) means sqrt(|F_t|^2) < fn after correct rounding. */
-            const double fs2sq = fs1 * fs1 + fs2 * fs2;
-            const double fn = xmu * fabs(ccel * r);
-            const int surely_below = fn > 1e-150 && fs2sq < fn * fn * (1.0 - 1e-12);
-            const double fs = surely_below ? 0.0 : sqrt(fs2sq);
-            if (!surely_below && fs > fn) {
-                if (shrmag2 != 0.0) {
-                    const double ratio = fn / fs;
-                    s1 = ratio * (s1 + meff * gammat * vtr1 / kt) - meff * gammat * vtr1 / kt;
-                    s2 = ratio * (s2 + meff * gammat * vtr2 / kt) - meff * gammat * vtr2 / kt;
-                    fs1 *= ratio;
-                    fs2 *= ratio;
-                } else {
-                    fs1 = 0.0;
-                    fs2 = 0.0;
-                }
-            }
-            shx[k] = s1;
-            shy[k] = s2;
-
-            /* forces and torques */
-            const double f1 = delx * ccel + fs1;
-            const double f2 = dely * ccel + fs2;
-            fxi += f1;
-            fyi += f2;
-            const double tor3 = rinv * (delx * fs2 - dely * fs1);
-            tqi -= radi * tor3;
-            fx[j] -= f1;
-            fy[j] -= f2;
-            tq[j] -= radj * tor3;
-
-            vxx += f1 * delx;
-            vxy += f1 * dely;
-            vyx += f2 * delx;
-            vyy += f2 * dely;
-            if (drv_i | drv_j) {
-                dxx += f1 * delx;
-                dxy += f1 * dely;
-                dyx += f2 * delx;
-                dyy += f2 * dely;
-            }
+    /* columns: the partners below each disk, in ascending row */
+    const size_t *restrict cf = nl->col_first;
+    const uint32_t *restrict ck = nl->col_k;
+    const double *restrict pf1 = nl->pf1, *restrict pf2 = nl->pf2, *restrict ptj = nl->ptj;
+    for (size_t p = 0; p < n; p++) {
+        double a = fx[p], b = fy[p], c = tq[p];
+        for (size_t q = cf[p]; q < cf[p + 1]; q++) {
+            const uint32_t k = ck[q];
+            a -= pf1[k];
+            b -= pf2[k];
+            c -= ptj[k];
         }
-        fx[i] = fxi;
-        fy[i] = fyi;
-        tq[i] = tqi;
+        fx[p] = a;
+        fy[p] = b;
+        tq[p] = c;
     }
-    s->virial[0] = vxx;
-    s->virial[1] = vxy;
-    s->virial[2] = vyx;
-    s->virial[3] = vyy;
-    s->virial_driven[0] = dxx;
-    s->virial_driven[1] = dxy;
-    s->virial_driven[2] = dyx;
-    s->virial_driven[3] = dyy;
 
+    double sum[8];
+    for (int c = 0; c < 8; c++) {
+        sum[c] = acc[c][0];
+        for (int l = 1; l < DEM_NL_W; l++)
+            sum[c] += acc[c][l];
+    }
+    memcpy(s->virial, sum, sizeof s->virial);
+    memcpy(s->virial_driven, sum + 4, sizeof s->virial_driven);
+
+    const uint8_t *driven = s->is_driven;
+    const double *mass = s->m;
     if (s->gx != 0.0 || s->gy != 0.0)
         for (size_t i = 0; i < n; i++)
             if (!driven[i]) {
@@ -165,7 +237,7 @@ void dem_contact_forces(struct dem_system *s, int update_history)
                 fy[i] += mass[i] * s->gy;
             }
     if (s->damping > 0.0) {
-        const double c = s->damping;
+        const double c = s->damping, *vx = s->vx, *vy = s->vy, *w = s->w, *rad = s->r;
         for (size_t i = 0; i < n; i++)
             if (!driven[i]) {
                 fx[i] -= mass[i] * c * vx[i];

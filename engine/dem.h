@@ -58,16 +58,35 @@ struct dem_box {
     double xlo, ylo, lx, ly;
 };
 
-/* Verlet neighbour list (half list, CSR) with per-pair tangential history.
+/* Verlet neighbour list (half list) with per-pair tangential history.
  * Row i holds the partners j > i whose distance was below r_i + r_j + skin when the list was
- * built, in ascending j; history (sx, sy, is_touching) is aligned with j[]. */
+ * built, in ascending j. The rows are stored in slices of DEM_NL_W consecutive particles
+ * (SELL layout): slice b holds rows 8b..8b+7 side by side, so that slot s of row i is entry
+ * k = 8 (slice_first[b] + s) + (i mod 8); row i runs k = first[i], first[i] + DEM_NL_W, ...,
+ * while k < last[i] (use DEM_NL_ROW). A slice is as long as its longest row; the unused
+ * entries are padding (j = i, never touching). The contact kernels work a slice at a time,
+ * one row per SIMD lane (contact.c). History (sx, sy, is_touching) is aligned with j[]. */
+#define DEM_NL_W 8
+#define DEM_NL_ROW(nl, i, k) for (size_t k = (nl)->first[i]; k < (nl)->last[i]; k += DEM_NL_W)
 struct dem_neigh {
     double skin;
-    size_t n_pairs, cap_pairs;
-    size_t *first;        /* n + 1 offsets into j[] */
-    uint32_t *j;          /* partner index */
-    uint8_t *is_touching; /* 1 while the pair overlaps */
-    double *sx, *sy;      /* Cundall-Strack spring (tangential displacement) */
+    size_t n_pairs;             /* pairs in the list (padding excluded) */
+    size_t n_slots, cap_slots;  /* entries, padding included: DEM_NL_W x sum of slice lengths */
+    size_t *first, *last;       /* n: row i's first entry and its end (see above) */
+    uint32_t *len;              /* n rounded up to DEM_NL_W: row lengths (0 past n) */
+    size_t n_slices;            /* ceil(n / DEM_NL_W) */
+    size_t *slice_first;        /* n_slices + 1: offsets in units of DEM_NL_W entries */
+    uint32_t *j;                /* partner index */
+    uint8_t *is_touching;       /* 1 while the pair overlaps */
+    double *sx, *sy;            /* Cundall-Strack spring (tangential displacement) */
+    /* the column of particle p: entries k with j[k] == p, in ascending row (built with the
+     * list); the forces on p from partners below it are added through it */
+    size_t *col_first;          /* n + 1 offsets into col_k */
+    uint32_t *col_k;
+    /* per-entry results of the last force evaluation (scratch): the force of the pair on its
+     * row particle and the torque on its partner; +0 where not touching */
+    double *pf1, *pf2, *ptj;
+    double *rec;                /* scratch: 8 doubles per particle (x y vx vy w r m driven) */
     double *x0, *y0;      /* positions at the last build (displacement criterion) */
     struct dem_box box0;  /* box at the last build: a changed box forces a rebuild */
     uint64_t n_builds;
@@ -171,8 +190,16 @@ void dem_neigh_release(struct dem_neigh *nl);
 /* ---- forces ------------------------------------------------------------------------- */
 
 /* Clears and recomputes fx, fy, tq (and virial) from the current state. With update_history
- * the tangential springs advance by one time step; without it they are only read. */
+ * the tangential springs advance by one time step; without it they are only read.
+ * Two kernels compute it, with the same IEEE operations in the same order and so the same
+ * bits: a portable scalar one and an AVX-512 one (one slice of rows per vector), chosen at run
+ * time from the CPU; the environment variable DEMQ_KERNEL=scalar forces the portable one. */
 void dem_contact_forces(struct dem_system *s, int update_history);
+enum dem_kernel { DEM_KERNEL_AUTO, DEM_KERNEL_SCALAR, DEM_KERNEL_AVX512 };
+/* Selects the kernel for the whole process (AUTO: the fastest this CPU runs, unless
+ * DEMQ_KERNEL says otherwise); returns the one in use. */
+enum dem_kernel dem_contact_kernel_select(enum dem_kernel k);
+const char *dem_contact_kernel_name(void);
 
 /* Minimum-image separation in the periodic box (the one rule used by every module). */
 static inline void dem_box_min_image(const struct dem_box *b, double *dx, double *dy)

@@ -213,7 +213,7 @@ static double mean_contact_force(const struct dem_system *s)
     double sum_r = 0.0;
     const struct dem_neigh *nl = &s->nl;
     for (size_t i = 0; i < s->n; i++)
-        for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++)
+        DEM_NL_ROW(nl, i, k)
             if (nl->is_touching[k]) {
                 double dx = s->x[i] - s->x[nl->j[k]], dy = s->y[i] - s->y[nl->j[k]];
                 dem_box_min_image(&s->box, &dx, &dy);
@@ -282,7 +282,7 @@ static double touching_factor(struct dem_system *s)
     double rmax = 0.0, c = 0.0;
     for (size_t i = 0; i < s->n; i++) {
         rmax = s->r[i] > rmax ? s->r[i] : rmax;
-        for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++) {
+        DEM_NL_ROW(nl, i, k) {
             uint32_t j = nl->j[k];
             double dx = s->x[i] - s->x[j], dy = s->y[i] - s->y[j];
             dem_box_min_image(&s->box, &dx, &dy);

@@ -18,10 +18,19 @@
 void dem_neigh_release(struct dem_neigh *nl)
 {
     free(nl->first);
+    free(nl->last);
+    free(nl->len);
+    free(nl->slice_first);
     free(nl->j);
     free(nl->is_touching);
     free(nl->sx);
     free(nl->sy);
+    free(nl->col_first);
+    free(nl->col_k);
+    free(nl->pf1);
+    free(nl->pf2);
+    free(nl->ptj);
+    free(nl->rec);
     free(nl->x0);
     free(nl->y0);
     free(nl->cell_head);
@@ -32,16 +41,14 @@ void dem_neigh_release(struct dem_neigh *nl)
     nl->skin = skin;
 }
 
-/* The arrays of one list; a build fills a new one and then swaps it in. */
-struct pairs {
+/* The rows of a new list in plain CSR form while it is collected. */
+struct rows {
     size_t n, cap;
     size_t *first;
     uint32_t *j;
-    uint8_t *is_touching;
-    double *sx, *sy;
 };
 
-static int pairs_reserve(struct pairs *p, size_t cap)
+static int rows_reserve(struct rows *p, size_t cap)
 {
     if (cap <= p->cap)
         return DEM_OK;
@@ -49,30 +56,11 @@ static int pairs_reserve(struct pairs *p, size_t cap)
     while (c < cap)
         c *= 2;
     uint32_t *j = realloc(p->j, c * sizeof *j);
-    if (j)
-        p->j = j;
-    uint8_t *t = realloc(p->is_touching, c);
-    if (t)
-        p->is_touching = t;
-    double *sx = realloc(p->sx, c * sizeof *sx);
-    if (sx)
-        p->sx = sx;
-    double *sy = realloc(p->sy, c * sizeof *sy);
-    if (sy)
-        p->sy = sy;
-    if (!j || !t || !sx || !sy)
+    if (!j)
         return DEM_ENOMEM;
+    p->j = j;
     p->cap = c;
     return DEM_OK;
-}
-
-static void pairs_free(struct pairs *p)
-{
-    free(p->first);
-    free(p->j);
-    free(p->is_touching);
-    free(p->sx);
-    free(p->sy);
 }
 
 static int grow_u32(uint32_t **a, size_t *cap, size_t want)
@@ -192,30 +180,142 @@ static size_t collect_row(struct dem_system *s, uint32_t i, size_t cx, size_t cy
     return count;
 }
 
-/* Copies the history of every touching pair of the old list into the new one. Both lists are
- * sorted by (i, j), so one merge per row finds each pair. A touching pair is always in the new
- * list: it is closer than r_i + r_j. */
-static void carry_history(const struct dem_neigh *old, struct pairs *p, size_t n)
+/* Copies the history of every touching pair of the old list into the new one. Both lists hold
+ * their rows in ascending j, so one merge per row finds each pair. A touching pair is always in
+ * the new list: it is closer than r_i + r_j. */
+static void carry_history(const struct dem_neigh *old, struct dem_neigh *nl, size_t n)
 {
-    if (!old->first)
-        return;
     for (size_t i = 0; i < n; i++) {
-        size_t a = old->first[i], a_end = old->first[i + 1];
-        size_t b = p->first[i], b_end = p->first[i + 1];
+        size_t a = old->first[i], a_end = old->last[i];
+        size_t b = nl->first[i], b_end = nl->last[i];
         while (a < a_end && b < b_end) {
-            if (old->j[a] < p->j[b]) {
-                a++;
-            } else if (old->j[a] > p->j[b]) {
-                b++;
+            if (old->j[a] < nl->j[b]) {
+                a += DEM_NL_W;
+            } else if (old->j[a] > nl->j[b]) {
+                b += DEM_NL_W;
             } else {
-                p->is_touching[b] = old->is_touching[a];
-                p->sx[b] = old->sx[a];
-                p->sy[b] = old->sy[a];
-                a++;
-                b++;
+                nl->is_touching[b] = old->is_touching[a];
+                nl->sx[b] = old->sx[a];
+                nl->sy[b] = old->sy[a];
+                a += DEM_NL_W;
+                b += DEM_NL_W;
             }
         }
     }
+}
+
+static void *alloc64(size_t bytes)
+{
+    size_t r = (bytes + 63) / 64 * 64;
+    return aligned_alloc(64, r ? r : 64);
+}
+
+/* Lays the collected rows out in slices (struct dem_neigh), with zeroed history, and builds
+ * the columns. On failure nothing in *nl is changed. */
+static int layout(struct dem_neigh *nl, const struct rows *p, size_t n)
+{
+    const size_t nsl = (n + DEM_NL_W - 1) / DEM_NL_W, npad = nsl * DEM_NL_W;
+    struct dem_neigh t = {0};
+    t.first = malloc((n + 1) * sizeof *t.first);
+    t.last = malloc((n + 1) * sizeof *t.last);
+    t.len = calloc(npad ? npad : 1, sizeof *t.len);
+    t.slice_first = malloc((nsl + 1) * sizeof *t.slice_first);
+    t.col_first = calloc(n + 1, sizeof *t.col_first);
+    t.col_k = malloc((p->n ? p->n : 1) * sizeof *t.col_k);
+    int rc = DEM_ENOMEM;
+    if (!t.first || !t.last || !t.len || !t.slice_first || !t.col_first || !t.col_k)
+        goto fail;
+    size_t off = 0;
+    for (size_t b = 0; b < nsl; b++) {
+        uint32_t longest = 0;
+        for (size_t i = b * DEM_NL_W; i < n && i < (b + 1) * DEM_NL_W; i++) {
+            t.len[i] = (uint32_t)(p->first[i + 1] - p->first[i]);
+            longest = t.len[i] > longest ? t.len[i] : longest;
+        }
+        t.slice_first[b] = off;
+        off += longest;
+    }
+    t.slice_first[nsl] = off;
+    t.n_slots = off * DEM_NL_W;
+    t.n_slices = nsl;
+    t.n_pairs = p->n;
+    const size_t m = t.n_slots ? t.n_slots : 1;
+    t.j = alloc64(m * sizeof *t.j);
+    t.is_touching = alloc64(m);
+    t.sx = alloc64(m * sizeof *t.sx);
+    t.sy = alloc64(m * sizeof *t.sy);
+    t.pf1 = alloc64(m * sizeof *t.pf1);
+    t.pf2 = alloc64(m * sizeof *t.pf2);
+    t.ptj = alloc64(m * sizeof *t.ptj);
+    if (!t.j || !t.is_touching || !t.sx || !t.sy || !t.pf1 || !t.pf2 || !t.ptj)
+        goto fail;
+    memset(t.is_touching, 0, t.n_slots);
+    memset(t.sx, 0, t.n_slots * sizeof *t.sx);
+    memset(t.sy, 0, t.n_slots * sizeof *t.sy);
+    memset(t.pf1, 0, t.n_slots * sizeof *t.pf1);
+    memset(t.pf2, 0, t.n_slots * sizeof *t.pf2);
+    memset(t.ptj, 0, t.n_slots * sizeof *t.ptj);
+    for (size_t b = 0; b < nsl; b++) {
+        const size_t rows = t.slice_first[b + 1] - t.slice_first[b];
+        for (size_t l = 0; l < DEM_NL_W; l++) {
+            const size_t i = b * DEM_NL_W + l;
+            for (size_t q = 0; q < rows; q++) {
+                const size_t k = (t.slice_first[b] + q) * DEM_NL_W + l;
+                t.j[k] = i < n && q < t.len[i] ? p->j[p->first[i] + q] : (uint32_t)(i < n ? i : 0);
+            }
+            if (i < n) {
+                t.first[i] = t.slice_first[b] * DEM_NL_W + l;
+                t.last[i] = t.first[i] + (size_t)t.len[i] * DEM_NL_W;
+            }
+        }
+    }
+    /* columns: count, offsets, then fill in ascending row */
+    for (size_t q = 0; q < p->n; q++)
+        t.col_first[p->j[q] + 1]++;
+    for (size_t i = 0; i < n; i++)
+        t.col_first[i + 1] += t.col_first[i];
+    size_t *fill = malloc((n + 1) * sizeof *fill);
+    if (!fill)
+        goto fail;
+    memcpy(fill, t.col_first, (n + 1) * sizeof *fill);
+    for (size_t i = 0; i < n; i++)
+        DEM_NL_ROW(&t, i, k)
+            t.col_k[fill[t.j[k]]++] = (uint32_t)k;
+    free(fill);
+
+    free(nl->first);
+    free(nl->last);
+    free(nl->len);
+    free(nl->slice_first);
+    free(nl->j);
+    free(nl->is_touching);
+    free(nl->sx);
+    free(nl->sy);
+    free(nl->col_first);
+    free(nl->col_k);
+    free(nl->pf1);
+    free(nl->pf2);
+    free(nl->ptj);
+    nl->first = t.first;
+    nl->last = t.last;
+    nl->len = t.len;
+    nl->slice_first = t.slice_first;
+    nl->j = t.j;
+    nl->is_touching = t.is_touching;
+    nl->sx = t.sx;
+    nl->sy = t.sy;
+    nl->col_first = t.col_first;
+    nl->col_k = t.col_k;
+    nl->pf1 = t.pf1;
+    nl->pf2 = t.pf2;
+    nl->ptj = t.ptj;
+    nl->n_pairs = t.n_pairs;
+    nl->n_slots = nl->cap_slots = t.n_slots;
+    nl->n_slices = t.n_slices;
+    return DEM_OK;
+fail:
+    dem_neigh_release(&t);
+    return rc;
 }
 
 /* Per-particle scratch, allocated once: the cell chains, the reference positions and a row
@@ -227,7 +327,8 @@ static int ensure_scratch(struct dem_system *s)
         nl->cell_next = malloc(s->n * sizeof *nl->cell_next);
         nl->x0 = malloc(s->n * sizeof *nl->x0);
         nl->y0 = malloc(s->n * sizeof *nl->y0);
-        if (!nl->cell_next || !nl->x0 || !nl->y0)
+        nl->rec = alloc64(8 * sizeof(double) * (s->n + DEM_NL_W));
+        if (!nl->cell_next || !nl->x0 || !nl->y0 || !nl->rec)
             return DEM_ENOMEM;
     }
     return grow_u32(&nl->scratch, &nl->cap_scratch, s->n);
@@ -247,40 +348,56 @@ int dem_neigh_build(struct dem_system *s)
     if (rc)
         return rc;
 
-    struct pairs p = {0};
+    struct rows p = {0};
     p.first = malloc((s->n + 1) * sizeof *p.first);
-    rc = p.first ? pairs_reserve(&p, nl->n_pairs + nl->n_pairs / 8 + 16) : DEM_ENOMEM;
+    rc = p.first ? rows_reserve(&p, nl->n_pairs + nl->n_pairs / 8 + 16) : DEM_ENOMEM;
     for (uint32_t i = 0; rc == DEM_OK && i < s->n; i++) {
         size_t count = collect_row(s, i, cx, cy);
         p.first[i] = p.n;
-        rc = pairs_reserve(&p, p.n + count);
+        rc = rows_reserve(&p, p.n + count);
         if (rc)
             break;
         memcpy(p.j + p.n, nl->scratch, count * sizeof *p.j);
-        memset(p.is_touching + p.n, 0, count);
-        memset(p.sx + p.n, 0, count * sizeof *p.sx);
-        memset(p.sy + p.n, 0, count * sizeof *p.sy);
         p.n += count;
     }
-    if (rc) {
-        pairs_free(&p);
-        return rc;
+    if (rc == DEM_OK) {
+        p.first[s->n] = p.n;
+        struct dem_neigh old = *nl;
+        nl->first = NULL; /* layout() frees the arrays it replaces: keep the old ones */
+        nl->last = NULL;
+        nl->len = NULL;
+        nl->slice_first = NULL;
+        nl->j = NULL;
+        nl->is_touching = NULL;
+        nl->sx = nl->sy = NULL;
+        nl->col_first = NULL;
+        nl->col_k = NULL;
+        nl->pf1 = nl->pf2 = nl->ptj = NULL;
+        rc = layout(nl, &p, s->n);
+        if (rc == DEM_OK) {
+            if (old.first)
+                carry_history(&old, nl, s->n);
+            free(old.first);
+            free(old.last);
+            free(old.len);
+            free(old.slice_first);
+            free(old.j);
+            free(old.is_touching);
+            free(old.sx);
+            free(old.sy);
+            free(old.col_first);
+            free(old.col_k);
+            free(old.pf1);
+            free(old.pf2);
+            free(old.ptj);
+        } else {
+            *nl = old;
+        }
     }
-    p.first[s->n] = p.n;
-    carry_history(nl, &p, s->n);
-
-    free(nl->first);
-    free(nl->j);
-    free(nl->is_touching);
-    free(nl->sx);
-    free(nl->sy);
-    nl->first = p.first;
-    nl->j = p.j;
-    nl->is_touching = p.is_touching;
-    nl->sx = p.sx;
-    nl->sy = p.sy;
-    nl->n_pairs = p.n;
-    nl->cap_pairs = p.cap;
+    free(p.first);
+    free(p.j);
+    if (rc)
+        return rc;
     memcpy(nl->x0, s->x, s->n * sizeof *s->x);
     memcpy(nl->y0, s->y, s->n * sizeof *s->y);
     nl->box0 = s->box;

@@ -20,7 +20,7 @@ double dem_observe_kinetic(const struct dem_system *s)
 size_t dem_observe_n_contacts(const struct dem_system *s)
 {
     size_t c = 0;
-    for (size_t k = 0; k < s->nl.n_pairs; k++)
+    for (size_t k = 0; k < s->nl.n_slots; k++)
         c += s->nl.is_touching[k];
     return c;
 }
@@ -78,7 +78,7 @@ int dem_observe_coordination_fixed(const struct dem_system *s, int min_contacts,
     uint8_t *gone = calloc(n, 1);
     size_t n_contacts = 0, n_fixed_pairs = 0, n_counted = n;
     for (size_t i = 0; start && count && i < n; i++)
-        for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++)
+        DEM_NL_ROW(nl, i, k)
             if (nl->is_touching[k]) {
                 count[i]++;
                 count[nl->j[k]]++;
@@ -96,7 +96,7 @@ int dem_observe_coordination_fixed(const struct dem_system *s, int min_contacts,
         start[i + 1] = start[i] + count[i];
     memcpy(pos, start, (n + 1) * sizeof *pos);
     for (size_t i = 0; i < n; i++)
-        for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++)
+        DEM_NL_ROW(nl, i, k)
             if (nl->is_touching[k]) {
                 adj[pos[i]++] = nl->j[k];
                 adj[pos[nl->j[k]]++] = (uint32_t)i;

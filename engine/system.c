@@ -193,7 +193,7 @@ int dem_history_collect(const struct dem_system *s, struct dem_history *h)
         return DEM_ENOMEM;
     }
     for (size_t i = 0; i < s->n; i++)
-        for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++) {
+        DEM_NL_ROW(nl, i, k) {
             if (!nl->is_touching[k])
                 continue;
             h->pair[2 * h->n] = (uint32_t)i;
@@ -218,7 +218,7 @@ static int apply_history(struct dem_system *s, const struct dem_history *h)
                      s->n);
             return DEM_EINVAL;
         }
-        for (size_t k = nl->first[i]; k < nl->first[i + 1]; k++)
+        DEM_NL_ROW(nl, i, k)
             if (nl->j[k] == j) {
                 nl->is_touching[k] = 1;
                 nl->sx[k] = h->spring[2 * c];
@@ -308,23 +308,44 @@ int dem_system_clone(struct dem_system *dst, const struct dem_system *src)
     b->box0 = a->box0;
     if (!a->first)
         return DEM_OK;
-    const size_t m = a->n_pairs;
-    b->first = dup_array(a->first, (n + 1) * sizeof *a->first);
-    b->j = dup_array(a->j, m * sizeof *a->j);
-    b->is_touching = dup_array(a->is_touching, m);
-    b->sx = dup_array(a->sx, m * sizeof *a->sx);
-    b->sy = dup_array(a->sy, m * sizeof *a->sy);
+    const size_t m = a->n_slots, npad = a->n_slices * DEM_NL_W;
+    b->first = dup_array(a->first, n * sizeof *a->first);
+    b->last = dup_array(a->last, n * sizeof *a->last);
+    b->len = dup_array(a->len, (npad ? npad : 1) * sizeof *a->len);
+    b->slice_first = dup_array(a->slice_first, (a->n_slices + 1) * sizeof *a->slice_first);
+    b->col_first = dup_array(a->col_first, (n + 1) * sizeof *a->col_first);
+    b->col_k = dup_array(a->col_k, a->n_pairs * sizeof *a->col_k);
     b->x0 = dup_array(a->x0, nd);
     b->y0 = dup_array(a->y0, nd);
     b->cell_next = malloc(n * sizeof *b->cell_next);
     b->scratch = malloc(n * sizeof *b->scratch);
-    b->n_pairs = b->cap_pairs = m;
+    /* the arrays the kernels load whole vectors from are 64-byte aligned */
+    const size_t mb = (m ? m : 1) * sizeof(double);
+    b->j = aligned_alloc(64, (m * sizeof *b->j + 63) / 64 * 64 + 64);
+    b->is_touching = aligned_alloc(64, (m + 63) / 64 * 64 + 64);
+    b->sx = aligned_alloc(64, (mb + 63) / 64 * 64);
+    b->sy = aligned_alloc(64, (mb + 63) / 64 * 64);
+    b->pf1 = aligned_alloc(64, (mb + 63) / 64 * 64);
+    b->pf2 = aligned_alloc(64, (mb + 63) / 64 * 64);
+    b->ptj = aligned_alloc(64, (mb + 63) / 64 * 64);
+    b->rec = aligned_alloc(64, 8 * sizeof(double) * (n + DEM_NL_W));
+    b->n_pairs = a->n_pairs;
+    b->n_slots = b->cap_slots = m;
+    b->n_slices = a->n_slices;
     b->cap_scratch = n;
-    if (!b->first || !b->j || !b->is_touching || !b->sx || !b->sy || !b->x0 || !b->y0 ||
-        !b->cell_next || !b->scratch) {
+    if (!b->first || !b->last || !b->len || !b->slice_first || !b->col_first || !b->col_k ||
+        !b->j || !b->is_touching || !b->sx || !b->sy || !b->pf1 || !b->pf2 || !b->ptj ||
+        !b->rec || !b->x0 || !b->y0 || !b->cell_next || !b->scratch) {
         dem_system_release(dst);
         return DEM_ENOMEM;
     }
+    memcpy(b->j, a->j, m * sizeof *a->j);
+    memcpy(b->is_touching, a->is_touching, m);
+    memcpy(b->sx, a->sx, m * sizeof *a->sx);
+    memcpy(b->sy, a->sy, m * sizeof *a->sy);
+    memcpy(b->pf1, a->pf1, m * sizeof *a->pf1);
+    memcpy(b->pf2, a->pf2, m * sizeof *a->pf2);
+    memcpy(b->ptj, a->ptj, m * sizeof *a->ptj);
     return DEM_OK;
 }
 

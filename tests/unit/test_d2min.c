@@ -15,7 +15,7 @@ static size_t contacts(const struct dem_system *s, uint32_t **pi, uint32_t **pj)
     *pi = malloc((s->nl.n_pairs + 1) * sizeof **pi);
     *pj = malloc((s->nl.n_pairs + 1) * sizeof **pj);
     for (size_t i = 0; i < s->n; i++)
-        for (size_t k = s->nl.first[i]; k < s->nl.first[i + 1]; k++)
+        DEM_NL_ROW(&s->nl, i, k)
             if (s->nl.is_touching[k]) {
                 (*pi)[m] = (uint32_t)i;
                 (*pj)[m] = s->nl.j[k];

@@ -29,7 +29,7 @@ int main(void)
     /* the driven pair is not listed; the mobile-driven pair is */
     int listed01 = 0, listed23 = 0;
     for (uint32_t i = 0; i < s.n; i++)
-        for (size_t k = s.nl.first[i]; k < s.nl.first[i + 1]; k++) {
+        DEM_NL_ROW(&s.nl, i, k) {
             listed01 |= i == 0 && s.nl.j[k] == 1;
             listed23 |= i == 2 && s.nl.j[k] == 3;
         }

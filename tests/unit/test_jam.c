@@ -29,7 +29,7 @@ static void contact_sums(const struct dem_system *s, struct sums *out)
 {
     memset(out, 0, sizeof *out);
     for (uint32_t i = 0; i < s->n; i++)
-        for (size_t k = s->nl.first[i]; k < s->nl.first[i + 1]; k++) {
+        DEM_NL_ROW(&s->nl, i, k) {
             if (!s->nl.is_touching[k])
                 continue;
             uint32_t j = s->nl.j[k];
@@ -134,8 +134,8 @@ static void test_determinism_and_file(void)
     }
     const size_t nd = a.n * sizeof(double);
     CHECK(memcmp(a.x, b.x, nd) == 0 && memcmp(a.y, b.y, nd) == 0);
-    CHECK(a.nl.n_pairs == b.nl.n_pairs &&
-          memcmp(a.nl.sx, b.nl.sx, a.nl.n_pairs * sizeof(double)) == 0);
+    CHECK(a.nl.n_slots == b.nl.n_slots &&
+          memcmp(a.nl.sx, b.nl.sx, a.nl.n_slots * sizeof(double)) == 0);
     CHECK(ra.n_dem_steps == rb.n_dem_steps && ra.phi == rb.phi);
 
     char dir[] = "/tmp/dq.XXXXXX", path[64];

@@ -52,7 +52,7 @@ static void check_complete(const struct dem_system *s, double skin)
                 continue;
             want++;
             int found = 0;
-            for (size_t k = s->nl.first[i]; k < s->nl.first[i + 1]; k++)
+            DEM_NL_ROW(&s->nl, i, k)
                 found |= s->nl.j[k] == j;
             missing += !found;
         }
@@ -60,8 +60,8 @@ static void check_complete(const struct dem_system *s, double skin)
     if (skin > 0.0)
         CHECK_EQ_INT(s->nl.n_pairs, want);
     for (uint32_t i = 0; i < s->n; i++)
-        for (size_t k = s->nl.first[i] + 1; k < s->nl.first[i + 1]; k++)
-            CHECK(s->nl.j[k - 1] < s->nl.j[k]);
+        for (size_t k = s->nl.first[i] + DEM_NL_W; k < s->nl.last[i]; k += DEM_NL_W)
+            CHECK(s->nl.j[k - DEM_NL_W] < s->nl.j[k]);
 }
 
 int main(void)
@@ -107,23 +107,25 @@ int main(void)
 
     /* history survives a rebuild: every touching pair keeps its spring, bit for bit */
     size_t n_touch = 0, n_kept = 0;
-    size_t n_pairs = b.nl.n_pairs;
-    uint32_t *pj = malloc(n_pairs * sizeof *pj);
-    double *psx = malloc(n_pairs * sizeof *psx);
+    size_t n_slots = b.nl.n_slots;
+    uint32_t *pj = malloc(n_slots * sizeof *pj);
+    double *psx = malloc(n_slots * sizeof *psx);
     size_t *pfirst = malloc((b.n + 1) * sizeof *pfirst);
-    uint8_t *pt = malloc(n_pairs);
-    memcpy(pj, b.nl.j, n_pairs * sizeof *pj);
-    memcpy(psx, b.nl.sx, n_pairs * sizeof *psx);
-    memcpy(pfirst, b.nl.first, (b.n + 1) * sizeof *pfirst);
-    memcpy(pt, b.nl.is_touching, n_pairs);
+    size_t *plast = malloc((b.n + 1) * sizeof *plast);
+    uint8_t *pt = malloc(n_slots);
+    memcpy(pj, b.nl.j, n_slots * sizeof *pj);
+    memcpy(psx, b.nl.sx, n_slots * sizeof *psx);
+    memcpy(pfirst, b.nl.first, b.n * sizeof *pfirst);
+    memcpy(plast, b.nl.last, b.n * sizeof *plast);
+    memcpy(pt, b.nl.is_touching, n_slots);
     b.nl.skin = 0.8; /* a different list */
     CHECK_EQ_INT(dem_neigh_build(&b), DEM_OK);
     for (uint32_t i = 0; i < b.n; i++)
-        for (size_t k = pfirst[i]; k < pfirst[i + 1]; k++) {
+        for (size_t k = pfirst[i]; k < plast[i]; k += DEM_NL_W) {
             if (!pt[k])
                 continue;
             n_touch++;
-            for (size_t q = b.nl.first[i]; q < b.nl.first[i + 1]; q++)
+            DEM_NL_ROW(&b.nl, i, q)
                 if (b.nl.j[q] == pj[k] && b.nl.is_touching[q] && b.nl.sx[q] == psx[k])
                     n_kept++;
         }
@@ -132,6 +134,7 @@ int main(void)
     free(pj);
     free(psx);
     free(pfirst);
+    free(plast);
     free(pt);
     dem_system_release(&a);
     dem_system_release(&b);
