@@ -270,6 +270,8 @@ int cmd_bench(int argc, char **argv)
     if (out) {
         json_object_set_new(out, "neighbors_per_particle",
                             json_real((double)s.nl.n_pairs / (double)s.n));
+        json_object_set_new(out, "list_slots_per_particle",
+                            json_real((double)s.nl.n_slots / (double)s.n));
         json_object_set_new(out, "split_ns_per_particle_step",
                             json_pack("{s:f, s:f, s:f}", "first_half_kick_drift", split[0],
                                       "neighbor_check_and_rebuild", split[1],

@@ -58,6 +58,18 @@ struct dem_box {
     double xlo, ylo, lx, ly;
 };
 
+/* Hot per-particle loops are compiled twice, for x86-64 baseline and for AVX-512 (x86-64-v4),
+ * and the loader picks the version this CPU runs. Both do the same IEEE operations (the engine
+ * is built without FMA contraction), so the results are the same bits. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__AVX512F__)
+#define DEM_HOT_LOOP __attribute__((target_clones("arch=x86-64-v4", "default")))
+#else
+#define DEM_HOT_LOOP
+#endif
+/* The arrays of a loop do not overlap (GCC 12 does not vectorise some loops over several
+ * restrict pointers without being told). */
+#define DEM_IVDEP _Pragma("GCC ivdep")
+
 /* Verlet neighbour list (half list) with per-pair tangential history.
  * Row i holds the partners j > i whose distance was below r_i + r_j + skin when the list was
  * built, in ascending j. The rows are stored in slices of DEM_NL_W consecutive particles

@@ -14,7 +14,7 @@ static inline double wrap1(double x, double lo, double l, int32_t *image)
 
 /* Driven particles have dtfm = dtir = dtv = 0 (system.c): for them the kicks and the drift
  * add exact zeros, so one branch-free loop serves all particles. */
-void dem_integrate_first(struct dem_system *s)
+DEM_HOT_LOOP void dem_integrate_first(struct dem_system *s)
 {
     const size_t n = s->n;
     const struct dem_box b = s->box;
@@ -23,7 +23,7 @@ void dem_integrate_first(struct dem_system *s)
     const double *restrict fx = s->fx, *restrict fy = s->fy, *restrict tq = s->tq;
     const double *restrict dtfm = s->dtfm, *restrict dtir = s->dtir, *restrict dtv = s->dtv;
     int32_t *restrict ix = s->ix, *restrict iy = s->iy;
-    for (size_t i = 0; i < n; i++) {
+    DEM_IVDEP for (size_t i = 0; i < n; i++) {
         vx[i] += dtfm[i] * fx[i];
         vy[i] += dtfm[i] * fy[i];
         x[i] = wrap1(x[i] + dtv[i] * vx[i], b.xlo, b.lx, &ix[i]);
@@ -32,13 +32,13 @@ void dem_integrate_first(struct dem_system *s)
     }
 }
 
-void dem_integrate_second(struct dem_system *s)
+DEM_HOT_LOOP void dem_integrate_second(struct dem_system *s)
 {
     const size_t n = s->n;
     double *restrict vx = s->vx, *restrict vy = s->vy, *restrict w = s->w;
     const double *restrict fx = s->fx, *restrict fy = s->fy, *restrict tq = s->tq;
     const double *restrict dtfm = s->dtfm, *restrict dtir = s->dtir;
-    for (size_t i = 0; i < n; i++) {
+    DEM_IVDEP for (size_t i = 0; i < n; i++) {
         vx[i] += dtfm[i] * fx[i];
         vy[i] += dtfm[i] * fy[i];
         w[i] += dtir[i] * tq[i];

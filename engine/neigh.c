@@ -405,6 +405,24 @@ int dem_neigh_build(struct dem_system *s)
     return DEM_OK;
 }
 
+/* 1 if some particle moved more than sqrt(limit) since the last build, in one branch-free
+ * (vectorisable) pass. */
+DEM_HOT_LOOP static int moved_beyond(const struct dem_system *s, double limit)
+{
+    const struct dem_neigh *nl = &s->nl;
+    const double *restrict x = s->x, *restrict y = s->y, *restrict x0 = nl->x0,
+                           *restrict y0 = nl->y0;
+    const double lx = s->box.lx, ly = s->box.ly;
+    long beyond = 0;
+    DEM_IVDEP for (size_t k = 0; k < s->n; k++) {
+        double dx = x[k] - x0[k], dy = y[k] - y0[k];
+        dx = dx > 0.5 * lx ? dx - lx : (dx < -0.5 * lx ? dx + lx : dx);
+        dy = dy > 0.5 * ly ? dy - ly : (dy < -0.5 * ly ? dy + ly : dy);
+        beyond |= dx * dx + dy * dy > limit;
+    }
+    return beyond != 0;
+}
+
 int dem_neigh_update(struct dem_system *s)
 {
     const struct dem_neigh *nl = &s->nl;
@@ -412,17 +430,5 @@ int dem_neigh_update(struct dem_system *s)
         nl->box0.ly != s->box.ly)
         return dem_neigh_build(s);
     const double limit = 0.25 * nl->skin * nl->skin; /* (skin / 2)^2 */
-    /* the largest squared displacement, in one branch-free (vectorisable) pass */
-    const double *restrict x = s->x, *restrict y = s->y, *restrict x0 = nl->x0,
-                           *restrict y0 = nl->y0;
-    const double lx = s->box.lx, ly = s->box.ly;
-    double worst = 0.0;
-    for (size_t k = 0; k < s->n; k++) {
-        double dx = x[k] - x0[k], dy = y[k] - y0[k];
-        dx = dx > 0.5 * lx ? dx - lx : (dx < -0.5 * lx ? dx + lx : dx);
-        dy = dy > 0.5 * ly ? dy - ly : (dy < -0.5 * ly ? dy + ly : dy);
-        const double d2 = dx * dx + dy * dy;
-        worst = d2 > worst ? d2 : worst;
-    }
-    return worst > limit ? dem_neigh_build(s) : DEM_OK;
+    return moved_beyond(s, limit) ? dem_neigh_build(s) : DEM_OK;
 }
