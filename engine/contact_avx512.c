@@ -47,8 +47,10 @@ static inline void transpose8(__m512d r[8])
 static inline __mmask8 driven_mask(const uint8_t *d, size_t i0, size_t n)
 {
     uint64_t v = 0;
-    size_t m = n - i0 < 8 ? n - i0 : 8;
-    memcpy(&v, d + i0, m);
+    if (n - i0 >= 8) /* one 8-byte load: a copy of fewer bytes could not be forwarded */
+        memcpy(&v, d + i0, 8);
+    else
+        memcpy(&v, d + i0, n - i0);
     return (__mmask8)_mm_test_epi8_mask(_mm_set_epi64x(0, (long long)v),
                                         _mm_set_epi64x(0, (long long)v));
 }
