@@ -1,13 +1,14 @@
 /* neigh.c - the Verlet neighbour list: a cell list finds every pair closer than
- * r_i + r_j + skin, stored as a half list (j > i, ascending j per row); a displacement check
- * decides when to rebuild; every rebuild carries the tangential history of each touching pair
- * over to the new list.
+ * r_i + r_j + skin, stored as a half list (j > i, ascending j per row) in slices of eight rows
+ * (dem.h, struct dem_neigh), with each disk's column (the rows it appears in); a displacement
+ * check decides when to rebuild; every rebuild carries the tangential history of each
+ * touching pair over to the new list.
  *
  * Invariant that makes forces independent of the list (VERIFICATION C15): between two builds
  * no pair can come into contact unless it is in the list (a rebuild happens before any disk
- * has moved skin / 2), and rows and entries are in ascending index, so the order in which
- * contact.c adds up the forces on a disk depends only on which pairs touch, never on the skin
- * or on when the list was built.
+ * has moved skin / 2), and rows and columns are in ascending index, so the order in which
+ * contact.c adds up the forces on a disk depends only on which pairs touch, never on the skin,
+ * the padding or on when the list was built.
  */
 #include <math.h>
 #include <stdlib.h>
