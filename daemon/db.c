@@ -823,14 +823,14 @@ int demqd_db_finish(struct demqd *d, long long job_id, long long attempt_id, int
     return rc;
 }
 
-/* The earliest time a queued job in backoff becomes eligible; 0 if there is none. */
+/* The earliest next_eligible of the queued jobs that have been in backoff (it may already be
+ * past: a job whose backoff ended between the claim and this query); 0 if there is none. */
 double demqd_db_next_eligible(struct demqd *d)
 {
     sqlite3_stmt *st = prep(d, "SELECT min(next_eligible) FROM jobs WHERE state = 'queued' AND "
-                               "next_eligible > ?");
+                               "next_eligible > 0");
     if (!st)
         return 0;
-    sqlite3_bind_double(st, 1, demqd_now());
     double t = step(st) == SQLITE_ROW ? sqlite3_column_double(st, 0) : 0;
     sqlite3_finalize(st);
     return t;

@@ -383,7 +383,11 @@ void demqd_exec_schedule(struct demqd *d)
         }
         start_worker(d, &c);
     }
-    double next = demqd_db_next_eligible(d);
+    /* With a worker free, wake up when the next job in backoff becomes eligible. Its time may
+     * have passed since the claim above looked (then in 1 ms): a timer armed only for future
+     * times would leave such a job queued until something else happened. With every worker
+     * busy, the next one to finish schedules again. */
+    double next = d->n_workers < d->cfg.workers ? demqd_db_next_eligible(d) : 0;
     if (next > 0) {
         double ms = (next - demqd_now()) * 1000.0 + 1.0;
         uv_timer_start(&d->sched_timer, on_sched_timer, ms < 1 ? 1 : (uint64_t)ms, 0);
