@@ -31,5 +31,6 @@ int cmd_integrate(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
 int cmd_jam(int argc, char **argv);
 int cmd_run(int argc, char **argv);
+int cmd_analyze(int argc, char **argv);
 
 #endif

@@ -372,6 +372,43 @@ int dem_traj_set_pending(struct dem_traj *t, const double *pos, const struct dem
 int dem_traj_flush(struct dem_traj *t);
 void dem_traj_release(struct dem_traj *t);
 
+/* Reading a trajectory back (trajread.c), one frame at a time: a series of segment files
+ * DIR/PREFIX-DIGITS.h5 in name order (files ending in .tmp, unfinished writes, are ignored) or
+ * one file. Opening checks every file (format, the same disks, contiguous frames); a frame is
+ * then read on demand, one segment open at a time. */
+#define DEM_TRAJ_N_PARAMS 17
+/* The /parameters attributes of schema/trajectory.md, in this order in param[] (NaN if absent) */
+extern const char *const dem_traj_param_names[DEM_TRAJ_N_PARAMS];
+enum { DEM_TRAJ_MU, DEM_TRAJ_GAMMA, DEM_TRAJ_SEED, DEM_TRAJ_N, DEM_TRAJ_PRESSURE,
+       DEM_TRAJ_INERTIAL, DEM_TRAJ_CYCLES, DEM_TRAJ_L, DEM_TRAJ_H0, DEM_TRAJ_DT,
+       DEM_TRAJ_N_QUARTER, DEM_TRAJ_DGAMMA, DEM_TRAJ_BAROSTAT, DEM_TRAJ_LAYER,
+       DEM_TRAJ_N_BOUNDARY, DEM_TRAJ_XC, DEM_TRAJ_YC };
+
+struct h5u;
+struct dem_trajread_seg;
+struct dem_trajread {
+    size_t n;          /* disks */
+    double *radius;    /* n */
+    uint8_t *boundary; /* n: 1 for driven boundary disks */
+    double param[DEM_TRAJ_N_PARAMS];
+    uint64_t n_frames; /* in the whole series */
+    int is_missing;    /* the open failed because there is no such directory or file */
+    /* private */
+    char dir[2048], path[2200];
+    size_t n_segs, cur;
+    struct dem_trajread_seg *segs;
+    struct h5u *h5;           /* the open segment */
+    struct dem_frame *frames; /* its scalars */
+    size_t cap_frames;
+    char errmsg[512];
+};
+int dem_trajread_open(struct dem_trajread *r, const char *dir, const char *prefix);
+int dem_trajread_open_file(struct dem_trajread *r, const char *path);
+/* Frame t (0 .. n_frames - 1): positions into pos (n x 2, may be NULL), scalars into f (may
+ * be NULL). Sequential access reads each segment's scalars once. */
+int dem_trajread_frame(struct dem_trajread *r, uint64_t t, double *pos, struct dem_frame *f);
+void dem_trajread_close(struct dem_trajread *r);
+
 /* ---- packing files (HDF5; layout in schema/packing.md) ------------------------------- */
 
 struct dem_packing_info {
@@ -408,7 +445,7 @@ int dem_file_commit(FILE *tmp_fp, const char *tmp_path, const char *path, char *
 /* The same for a file already written and closed by another library (HDF5). */
 int dem_file_commit_path(const char *tmp_path, const char *path, char *errmsg, size_t size);
 
-/* ---- analysis (voronoi.c, d2min.c, stats.c; docs/analysis.md) ----------------------- */
+/* ---- analysis (voronoi.c, d2min.c, stats.c, vanhove.c, cluster.c, analyze.c) ------------ */
 
 /* The analysis part of libdemq-engine (MODEL.md section 6): pure functions on
  * arrays of positions, radii and displacements. Like the rest of the engine they never print
@@ -520,5 +557,152 @@ int dem_stats_memory(size_t n, const double *dxp, const double *dyp, const doubl
  * 0 for a Gaussian, -1/2 for steps of one fixed length. DEM_EINVAL if no disk or no motion. */
 int dem_stats_alpha2(size_t n, const double *dx, const double *dy, const uint8_t *is_included,
                      double *alpha2);
+
+/* Centred running mean of width w over a series: out[t] = mean of in[t - w/2 .. t + w - 1 - w/2]
+ * (integer division: width 15 is t - 7 .. t + 7, width 50 is t - 25 .. t + 24); NaN where the
+ * window does not fit in 0 .. n - 1 or holds a NaN. in and out must not overlap. */
+int dem_stats_running_mean(size_t n, const double *in, size_t width, double *out);
+
+/* ---- self Van Hove function (vanhove.c) ---------------------------------------------- */
+
+/* A histogram of |d_i| / scale over many frames: bin k is [k width, (k + 1) width); values
+ * beyond the last bin are counted in n_over. The density G_s = count / (n_total width)
+ * integrates to 1 - n_over / n_total. */
+struct dem_vanhove {
+    size_t n_bins;
+    double width;
+    double *count;  /* n_bins */
+    double n_total; /* every value added */
+    double n_over;  /* values >= n_bins width */
+};
+int dem_vanhove_init(struct dem_vanhove *g, size_t n_bins, double width);
+void dem_vanhove_release(struct dem_vanhove *g);
+/* Adds |d[i]| / scale for the disks with is_included[i] (NULL: all). */
+int dem_vanhove_add(struct dem_vanhove *g, size_t n, const double *d, double scale,
+                    const uint8_t *is_included);
+int dem_vanhove_density(const struct dem_vanhove *g, double *density);
+/* Fit of the tail G_s ~ A exp(-d / xi): weighted least squares of ln G_s against the bin centre
+ * (weights: the counts) over the bins from the first whose centre is >= d_min up to the last
+ * of the contiguous run with count >= min_count. d_lo, d_hi: the range used; xi_err: the
+ * standard error of the fit. DEM_EINVAL (xi NaN) with fewer than 3 bins or no decay. */
+struct dem_vanhove_fit {
+    double xi, xi_err, log_amplitude;
+    double d_lo, d_hi;
+    size_t n_bins_used;
+};
+int dem_vanhove_tail_fit(const struct dem_vanhove *g, double d_min, double min_count,
+                         struct dem_vanhove_fit *fit);
+
+/* ---- contacts and clusters (cluster.c) ----------------------------------------------- */
+
+/* A list of pairs (i[k], j[k]), i < j. */
+struct dem_pairs {
+    size_t n, cap;
+    uint32_t *i, *j;
+};
+void dem_pairs_release(struct dem_pairs *p);
+/* Every pair of disks in contact, r_ij < R_i + R_j, from positions and radii (open geometry,
+ * no periodic images), by binning; out is initialised here. DEM_EINVAL for non-finite input or
+ * a set so sparse its bounding box would need more than about 4 bins per disk. */
+int dem_cluster_contacts(size_t n, const double *x, const double *y, const double *r,
+                         struct dem_pairs *out);
+/* Labels the round(fraction m) (at least 1) disks with the largest finite value among the m
+ * included ones (ties: lower index first); *n_labelled their number. */
+int dem_cluster_top(size_t n, const double *value, const uint8_t *is_included, double fraction,
+                    uint8_t *is_labelled, size_t *n_labelled);
+/* Clustering level: the size of the largest connected component of the labelled disks, two
+ * labelled disks being connected when in contact (r_ij < R_i + R_j; minimum image of box when
+ * box is not NULL), divided by the number labelled; *largest (may be NULL) the size. O(m^2)
+ * in the m labelled disks. DEM_EINVAL if none is labelled. */
+int dem_cluster_level(size_t n, const double *x, const double *y, const double *r,
+                      const struct dem_box *box, const uint8_t *is_labelled, double *level,
+                      size_t *largest);
+
+/* ---- the analysis of one job's trajectory (analyze.c; schema/analysis.md) ------------- */
+
+/* Settings; dem_analysis_defaults() gives the documented ones (docs/analysis.md). */
+struct dem_analysis_opts {
+    uint64_t t_f;            /* filter of the coarse-grained displacement (15) */
+    double top_fraction;     /* labelled fraction for the clustering level (0.05) */
+    uint64_t cluster_window; /* Dt: windows [k Dt, (k + 1) Dt) (100 cycles) */
+    uint64_t msd_every;      /* MSD origins every this many cycles, plus log-spaced (100) */
+    uint64_t voronoi_every;  /* Voronoi frames every this many cycles, plus the last (100) */
+    double transient;        /* cycles with t_w Gamma < transient are the transient (20) */
+    double gs_width;         /* G_s bin width in d_x (0.1) ... */
+    size_t gs_bins;          /* ... and bins (200: d_x < 20) */
+    size_t map_bins;         /* bins along x of the spatio-temporal map (40) */
+    double phi_lo, phi_width; /* histogram of phi_i: bins from phi_lo of phi_width (0.5, ... */
+    size_t phi_bins;          /* ... 0.005, 120: up to 1.1), plus under- and overflow */
+};
+void dem_analysis_defaults(struct dem_analysis_opts *o);
+
+/* D2min over one high-resolution cycle. */
+struct dem_analysis_hires {
+    uint64_t cycle;
+    size_t n_frames, n_contacts;
+    double *gamma, *d2min, *d2min_fl;
+};
+
+/* The streaming analysis: init, dem_analysis_frame() for frames 0, 1, ... in order,
+ * dem_analysis_hires() for each high-resolution file, dem_analysis_finish(), then the writers.
+ * Per-cycle series have n_frames entries, NaN where a definition needs frames that are not
+ * there (dx2 of the last frame, M of frames 0 and the last, the coarse-grained quantities of
+ * the first t_f - 1 and the last t_f frames, smoothed values whose window does not fit). */
+struct dem_analysis {
+    struct dem_analysis_opts o;
+    size_t n, n_mobile;
+    uint64_t n_frames, n_seen;
+    double gamma_amp, L, xc;
+    double *radius;
+    uint8_t *is_mobile;
+    /* per cycle t_w */
+    double *phi, *dx2, *m, *m_xy, *alpha2, *p_dx_gt3, *dr2_cg, *cluster, *z, *pressure;
+    double *dx2_s15, *dx2_s50, *m_s15, *m_s50, *m_fig2d; /* after finish */
+    double *map;                                         /* n_frames x map_bins */
+    /* G_s of cycles after the transient, and its tail fit */
+    struct dem_vanhove gs;
+    uint64_t gs_cycles, gs_first, gs_last;
+    struct dem_vanhove_fit fit;
+    int has_fit;
+    /* MSD */
+    size_t n_origins, n_lags;
+    uint64_t *origin, *lag;
+    int32_t *lag_index, *origin_slot; /* per frame: index in lag[] / origin[], or -1 */
+    double *origin_pos;               /* n_origins x n_mobile x 2 */
+    double *msd;                      /* n_origins x n_lags, NaN where origin + lag > last */
+    double *msd_stationary;           /* n_lags: mean over origins after the transient */
+    uint64_t *msd_n_stationary;
+    /* clustering windows */
+    size_t n_windows;
+    uint64_t *win_start, *win_cycles;
+    double *win_level, cluster_late;
+    /* Voronoi */
+    size_t n_vor;
+    uint64_t *vor_frame, vor_unbounded;
+    double *vor_mean, *vor_global, *vor_hist; /* vor_hist: n_vor x (phi_bins + 2) */
+    /* D2min */
+    size_t n_hires;
+    struct dem_analysis_hires *hires;
+    /* scratch: ring of the last frames, displacements, labels */
+    size_t ring_len;
+    double *ring, *dx, *dy, *dxp, *dyp, *zero, *cgx, *cgy, *cg2, *px, *py;
+    uint8_t *label;
+    char errmsg[512];
+};
+int dem_analysis_init(struct dem_analysis *a, const struct dem_analysis_opts *o, size_t n,
+                      const double *radius, const uint8_t *boundary, uint64_t n_frames,
+                      double gamma_amp, double L, double xc);
+/* Frame t (positions n x 2 as in the file, f its scalars). */
+int dem_analysis_frame(struct dem_analysis *a, uint64_t t, const double *pos,
+                       const struct dem_frame *f);
+/* One high-resolution cycle (r: its file, opened with dem_trajread_open_file). */
+int dem_analysis_hires(struct dem_analysis *a, struct dem_trajread *r, uint64_t cycle);
+int dem_analysis_finish(struct dem_analysis *a);
+/* analysis.h5 (param: the trajectory's DEM_TRAJ_N_PARAMS parameters) and the per-cycle CSV,
+ * each written as PATH.tmp, fsync'ed and renamed. */
+int dem_analysis_write(struct dem_analysis *a, const char *path, const double *param,
+                       int is_complete);
+int dem_analysis_write_csv(struct dem_analysis *a, const char *path);
+void dem_analysis_release(struct dem_analysis *a);
 
 #endif

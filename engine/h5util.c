@@ -270,6 +270,45 @@ int h5u_read(struct h5u *h, const char *name, hid_t type, size_t rows, size_t co
     return DEM_OK;
 }
 
+int h5u_read_rows(struct h5u *h, const char *name, hid_t type, size_t row0, size_t n_rows,
+                  size_t row_size, void *data)
+{
+    if (h->failed)
+        return DEM_EFORMAT;
+    if (H5Lexists(h->file, name, H5P_DEFAULT) <= 0)
+        return h5u_fail(h, "no dataset '%s'", name);
+    hid_t d = H5Dopen2(h->file, name, H5P_DEFAULT);
+    hid_t space = d >= 0 ? H5Dget_space(d) : -1;
+    hsize_t dims[8] = {0}, start[8] = {0}, count[8];
+    int rank = space >= 0 ? H5Sget_simple_extent_ndims(space) : -1;
+    int ok = rank >= 1 && rank <= 8 && H5Sget_simple_extent_dims(space, dims, NULL) == rank;
+    hsize_t per_row = 1;
+    for (int k = 1; ok && k < rank; k++)
+        per_row *= dims[k];
+    ok = ok && per_row == row_size && row0 + n_rows <= dims[0];
+    hid_t mem = -1;
+    if (ok && n_rows) {
+        for (int k = 0; k < rank; k++)
+            count[k] = dims[k];
+        start[0] = row0;
+        count[0] = n_rows;
+        const hsize_t total = (hsize_t)n_rows * per_row;
+        mem = H5Screate_simple(1, &total, NULL);
+        ok = mem >= 0 && H5Sselect_hyperslab(space, H5S_SELECT_SET, start, NULL, count, NULL) >= 0 &&
+             H5Dread(d, type, mem, space, H5P_DEFAULT, data) >= 0;
+    }
+    if (mem >= 0)
+        H5Sclose(mem);
+    if (space >= 0)
+        H5Sclose(space);
+    if (d >= 0)
+        H5Dclose(d);
+    if (!ok)
+        return h5u_fail(h, "cannot read rows %zu to %zu (of %zu values each) of dataset '%s'",
+                        row0, row0 + n_rows, row_size, name);
+    return DEM_OK;
+}
+
 static int attr_write(struct h5u *h, const char *obj, const char *name, hid_t type, hid_t space,
                       const void *v)
 {

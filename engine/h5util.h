@@ -45,6 +45,11 @@ int h5u_write_nd(struct h5u *h, const char *name, hid_t type, int rank, const si
 int h5u_read(struct h5u *h, const char *name, hid_t type, size_t rows, size_t cols, void *data);
 /* the number of rows of a dataset, or a negative code */
 int h5u_rows(struct h5u *h, const char *name, size_t *rows);
+/* rows [row0, row0 + n_rows) along the first dimension of a dataset of any rank whose other
+ * dimensions hold row_size elements each (e.g. one frame of a T x N x 2 position array:
+ * row_size = 2 N); DEM_EFORMAT if the shape does not match */
+int h5u_read_rows(struct h5u *h, const char *name, hid_t type, size_t row0, size_t n_rows,
+                  size_t row_size, void *data);
 
 int h5u_attr_double(struct h5u *h, const char *obj, const char *name, double v);
 int h5u_attr_doubles(struct h5u *h, const char *obj, const char *name, const double *v, size_t n);

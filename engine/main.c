@@ -123,6 +123,7 @@ static const struct command commands[] = {
     {"jam", cmd_jam, "a jammed packing by quasi-static compression"},
     {"bench", cmd_bench, "time the force + integrate loop"},
     {"run", cmd_run, "a whole cyclic-shear job in a job directory"},
+    {"analyze", cmd_analyze, "the observables of a job's trajectory (analysis.h5)"},
 };
 
 static void usage(FILE *fp)

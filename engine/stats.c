@@ -45,3 +45,20 @@ int dem_stats_alpha2(size_t n, const double *dx, const double *dy, const uint8_t
     *alpha2 = m4 / (2.0 * m2 * m2) - 1.0;
     return 0;
 }
+
+int dem_stats_running_mean(size_t n, const double *in, size_t width, double *out)
+{
+    if (!in || !out || width == 0 || in == out)
+        return DEM_EINVAL;
+    const size_t before = width / 2, after = width - 1 - before;
+    for (size_t t = 0; t < n; t++) {
+        out[t] = NAN;
+        if (t < before || t + after >= n)
+            continue;
+        double sum = 0.0;
+        for (size_t k = t - before; k <= t + after; k++)
+            sum += in[k];
+        out[t] = sum / (double)width; /* a NaN inside the window stays NaN */
+    }
+    return DEM_OK;
+}
