@@ -34,6 +34,8 @@ static const char analyze_usage[] =
     "                         in cycles (default 100)\n"
     "  --msd-every K          MSD origins every K cycles besides the log-spaced ones (100)\n"
     "  --voronoi-every K      local packing fractions every K cycles, and the last frame (100)\n"
+    "  --transient X          the transient is t_w Gamma < X (default 20, the paper's): G_s,\n"
+    "                         the time-averaged MSD and the late clustering level start there\n"
     "\n"
     "exit status: 0 done, 64 usage, 65 malformed trajectory, 66 no job directory or no\n"
     "trajectory in it, 1 internal or I/O error (nothing is left half-written).\n"
@@ -51,6 +53,7 @@ static int parse(int argc, char **argv, struct analyze_opts *o)
                                              {"cluster-window", required_argument, 0, 'w'},
                                              {"msd-every", required_argument, 0, 'm'},
                                              {"voronoi-every", required_argument, 0, 'v'},
+                                             {"transient", required_argument, 0, 't'},
                                              {"help", no_argument, 0, 'h'},
                                              {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
@@ -69,6 +72,13 @@ static int parse(int argc, char **argv, struct analyze_opts *o)
             break;
         case 'v':
             rc = cli_parse_u64("--voronoi-every", optarg, &o->a.voronoi_every);
+            break;
+        case 't':
+            rc = cli_parse_double("--transient", optarg, &o->a.transient);
+            if (!rc && o->a.transient < 0.0) {
+                fprintf(stderr, "demq-engine analyze: --transient must be >= 0\n");
+                rc = EX_USAGE;
+            }
             break;
         case 'h':
             fputs(analyze_usage, stdout);

@@ -21,6 +21,8 @@ demq_unit_test(test_shear)
 demq_unit_test(test_voronoi)
 demq_unit_test(test_d2min)
 demq_unit_test(test_stats)
+demq_unit_test(test_vanhove)
+demq_unit_test(test_cluster)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
