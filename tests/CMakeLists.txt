@@ -41,8 +41,10 @@ add_test(NAME shear_run
 add_test(NAME restart
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/restart.sh $<TARGET_FILE:demq-engine>
                  ${DEMQ_SHARED_DIR})
+add_test(NAME analyze_run
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/analyze_run.sh $<TARGET_FILE:demq-engine>)
 set_tests_properties(cli_engine lammps_crosscheck_mu0.1 lammps_crosscheck_mu1 shear_run restart
-                     PROPERTIES LABELS integration)
+                     analyze_run PROPERTIES LABELS integration)
 
 # J4 jams the eight friction values of the paper: minutes, so release build only (label slow)
 add_executable(test_jam_mu unit/test_jam_mu.c)
