@@ -447,13 +447,21 @@ int h5u_get_string(struct h5u *h, const char *obj, const char *name, char *v, si
     size_t len = ftype >= 0 ? H5Tget_size(ftype) : 0;
     int ok = ftype >= 0 && H5Tget_class(ftype) == H5T_STRING && !H5Tis_variable_str(ftype) &&
              len > 0 && len <= size;
-    if (ok) {
+    /* read with one byte more than the file's type: a null-padded string (h5py's np.bytes_)
+     * has no terminator of its own */
+    char *buf = ok ? malloc(len + 1) : NULL;
+    if (buf) {
         hid_t mtype = H5Tcopy(H5T_C_S1);
-        ok = mtype >= 0 && H5Tset_size(mtype, len) >= 0 && H5Aread(a, mtype, v) >= 0;
+        ok = mtype >= 0 && H5Tset_size(mtype, len + 1) >= 0 && H5Aread(a, mtype, buf) >= 0;
         if (mtype >= 0)
             H5Tclose(mtype);
-        v[len - 1] = '\0';
+        buf[len] = '\0';
+        ok = ok && strlen(buf) < size;
+        if (ok)
+            memcpy(v, buf, strlen(buf) + 1);
     }
+    ok = ok && buf;
+    free(buf);
     if (ftype >= 0)
         H5Tclose(ftype);
     if (a >= 0)
