@@ -2,7 +2,8 @@
 add_library(demq-engine-lib STATIC
   error.c law.c rng.c system.c neigh.c contact.c integrate.c observe.c pack.c
   lammps_data.c file.c jam.c h5util.c packing.c shear.c traj.c voronoi.c
-  d2min.c stats.c vanhove.c cluster.c trajread.c analyze.c)
+  d2min.c stats.c vanhove.c cluster.c trajread.c analyze.c
+  sweep.c)
 set_target_properties(demq-engine-lib PROPERTIES OUTPUT_NAME demq-engine)
 target_include_directories(demq-engine-lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(demq-engine-lib PRIVATE ${DEMQ_ENGINE_FLAGS})
@@ -11,7 +12,7 @@ target_compile_definitions(demq-engine-lib PRIVATE ${HDF5_DEFINITIONS})
 target_link_libraries(demq-engine-lib PUBLIC ${HDF5_C_LIBRARIES} m)
 
 add_executable(demq-engine main.c cmd_integrate.c cmd_bench.c cmd_jam.c cmd_run.c ckpt.c
-  cmd_analyze.c)
+  cmd_analyze.c cmd_sweep.c)
 target_compile_options(demq-engine PRIVATE ${DEMQ_ENGINE_FLAGS})
 target_compile_definitions(demq-engine PRIVATE
   DEMQ_BUILD_FLAGS="${DEMQ_ENGINE_FLAGS_STRING}")

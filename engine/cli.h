@@ -32,5 +32,6 @@ int cmd_bench(int argc, char **argv);
 int cmd_jam(int argc, char **argv);
 int cmd_run(int argc, char **argv);
 int cmd_analyze(int argc, char **argv);
+int cmd_analyze_sweep(int argc, char **argv);
 
 #endif

@@ -705,4 +705,77 @@ int dem_analysis_write(struct dem_analysis *a, const char *path, const double *p
 int dem_analysis_write_csv(struct dem_analysis *a, const char *path);
 void dem_analysis_release(struct dem_analysis *a);
 
+/* ---- the sweep level: phi_f and the state diagram (sweep.c; docs/analysis.md) --------- */
+
+/* The rules (dem_sweep_rules_defaults gives the documented values). */
+struct dem_sweep_rules {
+    double stationary_drift; /* |drift of phi over the last half| below this (1e-3) */
+    double xi_crossover;     /* the G_s tail's xi at Gamma_C (1.58, the paper's) */
+    double caged_ratio;      /* caged: MSD(lag_long) / MSD(lag_short) below this (2) ... */
+    uint64_t lag_short, lag_long; /* ... of the time-averaged MSD (lags 10 and 100) */
+};
+void dem_sweep_rules_defaults(struct dem_sweep_rules *r);
+
+/* phi_f = mean of phi over the last ceil(n / 10) frames; drift = least-squares slope of phi
+ * against t_w over the last half (frames n/2 .. n - 1) times the cycles it spans (NaN with
+ * fewer than 3 frames there). */
+int dem_sweep_phi_final(size_t n, const double *phi, double *phi_f, double *drift);
+/* The first k >= from where y goes from above level to at most level between x[k] and
+ * x[k + 1] (non-finite values skipped), interpolated linearly in x; DEM_EINVAL and NaN if
+ * there is none. */
+int dem_sweep_crossing(size_t n, const double *x, const double *y, double level, size_t from,
+                       double *x_cross);
+
+/* What the sweep needs of one job's analysis.h5. */
+struct dem_sweep_job {
+    double mu, gamma, seed;
+    uint64_t n_frames;
+    double phi_0, phi_f, phi_drift, cluster_late, dx2_late;
+    size_t gs_bins;
+    double gs_width, gs_total, gs_over, *gs_count;
+    size_t n_lags;
+    uint64_t *lag;
+    double *msd; /* time-averaged MSD after the transient, per lag */
+};
+int dem_sweep_read_job(const char *path, struct dem_sweep_job *j, char *errmsg, size_t size);
+void dem_sweep_job_release(struct dem_sweep_job *j);
+
+/* One (mu, Gamma) point, its seeds pooled: means of phi_0, phi_f, drift, clustering level,
+ * dx2; stationary if every seed is; G_s counts summed and the tail refitted (xi); the MSD at
+ * the two lags averaged over seeds, msd_ratio = long / short. */
+struct dem_sweep_point {
+    double mu, gamma;
+    size_t n_jobs;
+    double phi_0, phi_f, phi_drift, cluster_late, dx2_late;
+    int is_stationary;
+    double xi, xi_err, gs_total;
+    double msd_short, msd_long, msd_ratio;
+};
+int dem_sweep_pool(size_t n, const struct dem_sweep_job *const *jobs,
+                   const struct dem_sweep_rules *r, struct dem_sweep_point *p);
+
+/* The state diagram at one mu, from its points in ascending Gamma:
+ * gamma_opt  the Gamma of the largest phi_f (is_opt_at_edge: the first or last Gamma, i.e. no
+ *            interior maximum was seen);
+ * gamma_nc   the first Gamma above gamma_opt where phi_f - phi_0 falls to <= 0, interpolated
+ *            (phi_0: mean over the points);
+ * gamma_c    the first Gamma where xi falls from above xi_crossover to at most it, interpolated;
+ * gamma_ela  the largest Gamma such that it and every smaller one are caged (msd_ratio below
+ *            caged_ratio); NaN when the smallest is not. */
+struct dem_sweep_state {
+    double mu, phi_0, gamma_opt, gamma_nc, gamma_c, gamma_ela;
+    int is_opt_at_edge;
+};
+int dem_sweep_state(size_t n, const struct dem_sweep_point *p, const struct dem_sweep_rules *r,
+                    struct dem_sweep_state *s);
+/* sweep.h5 (points, state per mu, rules, the job directories) and sweep.csv (a row per point
+ * with its mu's state), each written as PATH.tmp, fsync'ed and renamed. */
+int dem_sweep_write(const char *path, const struct dem_sweep_point *p, size_t n_points,
+                    const struct dem_sweep_state *s, size_t n_states,
+                    const struct dem_sweep_rules *r, const char *const *job_dirs, size_t n_jobs,
+                    char *errmsg, size_t size);
+int dem_sweep_write_csv(const char *path, const struct dem_sweep_point *p, size_t n_points,
+                        const struct dem_sweep_state *s, size_t n_states, char *errmsg,
+                        size_t size);
+
 #endif

@@ -124,13 +124,14 @@ static const struct command commands[] = {
     {"bench", cmd_bench, "time the force + integrate loop"},
     {"run", cmd_run, "a whole cyclic-shear job in a job directory"},
     {"analyze", cmd_analyze, "the observables of a job's trajectory (analysis.h5)"},
+    {"analyze-sweep", cmd_analyze_sweep, "phi_f and the state diagram over analysed jobs"},
 };
 
 static void usage(FILE *fp)
 {
     fprintf(fp, "usage: demq-engine <command> [options]\n\ncommands:\n");
     for (size_t k = 0; k < sizeof commands / sizeof commands[0]; k++)
-        fprintf(fp, "  %-11s %s\n", commands[k].name, commands[k].summary);
+        fprintf(fp, "  %-13s %s\n", commands[k].name, commands[k].summary);
     fprintf(fp, "\n'demq-engine <command> --help' describes a command.\n"
                 "exit status: 0 done, 64 usage, 65 bad data or parameters, 66 missing input,\n"
                 "73 output not written, 70 internal error.\n");

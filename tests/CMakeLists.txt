@@ -23,6 +23,7 @@ demq_unit_test(test_d2min)
 demq_unit_test(test_stats)
 demq_unit_test(test_vanhove)
 demq_unit_test(test_cluster)
+demq_unit_test(test_sweep)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)

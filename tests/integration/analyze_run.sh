@@ -43,6 +43,56 @@ cp job/traj/strobe-000000.h5 short/traj/
 expect 0 "" -- "$engine" analyze --job-dir short
 grep -q "fewer than 2 t_f frames" out.txt && ok || bad "short job: $(cat out.txt)"
 
+# the sweep level: copies of the real analysis.h5 made into five Gamma with known phi_f, G_s
+# tails and MSD growth (the rules' answers computed by hand in test_sweep.c's way), two seeds
+# at one point, then analyze-sweep and its files
+"$py" - <<'PY' && ok || bad "making the synthetic sweep"
+import h5py, os, shutil, numpy as np
+pts = [(0.01, 0.84, 3.0, 1.1), (0.02, 0.85, 2.5, 1.5), (0.05, 0.86, 2.0, 3.0),
+       (0.1, 0.845, 1.2, 5.0), (0.2, 0.83, 0.6, 10.0)]
+for k, (g, pf, xi, ratio) in enumerate(pts):
+    for seed in (1, 2) if k == 2 else (1,):
+        d = "sw/g%d-s%d" % (k, seed)
+        os.makedirs(d)
+        shutil.copy("job/analysis.h5", d)
+        with h5py.File(d + "/analysis.h5", "r+") as f:
+            f["parameters"].attrs["gamma"] = g
+            f["parameters"].attrs["seed"] = float(seed)
+            phi = np.full(len(f["cycles/phi"]), pf)
+            phi[0] = 0.84
+            f["cycles/phi"][...] = phi
+            b = (np.arange(len(f["vanhove/count"])) + 0.5) * 0.1
+            c = np.floor(1e5 * np.exp(-b / xi))
+            f["vanhove/count"][...] = c
+            f["vanhove"].attrs["n_total"] = c.sum()
+            f["vanhove"].attrs["n_over"] = 0.0
+            del f["msd/lag"], f["msd/stationary_mean"]
+            f["msd/lag"] = np.array([1, 10, 100], dtype=np.uint64)
+            f["msd/stationary_mean"] = np.array([0.01, 0.1, 0.1 * ratio])
+PY
+expect 0 "" -- "$engine" analyze-sweep --output swout sw/g0-s1 sw/g1-s1 sw/g2-s1 sw/g2-s2 \
+  sw/g3-s1 sw/g4-s1
+cat out.txt
+"$py" - <<'PY' && ok || bad "analyze-sweep results"
+import csv, h5py, numpy as np
+rows = list(csv.DictReader(open("swout/sweep.csv")))
+s = h5py.File("swout/sweep.h5", "r")
+assert len(rows) == 5 and len(s["points/mu"]) == 5, rows
+g = {float(r["gamma"]): r for r in rows}
+assert g[0.05]["n_jobs"] == "2", g[0.05]
+st = s["state"]
+assert len(st["mu"]) == 1
+print("  state: Gamma_opt %g, Gamma_nc %.5f, Gamma_C %.5f, Gamma_ela %g; xi %s" % (
+    st["gamma_opt"][0], st["gamma_nc"][0], st["gamma_c"][0], st["gamma_ela"][0],
+    np.round(s["points/xi"][()], 3)))
+assert st["gamma_opt"][0] == 0.05 and st["gamma_ela"][0] == 0.02
+assert abs(st["gamma_nc"][0] - (0.1 + 0.1 * 0.005 / 0.015)) < 1e-12
+assert abs(st["gamma_c"][0] - (0.05 + 0.05 * (2.0 - 1.58) / 0.8)) < 2e-3
+assert abs(float(g[0.01]["phi_f"]) - 0.84) < 1e-15 and g[0.01]["is_stationary"] == "1"
+assert float(g[0.2]["gamma_nc"]) == st["gamma_nc"][0]
+assert all(np.isfinite(s["points/xi"][()])), s["points/xi"][()]
+PY
+
 # bad input
 expect 66 "no job directory" -- "$engine" analyze --job-dir nowhere
 mkdir -p empty
@@ -62,5 +112,12 @@ expect 64 "unexpected" -- "$engine" analyze --job-dir job extra
 expect 64 "non-negative integer" -- "$engine" analyze --job-dir job --msd-every -1
 expect 0 "" -- "$engine" analyze --help
 grep -q -- "--job-dir" out.txt && ok || bad "analyze --help lacks --job-dir"
+expect 66 "run 'demq-engine analyze" -- "$engine" analyze-sweep --output o2 job empty
+mkdir -p notan && cp job/traj/strobe-000000.h5 notan/analysis.h5
+expect 65 "not an analysis file" -- "$engine" analyze-sweep --output o2 notan
+expect 64 "required" -- "$engine" analyze-sweep --output o2
+expect 64 "required" -- "$engine" analyze-sweep job
+expect 0 "" -- "$engine" analyze-sweep --help
+[ ! -e o2 ] || [ -z "$(ls o2)" ] && ok || bad "a refused sweep wrote files"
 
 summary

@@ -1,0 +1,435 @@
+/* sweep.c - the sweep level of the analysis (MODEL.md 6, state diagram): per job the final
+ * packing fraction and whether it is stationary; per (mu, Gamma) point the seeds pooled; per
+ * mu the characteristic amplitudes Gamma_opt, Gamma_nc, Gamma_C and Gamma_ela. The rules are
+ * in dem.h and docs/analysis.md. It reads analysis.h5 files (analyze.c) and writes sweep.h5;
+ * it never reads a trajectory.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dem.h"
+#include "h5util.h"
+
+int dem_sweep_phi_final(size_t n, const double *phi, double *phi_f, double *drift)
+{
+    *phi_f = *drift = NAN;
+    if (n == 0 || !phi)
+        return DEM_EINVAL;
+    const size_t last = (n + 9) / 10; /* ceil(n / 10), at least one frame */
+    double sum = 0.0;
+    for (size_t t = n - last; t < n; t++)
+        sum += phi[t];
+    *phi_f = sum / (double)last;
+    /* least-squares slope over the last half, times its length in cycles */
+    const size_t t0 = n / 2, m = n - t0;
+    if (m < 3)
+        return DEM_OK;
+    double st = 0.0, sp = 0.0;
+    for (size_t t = t0; t < n; t++) {
+        st += (double)t;
+        sp += phi[t];
+    }
+    const double mt = st / (double)m, mp = sp / (double)m;
+    double num = 0.0, den = 0.0;
+    for (size_t t = t0; t < n; t++) {
+        num += ((double)t - mt) * (phi[t] - mp);
+        den += ((double)t - mt) * ((double)t - mt);
+    }
+    *drift = num / den * (double)(m - 1);
+    return DEM_OK;
+}
+
+int dem_sweep_crossing(size_t n, const double *x, const double *y, double level, size_t from,
+                       double *x_cross)
+{
+    *x_cross = NAN;
+    for (size_t k = from; k + 1 < n; k++) {
+        if (!isfinite(y[k]) || !isfinite(y[k + 1]))
+            continue;
+        if (y[k] > level && y[k + 1] <= level) {
+            *x_cross = x[k] + (x[k + 1] - x[k]) * (y[k] - level) / (y[k] - y[k + 1]);
+            return DEM_OK;
+        }
+    }
+    return DEM_EINVAL;
+}
+
+int dem_sweep_state(size_t n, const struct dem_sweep_point *p, const struct dem_sweep_rules *r,
+                    struct dem_sweep_state *s)
+{
+    *s = (struct dem_sweep_state){
+        .gamma_opt = NAN, .gamma_nc = NAN, .gamma_c = NAN, .gamma_ela = NAN, .phi_0 = NAN};
+    if (n == 0)
+        return DEM_EINVAL;
+    double *g = malloc(n * sizeof *g), *y = malloc(n * sizeof *y), *xi = malloc(n * sizeof *xi);
+    if (!g || !y || !xi) {
+        free(g);
+        free(y);
+        free(xi);
+        return DEM_ENOMEM;
+    }
+    s->mu = p[0].mu;
+    double phi0 = 0.0;
+    size_t best = 0;
+    for (size_t k = 0; k < n; k++) {
+        g[k] = p[k].gamma;
+        xi[k] = p[k].xi;
+        phi0 += p[k].phi_0 / (double)n;
+        if (p[k].phi_f > p[best].phi_f)
+            best = k;
+    }
+    s->phi_0 = phi0;
+    s->gamma_opt = g[best];
+    s->is_opt_at_edge = best == 0 || best == n - 1;
+    for (size_t k = 0; k < n; k++)
+        y[k] = p[k].phi_f - phi0;
+    dem_sweep_crossing(n, g, y, 0.0, best, &s->gamma_nc);
+    dem_sweep_crossing(n, g, xi, r->xi_crossover, 0, &s->gamma_c);
+    for (size_t k = 0; k < n && p[k].msd_ratio < r->caged_ratio; k++)
+        s->gamma_ela = g[k];
+    free(g);
+    free(y);
+    free(xi);
+    return DEM_OK;
+}
+
+void dem_sweep_rules_defaults(struct dem_sweep_rules *r)
+{
+    *r = (struct dem_sweep_rules){.stationary_drift = 1e-3,
+                                  .xi_crossover = 1.58,
+                                  .caged_ratio = 2.0,
+                                  .lag_short = 10,
+                                  .lag_long = 100};
+}
+
+/* ---- one job's analysis.h5 --------------------------------------------------------- */
+
+void dem_sweep_job_release(struct dem_sweep_job *j)
+{
+    free(j->gs_count);
+    free(j->msd);
+    free(j->lag);
+    j->gs_count = j->msd = NULL;
+    j->lag = NULL;
+}
+
+static int read_vanhove(struct h5u *h, struct dem_sweep_job *j)
+{
+    size_t nb;
+    int rc = h5u_rows(h, "/vanhove/count", &nb);
+    if (rc)
+        return rc;
+    j->gs_bins = nb;
+    j->gs_count = calloc(nb + 1, sizeof *j->gs_count);
+    if (!j->gs_count)
+        return DEM_ENOMEM;
+    rc = h5u_read(h, "/vanhove/count", H5T_NATIVE_DOUBLE, nb, 0, j->gs_count);
+    if (!rc)
+        rc = h5u_get_double(h, "/vanhove", "bin_width", &j->gs_width);
+    if (!rc)
+        rc = h5u_get_double(h, "/vanhove", "n_total", &j->gs_total);
+    if (!rc)
+        rc = h5u_get_double(h, "/vanhove", "n_over", &j->gs_over);
+    return rc;
+}
+
+static int read_msd(struct h5u *h, struct dem_sweep_job *j)
+{
+    size_t nl;
+    int rc = h5u_rows(h, "/msd/lag", &nl);
+    if (rc)
+        return rc;
+    j->n_lags = nl;
+    j->lag = calloc(nl + 1, sizeof *j->lag);
+    j->msd = calloc(nl + 1, sizeof *j->msd);
+    if (!j->lag || !j->msd)
+        return DEM_ENOMEM;
+    rc = h5u_read(h, "/msd/lag", H5T_NATIVE_UINT64, nl, 0, j->lag);
+    if (!rc)
+        rc = h5u_read(h, "/msd/stationary_mean", H5T_NATIVE_DOUBLE, nl, 0, j->msd);
+    return rc;
+}
+
+/* The series of /cycles/NAME (n values) into a new array. */
+static int read_series(struct h5u *h, const char *name, size_t n, double **out)
+{
+    *out = malloc((n + 1) * sizeof **out);
+    if (!*out)
+        return DEM_ENOMEM;
+    return h5u_read(h, name, H5T_NATIVE_DOUBLE, n, 0, *out);
+}
+
+static double mean_last(const double *v, size_t n)
+{
+    const size_t last = (n + 9) / 10;
+    double sum = 0.0;
+    size_t c = 0;
+    for (size_t t = n - last; t < n; t++)
+        if (isfinite(v[t])) {
+            sum += v[t];
+            c++;
+        }
+    return c ? sum / (double)c : NAN;
+}
+
+int dem_sweep_read_job(const char *path, struct dem_sweep_job *j, char *errmsg, size_t size)
+{
+    memset(j, 0, sizeof *j);
+    struct h5u h;
+    int rc = h5u_open(&h, path, errmsg, size);
+    if (rc)
+        return rc;
+    char fmt[64] = "";
+    uint64_t nf = 0;
+    rc = h5u_get_string(&h, "/demq", "format", fmt, sizeof fmt);
+    if (!rc && strcmp(fmt, "demq-analysis")) {
+        snprintf(errmsg, size, "'%.400s': not an analysis file", path);
+        rc = DEM_EFORMAT;
+    }
+    if (!rc)
+        rc = h5u_get_u64(&h, "/demq", "n_frames", &nf);
+    if (!rc)
+        rc = h5u_get_double(&h, "/parameters", "mu", &j->mu);
+    if (!rc)
+        rc = h5u_get_double(&h, "/parameters", "gamma", &j->gamma);
+    if (!rc)
+        rc = h5u_get_double(&h, "/parameters", "seed", &j->seed);
+    if (!rc)
+        rc = h5u_get_double(&h, "/clustering", "late_mean", &j->cluster_late);
+    double *phi = NULL, *dx2 = NULL;
+    if (!rc && nf == 0) {
+        snprintf(errmsg, size, "'%.400s': no frames", path);
+        rc = DEM_EFORMAT;
+    }
+    if (!rc)
+        rc = read_series(&h, "/cycles/phi", (size_t)nf, &phi);
+    if (!rc)
+        rc = read_series(&h, "/cycles/dx2", (size_t)nf, &dx2);
+    if (!rc)
+        rc = read_vanhove(&h, j);
+    if (!rc)
+        rc = read_msd(&h, j);
+    if (!rc) {
+        j->n_frames = nf;
+        j->phi_0 = phi[0];
+        dem_sweep_phi_final((size_t)nf, phi, &j->phi_f, &j->phi_drift);
+        j->dx2_late = mean_last(dx2, (size_t)nf);
+    }
+    free(phi);
+    free(dx2);
+    int rc_close = h5u_close(&h);
+    if (!rc)
+        rc = rc_close;
+    if (rc == DEM_ENOMEM)
+        snprintf(errmsg, size, "out of memory");
+    if (rc)
+        dem_sweep_job_release(j);
+    return rc;
+}
+
+/* ---- pooling the seeds of one point ------------------------------------------------- */
+
+static double msd_at(const struct dem_sweep_job *j, uint64_t lag)
+{
+    for (size_t k = 0; k < j->n_lags; k++)
+        if (j->lag[k] == lag)
+            return j->msd[k];
+    return NAN;
+}
+
+int dem_sweep_pool(size_t n, const struct dem_sweep_job *const *jobs,
+                   const struct dem_sweep_rules *r, struct dem_sweep_point *p)
+{
+    memset(p, 0, sizeof *p);
+    if (n == 0)
+        return DEM_EINVAL;
+    p->mu = jobs[0]->mu;
+    p->gamma = jobs[0]->gamma;
+    p->n_jobs = n;
+    p->is_stationary = 1;
+    double ms = 0.0, ml = 0.0;
+    struct dem_vanhove g;
+    int rc = dem_vanhove_init(&g, jobs[0]->gs_bins, jobs[0]->gs_width);
+    if (rc)
+        return rc;
+    for (size_t k = 0; k < n; k++) {
+        const struct dem_sweep_job *j = jobs[k];
+        p->phi_0 += j->phi_0 / (double)n;
+        p->phi_f += j->phi_f / (double)n;
+        p->phi_drift += j->phi_drift / (double)n;
+        p->cluster_late += j->cluster_late / (double)n;
+        p->dx2_late += j->dx2_late / (double)n;
+        p->is_stationary &= fabs(j->phi_drift) < r->stationary_drift;
+        ms += msd_at(j, r->lag_short) / (double)n;
+        ml += msd_at(j, r->lag_long) / (double)n;
+        if (j->gs_bins != g.n_bins || j->gs_width != g.width) {
+            dem_vanhove_release(&g);
+            return DEM_EINVAL;
+        }
+        for (size_t b = 0; b < g.n_bins; b++)
+            g.count[b] += j->gs_count[b];
+        g.n_total += j->gs_total;
+        g.n_over += j->gs_over;
+    }
+    p->msd_short = ms;
+    p->msd_long = ml;
+    p->msd_ratio = ml / ms;
+    struct dem_vanhove_fit fit;
+    dem_vanhove_tail_fit(&g, 1.0, 10.0, &fit);
+    p->xi = fit.xi;
+    p->xi_err = fit.xi_err;
+    p->gs_total = g.n_total;
+    dem_vanhove_release(&g);
+    return DEM_OK;
+}
+
+/* ---- sweep.h5 and the CSV files (schema/analysis.md) -------------------------------- */
+
+struct point_col {
+    const char *name;
+    size_t offset;
+};
+#define PCOL(f)                                                                                    \
+    {                                                                                              \
+#f, offsetof(struct dem_sweep_point, f)                                                    \
+    }
+static const struct point_col point_cols[] = {
+    PCOL(mu),           PCOL(gamma),    PCOL(phi_0),     PCOL(phi_f),    PCOL(phi_drift),
+    PCOL(xi),           PCOL(xi_err),   PCOL(msd_short), PCOL(msd_long), PCOL(msd_ratio),
+    PCOL(cluster_late), PCOL(dx2_late), PCOL(gs_total),
+};
+#define SCOL(f)                                                                                    \
+    {                                                                                              \
+#f, offsetof(struct dem_sweep_state, f)                                                    \
+    }
+static const struct point_col state_cols[] = {
+    SCOL(mu), SCOL(phi_0), SCOL(gamma_opt), SCOL(gamma_nc), SCOL(gamma_c), SCOL(gamma_ela),
+};
+
+static double field(const void *base, size_t offset)
+{
+    double v;
+    memcpy(&v, (const char *)base + offset, sizeof v);
+    return v;
+}
+
+static void write_table(struct h5u *h, const char *group, const void *rows, size_t n, size_t stride,
+                        const struct point_col *cols, size_t n_cols, double *buf)
+{
+    char name[128];
+    h5u_group(h, group);
+    for (size_t c = 0; c < n_cols; c++) {
+        for (size_t k = 0; k < n; k++)
+            buf[k] = field((const char *)rows + k * stride, cols[c].offset);
+        snprintf(name, sizeof name, "%s/%s", group, cols[c].name);
+        h5u_write(h, name, H5T_NATIVE_DOUBLE, n, 0, buf);
+    }
+}
+
+int dem_sweep_write(const char *path, const struct dem_sweep_point *p, size_t n_points,
+                    const struct dem_sweep_state *s, size_t n_states,
+                    const struct dem_sweep_rules *r, const char *const *job_dirs, size_t n_jobs,
+                    char *errmsg, size_t size)
+{
+    char tmp[4200];
+    snprintf(tmp, sizeof tmp, "%.4000s.tmp", path);
+    const size_t nmax = (n_points > n_states ? n_points : n_states) + 1;
+    double *buf = malloc(nmax * sizeof *buf);
+    int32_t *flag = malloc(nmax * sizeof *flag);
+    if (!buf || !flag) {
+        free(buf);
+        free(flag);
+        snprintf(errmsg, size, "out of memory");
+        return DEM_ENOMEM;
+    }
+    struct h5u h;
+    int rc = h5u_create(&h, tmp, errmsg, size);
+    if (!rc) {
+        h5u_group(&h, "/demq");
+        h5u_attr_string(&h, "/demq", "format", "demq-sweep");
+        h5u_attr_u64(&h, "/demq", "format_version", 1);
+        h5u_group(&h, "/rules");
+        h5u_attr_double(&h, "/rules", "stationary_drift", r->stationary_drift);
+        h5u_attr_double(&h, "/rules", "xi_crossover", r->xi_crossover);
+        h5u_attr_double(&h, "/rules", "caged_ratio", r->caged_ratio);
+        h5u_attr_u64(&h, "/rules", "lag_short", r->lag_short);
+        h5u_attr_u64(&h, "/rules", "lag_long", r->lag_long);
+        h5u_group(&h, "/jobs");
+        if (n_jobs)
+            h5u_attr_strings(&h, "/jobs", "dirs", job_dirs, n_jobs);
+        write_table(&h, "/points", p, n_points, sizeof *p, point_cols,
+                    sizeof point_cols / sizeof point_cols[0], buf);
+        for (size_t k = 0; k < n_points; k++)
+            flag[k] = (int32_t)p[k].n_jobs;
+        h5u_write(&h, "/points/n_jobs", H5T_NATIVE_INT32, n_points, 0, flag);
+        for (size_t k = 0; k < n_points; k++)
+            flag[k] = p[k].is_stationary;
+        h5u_write(&h, "/points/is_stationary", H5T_NATIVE_INT32, n_points, 0, flag);
+        write_table(&h, "/state", s, n_states, sizeof *s, state_cols,
+                    sizeof state_cols / sizeof state_cols[0], buf);
+        for (size_t k = 0; k < n_states; k++)
+            flag[k] = s[k].is_opt_at_edge;
+        h5u_write(&h, "/state/is_opt_at_edge", H5T_NATIVE_INT32, n_states, 0, flag);
+        rc = h5u_close(&h);
+    }
+    free(buf);
+    free(flag);
+    if (!rc)
+        rc = dem_file_commit_path(tmp, path, errmsg, size);
+    if (rc)
+        remove(tmp);
+    return rc;
+}
+
+static void csv_num(FILE *fp, double v, int first)
+{
+    if (!first)
+        fputc(',', fp);
+    if (isfinite(v))
+        fprintf(fp, "%.17g", v);
+    else
+        fputs("nan", fp);
+}
+
+int dem_sweep_write_csv(const char *path, const struct dem_sweep_point *p, size_t n_points,
+                        const struct dem_sweep_state *s, size_t n_states, char *errmsg, size_t size)
+{
+    char tmp[4200];
+    snprintf(tmp, sizeof tmp, "%.4000s.tmp", path);
+    FILE *fp = fopen(tmp, "w");
+    if (!fp) {
+        snprintf(errmsg, size, "cannot create '%.400s'", tmp);
+        return DEM_EIO;
+    }
+    /* one row per point; the state of its mu repeated on each row, so that one file holds
+     * both (pandas: df.groupby("mu").first() for the state diagram) */
+    for (size_t c = 0; c < sizeof point_cols / sizeof point_cols[0]; c++)
+        fprintf(fp, "%s%s", c ? "," : "", point_cols[c].name);
+    fputs(",n_jobs,is_stationary,gamma_opt,gamma_nc,gamma_c,gamma_ela,is_opt_at_edge\n", fp);
+    for (size_t k = 0; k < n_points; k++) {
+        for (size_t c = 0; c < sizeof point_cols / sizeof point_cols[0]; c++)
+            csv_num(fp, field(&p[k], point_cols[c].offset), c == 0);
+        fprintf(fp, ",%zu,%d", p[k].n_jobs, p[k].is_stationary);
+        const struct dem_sweep_state *st = NULL;
+        for (size_t q = 0; q < n_states; q++)
+            if (s[q].mu == p[k].mu)
+                st = &s[q];
+        csv_num(fp, st ? st->gamma_opt : NAN, 0);
+        csv_num(fp, st ? st->gamma_nc : NAN, 0);
+        csv_num(fp, st ? st->gamma_c : NAN, 0);
+        csv_num(fp, st ? st->gamma_ela : NAN, 0);
+        fprintf(fp, ",%d\n", st ? st->is_opt_at_edge : 0);
+    }
+    if (ferror(fp)) {
+        fclose(fp);
+        remove(tmp);
+        snprintf(errmsg, size, "cannot write '%.400s'", tmp);
+        return DEM_EIO;
+    }
+    int rc = dem_file_commit(fp, tmp, path, errmsg, size);
+    if (rc)
+        remove(tmp);
+    return rc;
+}
