@@ -25,7 +25,7 @@ static const char analyze_usage[] =
     "reads DIR/traj/strobe-*.h5 in order, one frame at a time (files ending in .tmp are\n"
     "unfinished writes of a running job and are ignored), and each DIR/traj/hires-c*.h5, and\n"
     "writes DIR/analysis.h5 (schema/analysis.md) and DIR/analysis-cycles.csv (one row per\n"
-    "cycle t_w: phi, dx2, dx2_s15, dx2_s50, M, M_s15, M_s50, M_fig2d, M_xy, p_dx_gt3, alpha2,\n"
+    "cycle t_w: phi, dx2, dx2_s15, dx2_s50, M, M_s15, M_s50, p_dx_gt3, alpha2, M_fig2d, M_xy,\n"
     "dr2_cg, cluster, z, pressure). Mobile disks only. Values a definition cannot give with\n"
     "the frames present are NaN ('nan' in the CSV). Prints one JSON object.\n"
     "\n"

@@ -115,17 +115,29 @@ void dem_sweep_job_release(struct dem_sweep_job *j)
     j->lag = NULL;
 }
 
+/* A rank-1 dataset into a new array (NULL on failure, *rc says why) of its length *n: elem
+ * bytes per value of type. */
+static void *read_column(struct h5u *h, const char *name, hid_t type, size_t elem, size_t *n,
+                         int *rc)
+{
+    *rc = h5u_rows(h, name, n);
+    void *out = *rc ? NULL : calloc(*n + 1, elem);
+    if (!*rc && !out)
+        *rc = DEM_ENOMEM;
+    if (!*rc)
+        *rc = h5u_read(h, name, type, *n, 0, out);
+    if (*rc) {
+        free(out);
+        out = NULL;
+    }
+    return out;
+}
+
 static int read_vanhove(struct h5u *h, struct dem_sweep_job *j)
 {
-    size_t nb;
-    int rc = h5u_rows(h, "/vanhove/count", &nb);
-    if (rc)
-        return rc;
-    j->gs_bins = nb;
-    j->gs_count = calloc(nb + 1, sizeof *j->gs_count);
-    if (!j->gs_count)
-        return DEM_ENOMEM;
-    rc = h5u_read(h, "/vanhove/count", H5T_NATIVE_DOUBLE, nb, 0, j->gs_count);
+    int rc;
+    j->gs_count =
+        read_column(h, "/vanhove/count", H5T_NATIVE_DOUBLE, sizeof(double), &j->gs_bins, &rc);
     if (!rc)
         rc = h5u_get_double(h, "/vanhove", "bin_width", &j->gs_width);
     if (!rc)
@@ -137,28 +149,24 @@ static int read_vanhove(struct h5u *h, struct dem_sweep_job *j)
 
 static int read_msd(struct h5u *h, struct dem_sweep_job *j)
 {
-    size_t nl;
-    int rc = h5u_rows(h, "/msd/lag", &nl);
-    if (rc)
-        return rc;
-    j->n_lags = nl;
-    j->lag = calloc(nl + 1, sizeof *j->lag);
-    j->msd = calloc(nl + 1, sizeof *j->msd);
-    if (!j->lag || !j->msd)
-        return DEM_ENOMEM;
-    rc = h5u_read(h, "/msd/lag", H5T_NATIVE_UINT64, nl, 0, j->lag);
+    size_t n_msd;
+    int rc;
+    j->lag = read_column(h, "/msd/lag", H5T_NATIVE_UINT64, sizeof(uint64_t), &j->n_lags, &rc);
     if (!rc)
-        rc = h5u_read(h, "/msd/stationary_mean", H5T_NATIVE_DOUBLE, nl, 0, j->msd);
+        j->msd =
+            read_column(h, "/msd/stationary_mean", H5T_NATIVE_DOUBLE, sizeof(double), &n_msd, &rc);
+    if (!rc && n_msd != j->n_lags)
+        rc = DEM_EFORMAT;
     return rc;
 }
 
-/* The series of /cycles/NAME (n values) into a new array. */
+/* The series /cycles/NAME, which must have n values, into a new array. */
 static int read_series(struct h5u *h, const char *name, size_t n, double **out)
 {
-    *out = malloc((n + 1) * sizeof **out);
-    if (!*out)
-        return DEM_ENOMEM;
-    return h5u_read(h, name, H5T_NATIVE_DOUBLE, n, 0, *out);
+    size_t m;
+    int rc;
+    *out = read_column(h, name, H5T_NATIVE_DOUBLE, sizeof(double), &m, &rc);
+    return !rc && m != n ? DEM_EFORMAT : rc;
 }
 
 static double mean_last(const double *v, size_t n)
@@ -177,6 +185,7 @@ static double mean_last(const double *v, size_t n)
 int dem_sweep_read_job(const char *path, struct dem_sweep_job *j, char *errmsg, size_t size)
 {
     memset(j, 0, sizeof *j);
+    errmsg[0] = '\0';
     struct h5u h;
     int rc = h5u_open(&h, path, errmsg, size);
     if (rc)
@@ -224,6 +233,8 @@ int dem_sweep_read_job(const char *path, struct dem_sweep_job *j, char *errmsg, 
         rc = rc_close;
     if (rc == DEM_ENOMEM)
         snprintf(errmsg, size, "out of memory");
+    else if (rc == DEM_EFORMAT && !errmsg[0])
+        snprintf(errmsg, size, "'%.400s': arrays of inconsistent lengths", path);
     if (rc)
         dem_sweep_job_release(j);
     return rc;
