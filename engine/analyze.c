@@ -90,7 +90,7 @@ void dem_analysis_release(struct dem_analysis *a)
     dem_vanhove_release(&a->gs);
 }
 
-/* 1 if v is in the sorted set s of m values */
+/* Inserts v into the ascending set s of *m values unless it is there. */
 static void add_unique(uint64_t *s, size_t *m, uint64_t v)
 {
     for (size_t k = 0; k < *m; k++)
