@@ -68,6 +68,48 @@ for t in range(tf - 1, T - tf):
     uy = (y[t - tf + 1:t + 1].sum(axis=0) - y[t + 1:t + tf + 1].sum(axis=0)) / tf
     cg[t] = (ux**2 + uy**2).mean()
 check(np.allclose(c["dr2_cg"][()], cg, rtol=1e-10, equal_nan=True), "coarse-grained Dr^2")
+# clustering level: per cycle the round(5%) largest Dr_i^2 (ties: lower index), components of
+# the labelled disks in contact (r_ij < R_i + R_j) at that frame, largest / number labelled;
+# and the map: 40 bins of x across the cell, mean Dr_i^2 / the 100-cycle window's mean
+rad = f0["particles/all/radius"][()][mob]
+L, xc = f0["parameters"].attrs["L"], f0["parameters"].attrs["xc"]
+m_lab = int(math.floor(0.05 * mob.sum() + 0.5))
+level = np.full(T, np.nan)
+cg_all = {}
+for t in range(tf - 1, T - tf):
+    ux = (x[t - tf + 1:t + 1].sum(axis=0) - x[t + 1:t + tf + 1].sum(axis=0)) / tf
+    uy = (y[t - tf + 1:t + 1].sum(axis=0) - y[t + 1:t + tf + 1].sum(axis=0)) / tf
+    v = ux**2 + uy**2
+    cg_all[t] = v
+    lab = sorted(range(len(v)), key=lambda i: (-v[i], i))[:m_lab]
+    parent = list(range(m_lab))
+    def find(a):
+        while parent[a] != a:
+            a = parent[a]
+        return a
+    for a_ in range(m_lab):
+        for b_ in range(a_ + 1, m_lab):
+            i, j = lab[a_], lab[b_]
+            if (x[t, i] - x[t, j]) ** 2 + (y[t, i] - y[t, j]) ** 2 < (rad[i] + rad[j]) ** 2:
+                parent[find(a_)] = find(b_)
+    sizes = np.bincount([find(a_) for a_ in range(m_lab)])
+    level[t] = sizes.max() / m_lab
+check(np.array_equal(level, c["cluster"][()], equal_nan=True), "clustering level recomputed")
+sm = a["stmap/value"][()]
+win = np.nanmean(cg[:100])
+worst = 0.0
+for t, v in cg_all.items():
+    b = np.clip(np.floor((x[t] - (xc - L / 2)) / L * 40), 0, 39).astype(int)
+    for k in range(40):
+        if (b == k).any():
+            worst = max(worst, abs(v[b == k].mean() / win - sm[t, k]) / (v[b == k].mean() / win))
+        else:
+            check(np.isnan(sm[t, k]), "map bin without disks is NaN")
+check(worst < 1e-12, "spatio-temporal map recomputed (worst %.2g)" % worst)
+check(np.allclose(a["clustering/level"][()], [np.nanmean(level[:100])], rtol=1e-14, atol=0),
+      "window level")
+hist = a["voronoi/hist"][()]
+check((hist.sum(axis=1) == mob.sum()).all(), "Voronoi histogram counts every mobile disk")
 lv = c["cluster"][()]
 ok = ~np.isnan(cg)
 check((~np.isnan(lv) == ok).all() and (lv[ok] > 0).all() and (lv[ok] <= 1).all(),

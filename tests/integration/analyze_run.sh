@@ -93,6 +93,16 @@ assert float(g[0.2]["gamma_nc"]) == st["gamma_nc"][0]
 assert all(np.isfinite(s["points/xi"][()])), s["points/xi"][()]
 PY
 
+# the plots, where Debian's matplotlib is installed (scripts/install-deps installs it)
+if "$py" -c "import matplotlib" 2>/dev/null; then
+  expect 0 "" -- "$py" "$here/../../scripts/plot-analysis" --output figs --sweep swout/sweep.h5 job
+  n=$(ls figs/*.png 2>/dev/null | wc -l)
+  [ "$n" -eq 9 ] && ok || bad "plot-analysis wrote $n PNGs, want 9: $(cat out.txt err.txt)"
+  expect 1 "analyze --job-dir" -- "$py" "$here/../../scripts/plot-analysis" --output figs empty
+else
+  echo "  (no matplotlib: plot-analysis not tried)"
+fi
+
 # bad input
 expect 66 "no job directory" -- "$engine" analyze --job-dir nowhere
 mkdir -p empty
