@@ -471,7 +471,7 @@ int dem_analysis_hires(struct dem_analysis *a, struct dem_trajread *r, uint64_t 
     int read_failed = 0;
     if (grow)
         a->hires = grow;
-    struct dem_frame f0, f;
+    struct dem_frame f0 = {0}, f = {0};
     if (!rc)
         read_failed = (rc = dem_trajread_frame(r, 0, p0, &f0)) != 0;
     double *y0 = x0 + n, *x = x0 + 2 * n, *y = x0 + 3 * n;
@@ -672,9 +672,10 @@ static void write_cycles(const struct dem_analysis *a, struct h5u *h, int64_t *t
 static int write_vanhove(const struct dem_analysis *a, struct h5u *h)
 {
     const struct dem_vanhove *g = &a->gs;
-    double *d = zalloc(2 * g->n_bins, sizeof *d), *dens = d + g->n_bins;
+    double *d = zalloc(2 * g->n_bins, sizeof *d);
     if (!d)
         return DEM_ENOMEM;
+    double *dens = d + g->n_bins;
     for (size_t k = 0; k < g->n_bins; k++)
         d[k] = (k + 0.5) * g->width;
     if (dem_vanhove_density(g, dens))

@@ -294,7 +294,8 @@ int h5u_read_rows(struct h5u *h, const char *name, hid_t type, size_t row0, size
         count[0] = n_rows;
         const hsize_t total = (hsize_t)n_rows * per_row;
         mem = H5Screate_simple(1, &total, NULL);
-        ok = mem >= 0 && H5Sselect_hyperslab(space, H5S_SELECT_SET, start, NULL, count, NULL) >= 0 &&
+        ok = mem >= 0 &&
+             H5Sselect_hyperslab(space, H5S_SELECT_SET, start, NULL, count, NULL) >= 0 &&
              H5Dread(d, type, mem, space, H5P_DEFAULT, data) >= 0;
     }
     if (mem >= 0)
@@ -304,8 +305,8 @@ int h5u_read_rows(struct h5u *h, const char *name, hid_t type, size_t row0, size
     if (d >= 0)
         H5Dclose(d);
     if (!ok)
-        return h5u_fail(h, "cannot read rows %zu to %zu (of %zu values each) of dataset '%s'",
-                        row0, row0 + n_rows, row_size, name);
+        return h5u_fail(h, "cannot read rows %zu to %zu (of %zu values each) of dataset '%s'", row0,
+                        row0 + n_rows, row_size, name);
     return DEM_OK;
 }
 

@@ -26,6 +26,8 @@ struct dem_trajread_seg {
 };
 
 static int fail(struct dem_trajread *r, int code, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static int fail(struct dem_trajread *r, int code, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
