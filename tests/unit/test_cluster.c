@@ -32,6 +32,8 @@ static void test_a9(void)
     if (rc)
         return;
     const size_t n = s.n, m = n / 20;
+    NOTE("A9 network: dem_pack_dense, %zu disks at phi 0.86, %.2f contacts per disk", n,
+         2.0 * (double)dem_observe_n_contacts(&s) / (double)n);
     uint8_t *lab = calloc(n, 1);
     double level, level_blob = 0.0, level_rand = 0.0, worst_rand = 0.0;
     size_t largest;
