@@ -445,7 +445,7 @@ int dem_file_commit(FILE *tmp_fp, const char *tmp_path, const char *path, char *
 /* The same for a file already written and closed by another library (HDF5). */
 int dem_file_commit_path(const char *tmp_path, const char *path, char *errmsg, size_t size);
 
-/* ---- analysis (voronoi.c, d2min.c, stats.c, vanhove.c, cluster.c, analyze.c) ------------ */
+/* ---- analysis (voronoi.c, d2min.c, stats.c, vanhove.c, cluster.c, analyze.c, sweep.c) --- */
 
 /* The analysis part of libdemq-engine (MODEL.md section 6): pure functions on
  * arrays of positions, radii and displacements. Like the rest of the engine they never print
