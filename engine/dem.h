@@ -379,10 +379,25 @@ void dem_traj_release(struct dem_traj *t);
 #define DEM_TRAJ_N_PARAMS 17
 /* The /parameters attributes of schema/trajectory.md, in this order in param[] (NaN if absent) */
 extern const char *const dem_traj_param_names[DEM_TRAJ_N_PARAMS];
-enum { DEM_TRAJ_MU, DEM_TRAJ_GAMMA, DEM_TRAJ_SEED, DEM_TRAJ_N, DEM_TRAJ_PRESSURE,
-       DEM_TRAJ_INERTIAL, DEM_TRAJ_CYCLES, DEM_TRAJ_L, DEM_TRAJ_H0, DEM_TRAJ_DT,
-       DEM_TRAJ_N_QUARTER, DEM_TRAJ_DGAMMA, DEM_TRAJ_BAROSTAT, DEM_TRAJ_LAYER,
-       DEM_TRAJ_N_BOUNDARY, DEM_TRAJ_XC, DEM_TRAJ_YC };
+enum {
+    DEM_TRAJ_MU,
+    DEM_TRAJ_GAMMA,
+    DEM_TRAJ_SEED,
+    DEM_TRAJ_N,
+    DEM_TRAJ_PRESSURE,
+    DEM_TRAJ_INERTIAL,
+    DEM_TRAJ_CYCLES,
+    DEM_TRAJ_L,
+    DEM_TRAJ_H0,
+    DEM_TRAJ_DT,
+    DEM_TRAJ_N_QUARTER,
+    DEM_TRAJ_DGAMMA,
+    DEM_TRAJ_BAROSTAT,
+    DEM_TRAJ_LAYER,
+    DEM_TRAJ_N_BOUNDARY,
+    DEM_TRAJ_XC,
+    DEM_TRAJ_YC
+};
 
 struct h5u;
 struct dem_trajread_seg;
@@ -622,15 +637,15 @@ int dem_cluster_level(size_t n, const double *x, const double *y, const double *
 
 /* Settings; dem_analysis_defaults() gives the documented ones (docs/analysis.md). */
 struct dem_analysis_opts {
-    uint64_t t_f;            /* filter of the coarse-grained displacement (15) */
-    double top_fraction;     /* labelled fraction for the clustering level (0.05) */
-    uint64_t cluster_window; /* Dt: windows [k Dt, (k + 1) Dt) (100 cycles) */
-    uint64_t msd_every;      /* MSD origins every this many cycles, plus log-spaced (100) */
-    uint64_t voronoi_every;  /* Voronoi frames every this many cycles, plus the last (100) */
-    double transient;        /* cycles with t_w Gamma < transient are the transient (20) */
-    double gs_width;         /* G_s bin width in d_x (0.1) ... */
-    size_t gs_bins;          /* ... and bins (200: d_x < 20) */
-    size_t map_bins;         /* bins along x of the spatio-temporal map (40) */
+    uint64_t t_f;             /* filter of the coarse-grained displacement (15) */
+    double top_fraction;      /* labelled fraction for the clustering level (0.05) */
+    uint64_t cluster_window;  /* Dt: windows [k Dt, (k + 1) Dt) (100 cycles) */
+    uint64_t msd_every;       /* MSD origins every this many cycles, plus log-spaced (100) */
+    uint64_t voronoi_every;   /* Voronoi frames every this many cycles, plus the last (100) */
+    double transient;         /* cycles with t_w Gamma < transient are the transient (20) */
+    double gs_width;          /* G_s bin width in d_x (0.1) ... */
+    size_t gs_bins;           /* ... and bins (200: d_x < 20) */
+    size_t map_bins;          /* bins along x of the spatio-temporal map (40) */
     double phi_lo, phi_width; /* histogram of phi_i: bins from phi_lo of phi_width (0.5, ... */
     size_t phi_bins;          /* ... 0.005, 120: up to 1.1), plus under- and overflow */
 };
@@ -709,9 +724,9 @@ void dem_analysis_release(struct dem_analysis *a);
 
 /* The rules (dem_sweep_rules_defaults gives the documented values). */
 struct dem_sweep_rules {
-    double stationary_drift; /* |drift of phi over the last half| below this (1e-3) */
-    double xi_crossover;     /* the G_s tail's xi at Gamma_C (1.58, the paper's) */
-    double caged_ratio;      /* caged: MSD(lag_long) / MSD(lag_short) below this (2) ... */
+    double stationary_drift;      /* |drift of phi over the last half| below this (1e-3) */
+    double xi_crossover;          /* the G_s tail's xi at Gamma_C (1.58, the paper's) */
+    double caged_ratio;           /* caged: MSD(lag_long) / MSD(lag_short) below this (2) ... */
     uint64_t lag_short, lag_long; /* ... of the time-averaged MSD (lags 10 and 100) */
 };
 void dem_sweep_rules_defaults(struct dem_sweep_rules *r);
