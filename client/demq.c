@@ -265,8 +265,8 @@ static int parse_int(const char *name, const char *s, long long *x)
 /* the job options shared by submit and sweep (all optional there: the daemon checks ranges) */
 static const char *o_mu, *o_gamma, *o_seed, *o_n, *o_cycles, *o_strain, *o_pressure, *o_inertial,
     *o_priority, *o_packing, *o_hires, *o_sweep, *o_name, *o_seeds, *o_state, *o_attempt,
-    *o_workers, *o_format, *o_interval;
-static int o_follow;
+    *o_workers, *o_format, *o_interval, *o_output, *o_transient;
+static int o_follow, o_no_plot;
 
 #define JOB_OPTS                                                                                   \
     {"n", OPT_STR, &o_n, NULL}, {"cycles", OPT_STR, &o_cycles, NULL},                              \
@@ -1356,44 +1356,245 @@ static int cmd_export(int argc, char **argv)
     return export_jobs(stdout, o_sweep, fmt);
 }
 
-/* The phi(t_w) plots of the quickstart: scripts/plot-phi (Python, Debian's h5py and
- * matplotlib), found as $DEMQ_PLOT_PHI, next to demq as demq-plot-phi, or in the source tree
- * of a build tree (build/client/demq -> scripts/plot-phi). Prints where the plot went, or how
- * to get one; never fails the quickstart. */
-static void quickstart_plots(const char *sdir)
+/* A plotting script of scripts/ (Python, Debian's h5py and matplotlib): $ENV, next to demq as
+ * demq-NAME, or in the source tree of a build tree (build/client/demq -> scripts/NAME). Fills
+ * script (empty if none is found). */
+static void find_script(const char *name, const char *env_name, char *script, size_t cap)
 {
-    char self[PATH_MAX], script[PATH_MAX + 64] = "";
-    const char *env = getenv("DEMQ_PLOT_PHI");
+    char self[PATH_MAX];
+    const char *env = getenv(env_name);
     ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+    script[0] = '\0';
     if (env && *env) {
-        snprintf(script, sizeof script, "%s", env);
+        snprintf(script, cap, "%s", env);
     } else if (len > 0) {
         self[len] = '\0';
         char *slash = strrchr(self, '/');
         if (slash)
             *slash = '\0';
-        snprintf(script, sizeof script, "%.3000s/demq-plot-phi", self);
+        snprintf(script, cap, "%.3000s/demq-%s", self, name);
         if (access(script, R_OK) != 0)
-            snprintf(script, sizeof script, "%.3000s/../../scripts/plot-phi", self);
+            snprintf(script, cap, "%.3000s/../../scripts/%s", self, name);
     }
-    if (!*script || access(script, R_OK) != 0 || access("/usr/bin/python3", X_OK) != 0) {
+    if (access(script, R_OK) != 0)
+        script[0] = '\0';
+}
+
+/* Runs argv (argv[0] a path) and waits; stdout to /dev/null if quiet. Returns its exit status,
+ * 127 if it could not be started, 128 + N if signal N ended it. */
+static int run_wait(char *const argv[], int quiet)
+{
+    fflush(stdout);
+    fflush(stderr);
+    pid_t pid = fork();
+    if (pid < 0)
+        return 127;
+    if (pid == 0) {
+        if (quiet) {
+            int fd = open("/dev/null", O_WRONLY);
+            if (fd >= 0)
+                dup2(fd, 1);
+        }
+        execv(argv[0], argv);
+        fprintf(stderr, "demq: cannot run %s: %s\n", argv[0], strerror(errno));
+        _exit(127);
+    }
+    int status = 0;
+    if (waitpid(pid, &status, 0) < 0)
+        return 127;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+/* The phi(t_w) plots of the quickstart (scripts/plot-phi, $DEMQ_PLOT_PHI). Prints where the
+ * plot went, or how to get one; never fails the quickstart. */
+static void quickstart_plots(const char *sdir)
+{
+    char script[PATH_MAX + 64];
+    find_script("plot-phi", "DEMQ_PLOT_PHI", script, sizeof script);
+    if (!*script || access("/usr/bin/python3", X_OK) != 0) {
         printf("No plot: the plotting script (scripts/plot-phi) or /usr/bin/python3 was not "
                "found; with Debian's python3-h5py and python3-matplotlib run\n"
                "  /usr/bin/python3 scripts/plot-phi %s\n",
                sdir);
         return;
     }
-    fflush(stdout);
-    pid_t pid = fork();
-    if (pid == 0) {
-        execl("/usr/bin/python3", "python3", script, sdir, (char *)NULL);
-        _exit(127);
-    }
-    int status = 0;
-    if (pid < 0 || waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    char *argv[] = {"/usr/bin/python3", script, (char *)sdir, NULL};
+    if (run_wait(argv, 0) != 0)
         printf("No plot (see the message above): install Debian's python3-h5py and "
                "python3-matplotlib, then run /usr/bin/python3 %s %s\n",
                script, sdir);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* analyze */
+
+/* analyze: demq-engine analyze on each job's directory (this machine's state directory), then,
+ * for a sweep or several jobs, demq-engine analyze-sweep, then scripts/plot-analysis. The
+ * daemon is only asked which jobs and where; it never reads a trajectory. */
+static int cmd_analyze(int argc, char **argv)
+{
+    const struct opt opts[] = {{"sweep", OPT_STR, &o_sweep, NULL},
+                               {"output", OPT_STR, &o_output, NULL},
+                               {"transient", OPT_STR, &o_transient, NULL},
+                               {"no-plot", OPT_FLAG, NULL, &o_no_plot},
+                               {NULL, 0, NULL, NULL}};
+    PARSE(opts, 255);
+    if (!n_pos && !o_sweep)
+        return usage_error("which jobs? give ids or keys, or --sweep NAME");
+    if (n_pos && o_sweep)
+        return usage_error("give ids or --sweep, not both");
+    double transient = 0;
+    if (o_transient && parse_real("transient", o_transient, &transient))
+        return EXIT_USAGE;
+    if (transient < 0)
+        return usage_error("--transient: a number >= 0, not '%s'", o_transient);
+
+    json_t *status;
+    int rc = api("GET", "/v1/status", NULL, &status);
+    if (rc)
+        return rc;
+    char sdir[PATH_MAX], engine[PATH_MAX];
+    snprintf(sdir, sizeof sdir, "%s", str(status, "state_dir"));
+    snprintf(engine, sizeof engine, "%s", str(status, "engine"));
+    json_decref(status);
+    if (access(engine, X_OK) != 0 || access(sdir, R_OK) != 0) {
+        fprintf(stderr, "demq: the daemon's engine '%s' or state directory '%s' is not on this "
+                        "machine: run demq analyze where the daemon runs\n",
+                engine, sdir);
+        return EXIT_FAILURE;
+    }
+
+    json_t *jobs = json_array();
+    if (o_sweep) {
+        json_decref(jobs);
+        if ((rc = list_jobs(NULL, o_sweep, NULL, NULL, &jobs)))
+            return rc;
+        if (!json_array_size(jobs)) {
+            fprintf(stderr, "demq: sweep '%s' has no jobs; list sweeps with 'demq ls'\n", o_sweep);
+            json_decref(jobs);
+            return EXIT_DAEMON;
+        }
+    } else {
+        for (int i = 0; i < n_pos; i++) {
+            json_t *r;
+            if ((rc = get_job(pos[i], &r))) {
+                json_decref(jobs);
+                return rc;
+            }
+            json_array_append(jobs, json_object_get(r, "job"));
+            json_decref(r);
+        }
+    }
+
+    char out[PATH_MAX + 128];
+    if (o_output)
+        snprintf(out, sizeof out, "%s", o_output);
+    else if (o_sweep)
+        snprintf(out, sizeof out, "%.3000s/analysis/%s", sdir, o_sweep);
+    else if (json_array_size(jobs) == 1)
+        snprintf(out, sizeof out, "%.3000s/analysis/job-%s", sdir,
+                 str(json_array_get(jobs, 0), "key"));
+    else
+        snprintf(out, sizeof out, "%.3000s/analysis/selection", sdir);
+
+    /* one analysis per job with a trajectory */
+    char **dirs = calloc(json_array_size(jobs) + 1, sizeof *dirs);
+    size_t n_dirs = 0, n_failed = 0, i;
+    json_t *j;
+    json_array_foreach(jobs, i, j)
+    {
+        char jdir[PATH_MAX + 64], traj[PATH_MAX + 96];
+        snprintf(jdir, sizeof jdir, "%.3000s/jobs/%s", sdir, str(j, "key"));
+        snprintf(traj, sizeof traj, "%s/traj", jdir);
+        printf("job %lld (mu %g, Gamma %g, seed %lld, %s): ",
+               (long long)json_integer_value(json_object_get(j, "id")), num(j, "mu"),
+               num(j, "gamma"), (long long)json_integer_value(json_object_get(j, "seed")),
+               str(j, "state"));
+        if (access(traj, R_OK) != 0) {
+            printf("no trajectory yet, skipped\n");
+            continue;
+        }
+        char tr[64];
+        snprintf(tr, sizeof tr, "%.17g", transient);
+        char *av[] = {engine, "analyze", "--job-dir", jdir, o_transient ? "--transient" : NULL,
+                      tr, NULL};
+        int st = run_wait(av, 1);
+        if (st == 66 && !strcmp(str(j, "state"), "running")) {
+            printf("no complete trajectory segment yet, skipped\n");
+            continue;
+        }
+        if (st) {
+            printf("analysis failed (exit %d, message above)\n", st);
+            n_failed++;
+            continue;
+        }
+        printf("%s/analysis.h5%s\n", jdir,
+               strcmp(str(j, "state"), "running") ? "" : " (so far: the job is running)");
+        dirs[n_dirs++] = strdup(jdir);
+    }
+    json_decref(jobs);
+
+    int ret = n_failed ? EXIT_FAILURE : 0;
+    char sweep_h5[PATH_MAX + 160] = "";
+    if (n_dirs && (o_sweep || n_dirs > 1)) {
+        char **av = calloc(n_dirs + 5, sizeof *av);
+        size_t k = 0;
+        av[k++] = engine;
+        av[k++] = "analyze-sweep";
+        av[k++] = "--output";
+        av[k++] = out;
+        for (size_t d = 0; d < n_dirs; d++)
+            av[k++] = dirs[d];
+        int st = run_wait(av, 1);
+        free(av);
+        if (st) {
+            printf("sweep analysis failed (exit %d, message above)\n", st);
+            ret = EXIT_FAILURE;
+        } else {
+            snprintf(sweep_h5, sizeof sweep_h5, "%s/sweep.h5", out);
+            printf("sweep: %s/sweep.h5 and sweep.csv (phi_f, Gamma_opt, Gamma_nc, Gamma_C, "
+                   "Gamma_ela per mu)\n", out);
+        }
+    }
+
+    if (n_dirs && !o_no_plot) {
+        char script[PATH_MAX + 64], figs[PATH_MAX + 200];
+        find_script("plot-analysis", "DEMQ_PLOT_ANALYSIS", script, sizeof script);
+        snprintf(figs, sizeof figs, "%s/figures", out);
+        if (!*script || access("/usr/bin/python3", X_OK) != 0) {
+            printf("No figures: scripts/plot-analysis or /usr/bin/python3 was not found; with "
+                   "Debian's python3-h5py and python3-matplotlib run\n"
+                   "  /usr/bin/python3 scripts/plot-analysis --output %s JOBDIR...\n", figs);
+        } else {
+            char **av = calloc(n_dirs + 7, sizeof *av);
+            size_t k = 0;
+            av[k++] = "/usr/bin/python3";
+            av[k++] = script;
+            av[k++] = "--output";
+            av[k++] = figs;
+            if (*sweep_h5) {
+                av[k++] = "--sweep";
+                av[k++] = sweep_h5;
+            }
+            for (size_t d = 0; d < n_dirs; d++)
+                av[k++] = dirs[d];
+            int st = run_wait(av, 1);
+            free(av);
+            if (st)
+                printf("No figures (see the message above): install Debian's python3-h5py and "
+                       "python3-matplotlib (apt-get install python3-h5py python3-matplotlib)\n");
+            else
+                printf("figures: %s/\n", figs);
+        }
+    }
+    for (size_t d = 0; d < n_dirs; d++)
+        free(dirs[d]);
+    free(dirs);
+    if (!n_dirs && !n_failed) {
+        printf("nothing to analyse yet: no job has a trajectory\n");
+        return EXIT_FAILURE;
+    }
+    return ret;
 }
 
 /* quickstart: a daemon if none answers, a small demonstration sweep, watched to the end, its
@@ -1528,6 +1729,18 @@ static const struct cmd cmds[] = {
      "of result.json (phi, pressure over the last cycle, Z, wall time). Per-cycle observables\n"
      "are not exported: they live in each job's trajectory (the 'dir' column).\n"
      "example: demq export --sweep fig2 > fig2.csv\n" COMMON_HELP},
+    {"analyze", cmd_analyze, "the paper's observables and figures of jobs or a sweep",
+     "usage: demq analyze ID... | --sweep NAME [--output DIR] [--transient X] [--no-plot]\n"
+     "Runs 'demq-engine analyze' on each job that has a trajectory (a running job: the cycles\n"
+     "so far), writing JOB_DIR/analysis.h5 and analysis-cycles.csv (schema/analysis.md); for a\n"
+     "sweep or several jobs also 'demq-engine analyze-sweep' into DIR/sweep.h5 and sweep.csv\n"
+     "(phi_f, Gamma_opt, Gamma_nc, Gamma_C, Gamma_ela per mu; docs/analysis.md); then draws\n"
+     "the paper's panels with scripts/plot-analysis into DIR/figures/ (Debian's\n"
+     "python3-matplotlib and python3-h5py; without them it says how to get them).\n"
+     "DIR defaults to <state-dir>/analysis/NAME (or job-KEY, or selection). --transient X:\n"
+     "the G_s window starts at t_w Gamma >= X (default 20, the paper's; short runs need less).\n"
+     "Runs where the daemon runs: it reads the state directory's files.\n"
+     "example: demq analyze --sweep fig2\n" COMMON_HELP},
     {"quickstart", cmd_quickstart, "a daemon, a small demonstration sweep, watched, summarised",
      "usage: demq quickstart [--workers N] [--n 500] [--cycles 10] [--packing FILE]\n"
      "Starts a daemon on the state directory if none answers, submits the sweep 'quickstart'\n"

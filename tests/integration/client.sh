@@ -26,7 +26,7 @@ J="--n 256 --cycles 2 --inertial-number 0.01 --packing $packing"
 echo "== help and usage =="
 expect 0 "" -- "$demq" --help
 check grep -q "submit" out.txt
-for c in submit sweep ls show watch cancel hold release retry priority logs export daemon quickstart; do
+for c in submit sweep ls show watch cancel hold release retry priority logs export analyze daemon quickstart; do
   expect 0 "" -- "$demq" $c --help
   check grep -q "^example: demq $c" out.txt
 done
@@ -41,11 +41,15 @@ expect 2 "unknown action 'frob'" -- "$demq" daemon frob
 expect 2 "not a job id" -- "$demq" show zz
 expect 2 "which jobs" -- "$demq" cancel
 expect 2 "'csv' or 'json'" -- "$demq" export --format xml
+expect 2 "which jobs" -- "$demq" analyze
+expect 2 "not both" -- "$demq" analyze 1 --sweep s
+expect 2 "'x' is not a number" -- "$demq" analyze 1 --transient x
 
 echo "== no daemon: 69 and what to do =="
 for args in "ls" "show 1" "submit --mu 0.1 --gamma 0.05 --seed 1" \
             "sweep --name s --mu 0 --gamma 0.05 --seeds 1" "cancel 1" "hold 1" "release 1" \
-            "retry 1" "priority 3 1" "logs 1" "watch" "export" "daemon status" "daemon stop"; do
+            "retry 1" "priority 3 1" "logs 1" "watch" "export" "analyze 1" "daemon status" \
+            "daemon stop"; do
   expect 69 "no daemon at '$state/demqd.sock'; start one with 'demq daemon start'" -- "$demq" $args
 done
 expect 69 "no daemon at '$work/x.sock'" -- "$demq" ls --socket "$work/x.sock"
@@ -156,6 +160,23 @@ check python3 -c 'import csv,sys; r=list(csv.DictReader(open("out.txt"))); asser
 expect 0 "" -- "$demq" export --format json
 check jsonok
 check [ "$(jget 'len(j["jobs"]), j["jobs"][0]["mu"], j["jobs"][0]["cycles_done"]')" = "4 0.1 2" ]
+
+echo "== analyze: one job, then the sweep (engine analysis, sweep level, figures) =="
+expect 0 "" -- "$demq" analyze 1 --no-plot
+check grep -q "^job 1 (mu 0.1, Gamma 0.05, seed 1, succeeded): $state/jobs/$key/analysis.h5" out.txt
+check [ -s "$state/jobs/$key/analysis.h5" ] && [ -s "$state/jobs/$key/analysis-cycles.csv" ]
+check python3 -c 'import csv,sys; r=list(csv.DictReader(open(sys.argv[1]))); assert len(r)==3 and r[0]["t_w"]=="0"' "$state/jobs/$key/analysis-cycles.csv"
+expect 0 "" -- "$demq" analyze --sweep s --output "$work/an"
+check [ "$(grep -c "/analysis.h5$" out.txt)" = 4 ]
+check grep -q "^sweep: $work/an/sweep.h5 and sweep.csv" out.txt
+check [ -s "$work/an/sweep.h5" ] && [ -s "$work/an/sweep.csv" ]
+if /usr/bin/python3 -c 'import h5py, matplotlib' 2>/dev/null; then
+  check grep -q "^figures: $work/an/figures/" out.txt
+  check [ -s "$work/an/figures/fig1cde-phi.png" ]
+else
+  check grep -q "^No figures" out.txt
+fi
+expect 1 "sweep 'nope' has no jobs" -- "$demq" analyze --sweep nope
 
 echo "== quickstart (made small): on the running daemon, its summary on screen and on disk =="
 expect 0 "" -- "$demq" quickstart --n 256 --cycles 2 --packing "$packing"
