@@ -16,7 +16,8 @@
 
 #include "dem.h"
 
-void dem_neigh_release(struct dem_neigh *nl)
+/* The arrays a build makes (the list, its history and columns), not the scratch. */
+static void free_list(struct dem_neigh *nl)
 {
     free(nl->first);
     free(nl->last);
@@ -31,6 +32,11 @@ void dem_neigh_release(struct dem_neigh *nl)
     free(nl->pf1);
     free(nl->pf2);
     free(nl->ptj);
+}
+
+void dem_neigh_release(struct dem_neigh *nl)
+{
+    free_list(nl);
     free(nl->rec);
     free(nl->x0);
     free(nl->y0);
@@ -205,6 +211,27 @@ static void carry_history(const struct dem_neigh *old, struct dem_neigh *nl, siz
     }
 }
 
+/* Moves the list arrays and counts of a freshly laid out list into nl (whose own are freed). */
+static void take_list(struct dem_neigh *nl, const struct dem_neigh *t)
+{
+    nl->first = t->first;
+    nl->last = t->last;
+    nl->len = t->len;
+    nl->slice_first = t->slice_first;
+    nl->j = t->j;
+    nl->is_touching = t->is_touching;
+    nl->sx = t->sx;
+    nl->sy = t->sy;
+    nl->col_first = t->col_first;
+    nl->col_k = t->col_k;
+    nl->pf1 = t->pf1;
+    nl->pf2 = t->pf2;
+    nl->ptj = t->ptj;
+    nl->n_pairs = t->n_pairs;
+    nl->n_slots = nl->cap_slots = t->n_slots;
+    nl->n_slices = t->n_slices;
+}
+
 static void *alloc64(size_t bytes)
 {
     size_t r = (bytes + 63) / 64 * 64;
@@ -212,7 +239,7 @@ static void *alloc64(size_t bytes)
 }
 
 /* Lays the collected rows out in slices (struct dem_neigh), with zeroed history, and builds
- * the columns. On failure nothing in *nl is changed. */
+ * the columns, into *nl, which holds nothing yet. */
 static int layout(struct dem_neigh *nl, const struct rows *p, size_t n)
 {
     const size_t nsl = (n + DEM_NL_W - 1) / DEM_NL_W, npad = nsl * DEM_NL_W;
@@ -284,35 +311,8 @@ static int layout(struct dem_neigh *nl, const struct rows *p, size_t n)
             t.col_k[fill[t.j[k]]++] = (uint32_t)k;
     free(fill);
 
-    free(nl->first);
-    free(nl->last);
-    free(nl->len);
-    free(nl->slice_first);
-    free(nl->j);
-    free(nl->is_touching);
-    free(nl->sx);
-    free(nl->sy);
-    free(nl->col_first);
-    free(nl->col_k);
-    free(nl->pf1);
-    free(nl->pf2);
-    free(nl->ptj);
-    nl->first = t.first;
-    nl->last = t.last;
-    nl->len = t.len;
-    nl->slice_first = t.slice_first;
-    nl->j = t.j;
-    nl->is_touching = t.is_touching;
-    nl->sx = t.sx;
-    nl->sy = t.sy;
-    nl->col_first = t.col_first;
-    nl->col_k = t.col_k;
-    nl->pf1 = t.pf1;
-    nl->pf2 = t.pf2;
-    nl->ptj = t.ptj;
-    nl->n_pairs = t.n_pairs;
-    nl->n_slots = nl->cap_slots = t.n_slots;
-    nl->n_slices = t.n_slices;
+    t.cap_slots = t.n_slots;
+    *nl = t;
     return DEM_OK;
 fail:
     dem_neigh_release(&t);
@@ -363,36 +363,14 @@ int dem_neigh_build(struct dem_system *s)
     }
     if (rc == DEM_OK) {
         p.first[s->n] = p.n;
-        struct dem_neigh old = *nl;
-        nl->first = NULL; /* layout() frees the arrays it replaces: keep the old ones */
-        nl->last = NULL;
-        nl->len = NULL;
-        nl->slice_first = NULL;
-        nl->j = NULL;
-        nl->is_touching = NULL;
-        nl->sx = nl->sy = NULL;
-        nl->col_first = NULL;
-        nl->col_k = NULL;
-        nl->pf1 = nl->pf2 = nl->ptj = NULL;
-        rc = layout(nl, &p, s->n);
+        /* the new list is laid out beside the old one, whose springs it then takes */
+        struct dem_neigh fresh = {0};
+        rc = layout(&fresh, &p, s->n);
         if (rc == DEM_OK) {
-            if (old.first)
-                carry_history(&old, nl, s->n);
-            free(old.first);
-            free(old.last);
-            free(old.len);
-            free(old.slice_first);
-            free(old.j);
-            free(old.is_touching);
-            free(old.sx);
-            free(old.sy);
-            free(old.col_first);
-            free(old.col_k);
-            free(old.pf1);
-            free(old.pf2);
-            free(old.ptj);
-        } else {
-            *nl = old;
+            if (nl->first)
+                carry_history(nl, &fresh, s->n);
+            free_list(nl);
+            take_list(nl, &fresh);
         }
     }
     free(p.first);
