@@ -176,6 +176,8 @@ if /usr/bin/python3 -c 'import h5py, matplotlib' 2>/dev/null; then
 else
   check grep -q "^No figures" out.txt
 fi
+expect 0 "" -- env DEMQ_PLOT_ANALYSIS=/nonexistent "$demq" analyze 1 --output "$work/an1"
+check grep -q "^No figures: scripts/plot-analysis or /usr/bin/python3 was not found; with Debian's python3-h5py and python3-matplotlib run" out.txt
 expect 1 "sweep 'nope' has no jobs" -- "$demq" analyze --sweep nope
 
 echo "== quickstart (made small): on the running daemon, its summary on screen and on disk =="
