@@ -121,46 +121,56 @@ static inline int pair(const struct dem_law *law, const struct dem_box *box, int
     return 1;
 }
 
+/* A slice at a time, slot by slot, lane by lane: the order of memory, and for each row (lane)
+ * its entries in slot order, as the vector kernel. */
 static void rows_scalar(struct dem_system *s, int update_history, double acc[8][DEM_NL_W])
 {
     struct dem_neigh *nl = &s->nl;
+    const size_t n = s->n;
     const double *x = s->x, *y = s->y, *vx = s->vx, *vy = s->vy, *w = s->w, *rad = s->r,
                  *mass = s->m;
     const uint8_t *driven = s->is_driven;
-    for (size_t i = 0; i < s->n; i++) {
-        const size_t lane = i % DEM_NL_W;
-        double fxi = 0.0, fyi = 0.0, tqi = 0.0;
-        DEM_NL_ROW(nl, i, k) {
-            const uint32_t j = nl->j[k];
-            double delx = 0.0, dely = 0.0, f1 = 0.0, f2 = 0.0, tor3 = 0.0;
-            nl->is_touching[k] = (uint8_t)pair(
-                &s->law, &s->box, update_history, x[i], y[i], vx[i], vy[i], w[i], rad[i],
-                mass[i], driven[i], x[j], y[j], vx[j], vy[j], w[j], rad[j], mass[j], driven[j],
-                &nl->sx[k], &nl->sy[k], &delx, &dely, &f1, &f2, &tor3);
-            if (!nl->is_touching[k]) {
-                nl->pf1[k] = nl->pf2[k] = nl->ptj[k] = 0.0;
-                continue;
+    for (size_t b = 0; b < nl->n_slices; b++) {
+        const size_t i0 = b * DEM_NL_W, lanes = n - i0 < DEM_NL_W ? n - i0 : DEM_NL_W;
+        double fxi[DEM_NL_W] = {0.0}, fyi[DEM_NL_W] = {0.0}, tqi[DEM_NL_W] = {0.0};
+        const size_t q_end = nl->slice_first[b + 1] - nl->slice_first[b];
+        for (size_t q = 0; q < q_end; q++)
+            for (size_t lane = 0; lane < lanes; lane++) {
+                const size_t i = i0 + lane, k = (nl->slice_first[b] + q) * DEM_NL_W + lane;
+                if (q >= nl->len[i])
+                    continue;
+                const uint32_t j = nl->j[k];
+                double delx = 0.0, dely = 0.0, f1 = 0.0, f2 = 0.0, tor3 = 0.0;
+                nl->is_touching[k] = (uint8_t)pair(
+                    &s->law, &s->box, update_history, x[i], y[i], vx[i], vy[i], w[i], rad[i],
+                    mass[i], driven[i], x[j], y[j], vx[j], vy[j], w[j], rad[j], mass[j],
+                    driven[j], &nl->sx[k], &nl->sy[k], &delx, &dely, &f1, &f2, &tor3);
+                if (!nl->is_touching[k]) {
+                    nl->pf1[k] = nl->pf2[k] = nl->ptj[k] = 0.0;
+                    continue;
+                }
+                fxi[lane] += f1;
+                fyi[lane] += f2;
+                tqi[lane] -= rad[i] * tor3;
+                nl->pf1[k] = f1;
+                nl->pf2[k] = f2;
+                nl->ptj[k] = rad[j] * tor3;
+                acc[0][lane] += f1 * delx;
+                acc[1][lane] += f1 * dely;
+                acc[2][lane] += f2 * delx;
+                acc[3][lane] += f2 * dely;
+                if (driven[i] | driven[j]) {
+                    acc[4][lane] += f1 * delx;
+                    acc[5][lane] += f1 * dely;
+                    acc[6][lane] += f2 * delx;
+                    acc[7][lane] += f2 * dely;
+                }
             }
-            fxi += f1;
-            fyi += f2;
-            tqi -= rad[i] * tor3;
-            nl->pf1[k] = f1;
-            nl->pf2[k] = f2;
-            nl->ptj[k] = rad[j] * tor3;
-            acc[0][lane] += f1 * delx;
-            acc[1][lane] += f1 * dely;
-            acc[2][lane] += f2 * delx;
-            acc[3][lane] += f2 * dely;
-            if (driven[i] | driven[j]) {
-                acc[4][lane] += f1 * delx;
-                acc[5][lane] += f1 * dely;
-                acc[6][lane] += f2 * delx;
-                acc[7][lane] += f2 * dely;
-            }
+        for (size_t lane = 0; lane < lanes; lane++) {
+            s->fx[i0 + lane] = fxi[lane];
+            s->fy[i0 + lane] = fyi[lane];
+            s->tq[i0 + lane] = tqi[lane];
         }
-        s->fx[i] = fxi;
-        s->fy[i] = fyi;
-        s->tq[i] = tqi;
     }
 }
 
