@@ -26,6 +26,7 @@ struct demqd_config {
     double grace_s;          /* SIGTERM -> SIGKILL */
     size_t body_limit_bytes; /* larger request bodies: 413 */
     double progress_interval_s;
+    double checkpoint_min_wall_s; /* passed to workers; < 0: the engine's default */
 };
 
 struct demqd {

@@ -275,6 +275,8 @@ static void build_argv(struct demqd *d, const struct demqd_claim *c, const char 
     arg(a, "--progress-fd");
     arg(a, "3");
     arg_real(a, "--progress-interval", d->cfg.progress_interval_s);
+    if (d->cfg.checkpoint_min_wall_s >= 0)
+        arg_real(a, "--checkpoint-min-wall", d->cfg.checkpoint_min_wall_s);
 }
 
 static int open_log(struct demqd *d, const char *dir, int n)

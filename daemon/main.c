@@ -23,7 +23,7 @@
 static const char usage[] =
     "usage: demqd [--state-dir DIR] [--workers N] [--socket PATH] [--engine PATH]\n"
     "             [--max-attempts N] [--retry-backoff SEC] [--grace SEC]\n"
-    "             [--progress-interval SEC]\n"
+    "             [--progress-interval SEC] [--checkpoint-min-wall SEC]\n"
     "  --state-dir DIR         demq.db, demqd.sock, jobs/, demqd.log (default $DEMQ_STATE or\n"
     "                          ./demq-state)\n"
     "  --workers N             concurrent workers (default: the number of cores; 0 queues\n"
@@ -35,6 +35,8 @@ static const char usage[] =
     "  --retry-backoff SEC     delay before the first retry, doubled each time (default 10)\n"
     "  --grace SEC             SIGTERM to SIGKILL when stopping a worker (default 30)\n"
     "  --progress-interval SEC the workers' progress records (default 2)\n"
+    "  --checkpoint-min-wall SEC  the workers' least work between two cycle checkpoints\n"
+    "                          (demq-engine run's option; default the engine's, 30)\n"
     "API: HTTP/1.1 + JSON on the socket, schema/api.md; e.g.\n"
     "  curl --unix-socket DIR/demqd.sock http://x/v1/status\n";
 
@@ -94,6 +96,7 @@ static int parse_args(int argc, char **argv, struct demqd_config *c)
                                              {"retry-backoff", required_argument, 0, 'b'},
                                              {"grace", required_argument, 0, 'g'},
                                              {"progress-interval", required_argument, 0, 'p'},
+                                             {"checkpoint-min-wall", required_argument, 0, 'C'},
                                              {"help", no_argument, 0, 'h'},
                                              {"version", no_argument, 0, 'V'},
                                              {0, 0, 0, 0}};
@@ -126,6 +129,9 @@ static int parse_args(int argc, char **argv, struct demqd_config *c)
             break;
         case 'p':
             rc = parse_num("--progress-interval", optarg, 0.01, 3600, &c->progress_interval_s);
+            break;
+        case 'C':
+            rc = parse_num("--checkpoint-min-wall", optarg, 0, 86400, &c->checkpoint_min_wall_s);
             break;
         case 'h':
             fputs(usage, stdout);
@@ -322,7 +328,8 @@ int main(int argc, char **argv)
                                   .backoff_s = 10,
                                   .grace_s = 30,
                                   .body_limit_bytes = 1 << 20,
-                                  .progress_interval_s = 2};
+                                  .progress_interval_s = 2,
+                                  .checkpoint_min_wall_s = -1};
     d.cfg.state_dir = getenv("DEMQ_STATE") ? getenv("DEMQ_STATE") : "demq-state";
     if (parse_args(argc, argv, &d.cfg))
         return EX_USAGE;

@@ -60,7 +60,10 @@ static const char run_usage[] =
     "  --skin S               neighbour-list skin (default 0.3; results do not depend on it)\n"
     "  --segment-frames F     stroboscopic frames per trajectory file (default: about 2 MiB of\n"
     "                         positions, 512 frames at N = 256, 26 at N = 5000)\n"
-    "  --checkpoint-every K   checkpoint every K cycles (default 1)\n"
+    "  --checkpoint-every K   checkpoint every K cycles (default 1), but not sooner than\n"
+    "  --checkpoint-min-wall S  S seconds of work after the last one (default 30; 0: every K\n"
+    "                         cycles whatever they cost), which keeps checkpoints under 0.1%\n"
+    "                         of the run when cycles are short\n"
     "  --checkpoint-wall S    and at least every S seconds of work (default 600)\n"
     "  --exit-after-steps N   checkpoint and exit 75 once the run reaches step N (tests,\n"
     "                         scheduling)\n"
@@ -165,6 +168,7 @@ static int parse(int argc, char **argv, struct run_opts *o)
                                              {"checkpoint-every", required_argument, 0, 'K'},
                                              {"segment-frames", required_argument, 0, 'F'},
                                              {"checkpoint-wall", required_argument, 0, 'W'},
+                                             {"checkpoint-min-wall", required_argument, 0, 'M'},
                                              {"exit-after-steps", required_argument, 0, 'X'},
                                              {"help", no_argument, 0, 'h'},
                                              {0, 0, 0, 0}};
@@ -175,6 +179,7 @@ static int parse(int argc, char **argv, struct run_opts *o)
     o->progress_interval = 2.0;
     o->checkpoint_every = 1;
     o->checkpoint_wall = 600.0;
+    o->checkpoint_min_wall = 30.0;
     int c, rc = 0;
     uint64_t fd;
     while (!rc && (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
@@ -261,6 +266,13 @@ static int parse(int argc, char **argv, struct run_opts *o)
             rc = cli_parse_double("--checkpoint-wall", optarg, &o->checkpoint_wall);
             if (!rc && !(o->checkpoint_wall > 0.0)) {
                 fprintf(stderr, "demq-engine run: --checkpoint-wall must be > 0\n");
+                rc = EX_USAGE;
+            }
+            break;
+        case 'M':
+            rc = cli_parse_double("--checkpoint-min-wall", optarg, &o->checkpoint_min_wall);
+            if (!rc && !(o->checkpoint_min_wall >= 0.0)) {
+                fprintf(stderr, "demq-engine run: --checkpoint-min-wall must be >= 0\n");
                 rc = EX_USAGE;
             }
             break;
@@ -1043,7 +1055,8 @@ static int run_job(struct run *r)
             r->last_p_mean = f.pressure_mean;
             r->p_sum = 0.0;
             r->p_count = 0;
-            want_checkpoint = r->sh.cycle % o->checkpoint_every == 0 && r->sh.cycle < p->cycles;
+            want_checkpoint = r->sh.cycle % o->checkpoint_every == 0 && r->sh.cycle < p->cycles &&
+                              cli_now_s() - r->t_checkpoint >= o->checkpoint_min_wall;
         }
         if ((r->s.step & 1023) == 0 || done) {
             const double now = cli_now_s();

@@ -28,6 +28,7 @@ struct run_opts {
     double progress_interval;
     uint64_t checkpoint_every; /* cycles between checkpoints (default 1) */
     double checkpoint_wall;    /* at most this many seconds of work between them (600) */
+    double checkpoint_min_wall; /* and not sooner than this after the last one (30; 0: off) */
     uint64_t exit_after_steps; /* checkpoint and exit 75 at this step (0: never) */
 };
 

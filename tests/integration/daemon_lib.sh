@@ -21,7 +21,8 @@ same() { "$py" "$here/same_content.py" "$1" "$2"; }
 
 # start_daemon ARGS...: in the background, until its socket answers
 start_daemon() {
-  "$demqd" --state-dir "$state" "$@" 2>>"$work/demqd.err" &
+  # a checkpoint every cycle, whatever it costs: the tests kill jobs seconds long mid-run
+  "$demqd" --state-dir "$state" --checkpoint-min-wall 0 "$@" 2>>"$work/demqd.err" &
   dpid=$!
   dq up 30 || { bad "demqd did not come up: $(tail -5 "$work/demqd.err")"; summary; exit 1; }
 }

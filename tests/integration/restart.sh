@@ -33,9 +33,20 @@ check same r1a/checkpoints/ckpt-000000020000.h5 r1b/checkpoints/ckpt-00000002000
 if same r1b/checkpoints/ckpt-000000010000.h5 r1b/checkpoints/ckpt-000000020000.h5 >/dev/null
 then bad "R1 comparison cannot tell two states apart"; else ok; fi
 
+echo "== checkpoint cadence: every cycle, but not within --checkpoint-min-wall (default 30 s) =="
+cad=(--packing p256.h5 --mu 0.1 --gamma 0.05 --seed 1 --inertial-number 1e-2 --cycles 5)
+expect 0 "" -- "$engine" run --job-dir cad30 "${cad[@]}"
+expect 0 "" -- "$engine" run --job-dir cad0 "${cad[@]}" --checkpoint-min-wall 0
+ncp() { "$py" -c 'import json,sys; print(json.load(open(sys.argv[1]))["checkpoints_this_process"])' "$1/result.json"; }
+check [ "$(ncp cad30) $(ncp cad0)" = "2 6" ] # start and end; start, cycles 1-4, end
+check cmp cad30/traj/strobe-000000.h5 cad0/traj/strobe-000000.h5
+check [ "$(basename "$(newest cad30)")" = "$(basename "$(newest cad0)")" ]
+check same "$(newest cad30)" "$(newest cad0)"
+expect 64 "must be >= 0" -- "$engine" run --job-dir cadx "${cad[@]}" --checkpoint-min-wall -1
+
 echo "== R2: 20 SIGKILLs, resumed each time, against an uninterrupted run =="
 r2=(--packing p256.h5 --mu 0.1 --gamma 0.05 --seed 1 --inertial-number 1e-2 --cycles 40
-    --hires-cycles 5,20 --segment-frames 8)
+    --hires-cycles 5,20 --segment-frames 8 --checkpoint-min-wall 0)
 expect 0 "" -- "$engine" run --job-dir ref "${r2[@]}"
 check python3 "$here/kill_resume.py" "$engine" killed 20 7 -- "${r2[@]}"
 list() { (cd "$1" && ls traj | sort); }
@@ -46,7 +57,7 @@ check [ "$(basename "$(newest ref)")" = "$(basename "$(newest killed)")" ]
 check same "$(newest ref)" "$(newest killed)"
 
 echo "== R3: damaged checkpoints =="
-r3=(--packing p256.h5 --mu 0.1 --gamma 0.05 --seed 1 --inertial-number 1e-2 --cycles 3)
+r3=(--checkpoint-min-wall 0 --packing p256.h5 --mu 0.1 --gamma 0.05 --seed 1 --inertial-number 1e-2 --cycles 3)
 # checkpoints at steps 0, 6536 (cycle 1) and 10000; the newest two are kept
 expect 75 "" -- "$engine" run --job-dir r3 "${r3[@]}" --exit-after-steps 10000
 check [ "$(ls r3/checkpoints)" = "$(printf 'ckpt-000000006536.h5\nckpt-000000010000.h5')" ]
