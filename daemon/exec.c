@@ -434,17 +434,26 @@ void demqd_exec_kill_all(struct demqd *d)
             uv_process_kill(&w->proc, SIGKILL);
 }
 
+/* /proc/PID/NAME into buf (NUL-terminated); its length, or -1 if it cannot be read. */
+static long read_proc(long long pid, const char *name, char *buf, size_t cap)
+{
+    char path[64];
+    snprintf(path, sizeof path, "/proc/%lld/%s", pid, name);
+    FILE *f = fopen(path, "re");
+    if (!f)
+        return -1;
+    size_t n = fread(buf, 1, cap - 1, f);
+    fclose(f);
+    buf[n] = 0;
+    return (long)n;
+}
+
 /* Alive and not a zombie, read from /proc/PID/stat. */
 static int is_alive(long long pid)
 {
-    char path[64], buf[512];
-    snprintf(path, sizeof path, "/proc/%lld/stat", pid);
-    FILE *f = fopen(path, "re");
-    if (!f)
+    char buf[512];
+    if (read_proc(pid, "stat", buf, sizeof buf) < 0)
         return 0;
-    size_t n = fread(buf, 1, sizeof buf - 1, f);
-    fclose(f);
-    buf[n] = 0;
     char *paren = strrchr(buf, ')');
     return paren && paren[1] == ' ' && paren[2] != 'Z' && paren[2] != 'X';
 }
@@ -453,15 +462,12 @@ static int is_alive(long long pid)
  * reused by an unrelated process since the previous daemon died. */
 static int is_our_worker(long long pid, const char *key)
 {
-    char path[64], buf[8192];
-    snprintf(path, sizeof path, "/proc/%lld/cmdline", pid);
-    FILE *f = fopen(path, "re");
-    if (!f)
+    char buf[8192];
+    const long r = read_proc(pid, "cmdline", buf, sizeof buf);
+    if (r < 0)
         return 0;
-    size_t n = fread(buf, 1, sizeof buf - 1, f);
-    fclose(f);
+    const size_t n = (size_t)r;
     int has_run = 0, has_key = 0;
-    buf[n] = 0;
     for (size_t i = 0; i < n; i += strlen(buf + i) + 1) {
         has_run |= !strcmp(buf + i, "run");
         size_t len = strlen(buf + i);

@@ -77,6 +77,20 @@ out:
     return rc;
 }
 
+/* Pair (i, j) of the Falk-Langer fit: its reference separation r (minimum image) and its
+ * relative displacement u since the reference. */
+static inline void pair_ru(const double *x0, const double *y0, const double *x, const double *y,
+                           const struct dem_box *box, size_t i, size_t j, double *rx, double *ry,
+                           double *ux, double *uy)
+{
+    *rx = x0[j] - x0[i];
+    *ry = y0[j] - y0[i];
+    if (box)
+        dem_box_min_image(box, rx, ry);
+    *ux = (x[j] - x0[j]) - (x[i] - x0[i]);
+    *uy = (y[j] - y0[j]) - (y[i] - y0[i]);
+}
+
 int dem_d2min_falk_langer(size_t n, const double *x0, const double *y0, const double *x,
                           const double *y, const struct dem_box *box, size_t n_pairs,
                           const uint32_t *pi, const uint32_t *pj, const uint8_t *is_included,
@@ -94,11 +108,9 @@ int dem_d2min_falk_langer(size_t n, const double *x0, const double *y0, const do
     if (!acc)
         return DEM_ENOMEM;
     for (size_t k = 0; k < n_pairs; k++) {
-        size_t i = pi[k], j = pj[k];
-        double rx = x0[j] - x0[i], ry = y0[j] - y0[i];
-        if (box)
-            dem_box_min_image(box, &rx, &ry);
-        double ux = (x[j] - x0[j]) - (x[i] - x0[i]), uy = (y[j] - y0[j]) - (y[i] - y0[i]);
+        const size_t i = pi[k], j = pj[k];
+        double rx, ry, ux, uy;
+        pair_ru(x0, y0, x, y, box, i, j, &rx, &ry, &ux, &uy);
         /* the pair enters i with (r, u) and j with (-r, -u): the same products */
         const double p[NF] = {ux * rx, ux * ry, uy * rx, uy * ry, rx * rx, rx * ry, ry * ry};
         for (int f = 0; f < NF; f++) {
@@ -131,11 +143,9 @@ int dem_d2min_falk_langer(size_t n, const double *x0, const double *y0, const do
         d2[i] = 0.0;
     }
     for (size_t k = 0; k < n_pairs; k++) {
-        size_t i = pi[k], j = pj[k];
-        double rx = x0[j] - x0[i], ry = y0[j] - y0[i];
-        if (box)
-            dem_box_min_image(box, &rx, &ry);
-        double ux = (x[j] - x0[j]) - (x[i] - x0[i]), uy = (y[j] - y0[j]) - (y[i] - y0[i]);
+        const size_t i = pi[k], j = pj[k];
+        double rx, ry, ux, uy;
+        pair_ru(x0, y0, x, y, box, i, j, &rx, &ry, &ux, &uy);
         const size_t ij[2] = {i, j};
         for (int s = 0; s < 2; s++) { /* (r, u) for i and (-r, -u) for j: the same residual */
             size_t q = ij[s];
