@@ -12,7 +12,7 @@
 static const char bench_usage[] =
     "usage: demq-engine bench [--input FILE | --n N [--phi PHI] [--seed S]] [--steps K]\n"
     "                         [--warmup W] [--mu MU] [--skin S] [--write-data FILE]\n"
-    "                         [--replicate K]\n"
+    "                         [--replicate K | KxM]\n"
     "\n"
     "Times K steps (after W untimed warm-up steps) of the force + integrate loop and prints\n"
     "one JSON object: n, steps, wall_s, ns_per_particle_step, contacts_per_particle,\n"
@@ -28,15 +28,37 @@ static const char bench_usage[] =
     "  --mu MU            friction (default 0.1)\n"
     "  --skin S           neighbour-list skin (default 0.3)\n"
     "  --write-data FILE  also write the benchmarked start configuration as a data file\n"
-    "  --replicate K      with --input: K x K periodic copies of it (same local structure)\n"
+    "  --replicate K      with --input: K x K periodic copies of it (same local structure);\n"
+    "                     KxM: K copies along x, M along y (e.g. 5x4: 20 copies)\n"
     "\n"
     "example: taskset -c 0 demq-engine bench --input dense5000.data --steps 20000\n";
 
 struct bench_opts {
     const char *input, *write_data;
-    uint64_t n, seed, steps, warmup, replicate;
+    uint64_t n, seed, steps, warmup, rep_x, rep_y;
     double phi, mu, skin;
 };
+
+/* "K" (K x K) or "KxM" */
+static int parse_replicate(const char *text, uint64_t *kx, uint64_t *ky)
+{
+    const char *x = strchr(text, 'x');
+    if (!x) {
+        const int rc = cli_parse_u64("--replicate", text, kx);
+        *ky = *kx;
+        return rc;
+    }
+    char head[32];
+    const size_t len = (size_t)(x - text);
+    if (len == 0 || len >= sizeof head) {
+        fprintf(stderr, "demq-engine: --replicate expects K or KxM, got '%s'\n", text);
+        return EX_USAGE;
+    }
+    memcpy(head, text, len);
+    head[len] = 0;
+    int rc = cli_parse_u64("--replicate", head, kx);
+    return rc ? rc : cli_parse_u64("--replicate", x + 1, ky);
+}
 
 static int parse(int argc, char **argv, struct bench_opts *o)
 {
@@ -56,7 +78,8 @@ static int parse(int argc, char **argv, struct bench_opts *o)
                              .seed = 1,
                              .steps = 20000,
                              .warmup = 2000,
-                             .replicate = 1,
+                             .rep_x = 1,
+                             .rep_y = 1,
                              .phi = 0.845,
                              .mu = 0.1,
                              .skin = 0.3};
@@ -92,7 +115,7 @@ static int parse(int argc, char **argv, struct bench_opts *o)
             o->write_data = optarg;
             break;
         case 'r':
-            rc = cli_parse_u64("--replicate", optarg, &o->replicate);
+            rc = parse_replicate(optarg, &o->rep_x, &o->rep_y);
             break;
         case 'h':
             fputs(bench_usage, stdout);
@@ -105,8 +128,10 @@ static int parse(int argc, char **argv, struct bench_opts *o)
         fprintf(stderr, "demq-engine bench: unexpected argument '%s'\n", argv[optind]);
         rc = EX_USAGE;
     }
-    if (!rc && (o->replicate < 1 || o->replicate > 100 || (o->replicate > 1 && !o->input))) {
-        fprintf(stderr, "demq-engine bench: --replicate K (1 to 100) needs --input\n");
+    const int copies = o->rep_x * o->rep_y > 1;
+    if (!rc && (o->rep_x < 1 || o->rep_x > 100 || o->rep_y < 1 || o->rep_y > 100 ||
+                (copies && !o->input))) {
+        fprintf(stderr, "demq-engine bench: --replicate K or KxM (1 to 100 each) needs --input\n");
         rc = EX_USAGE;
     }
     if (!rc && o->input && has_n) {
@@ -122,20 +147,21 @@ static int parse(int argc, char **argv, struct bench_opts *o)
     return rc;
 }
 
-/* K x K periodic copies of a periodic configuration: the same local structure at K^2 times
- * the size, for a clean O(N) check. Velocities and spins are copied; ids renumbered. */
-static int replicate(struct dem_system *s, uint64_t k)
+/* kx x ky periodic copies of a periodic configuration: the same local structure at kx ky
+ * times the size, for a clean O(N) check. Velocities and spins are copied; ids renumbered. */
+static int replicate(struct dem_system *s, uint64_t kx, uint64_t ky)
 {
     struct dem_system t;
-    const size_t n = s->n, m = n * (size_t)(k * k);
+    const size_t n = s->n, m = n * (size_t)(kx * ky);
     int rc = dem_system_init(&t, m);
     if (rc)
         return rc;
     t.law = s->law;
-    t.box = (struct dem_box){s->box.xlo, s->box.ylo, s->box.lx * (double)k, s->box.ly * (double)k};
+    t.box = (struct dem_box){s->box.xlo, s->box.ylo, s->box.lx * (double)kx,
+                             s->box.ly * (double)ky};
     size_t c = 0;
-    for (uint64_t a = 0; a < k; a++)
-        for (uint64_t b = 0; b < k; b++)
+    for (uint64_t a = 0; a < kx; a++)
+        for (uint64_t b = 0; b < ky; b++)
             for (size_t i = 0; i < n; i++, c++) {
                 t.x[c] = s->x[i] + (double)a * s->box.lx;
                 t.y[c] = s->y[i] + (double)b * s->box.ly;
@@ -166,15 +192,16 @@ static int load(const struct bench_opts *o, struct dem_system *s)
     if (rc)
         return rc;
     s->law = law;
-    if (o->replicate > 1 && replicate(s, o->replicate)) {
-        fprintf(stderr, "demq-engine bench: cannot replicate '%s' %llu times\n", o->input,
-                (unsigned long long)o->replicate);
+    const int copies = o->rep_x * o->rep_y > 1;
+    if (copies && replicate(s, o->rep_x, o->rep_y)) {
+        fprintf(stderr, "demq-engine bench: cannot replicate '%s' %llux%llu times\n", o->input,
+                (unsigned long long)o->rep_x, (unsigned long long)o->rep_y);
         dem_history_release(&hist);
         dem_system_release(s);
         return EX_SOFTWARE;
     }
     /* copies lose the springs: the history is kept only for the file as it is */
-    int err = dem_system_setup_history(s, o->skin, o->replicate > 1 ? NULL : &hist);
+    int err = dem_system_setup_history(s, o->skin, copies ? NULL : &hist);
     dem_history_release(&hist);
     if (err) {
         fprintf(stderr, "demq-engine bench: '%s': %s\n", o->input, s->errmsg);
@@ -203,9 +230,9 @@ static double engine_bytes(const struct dem_system *s)
 
 /* A shorter run timed phase by phase (the clock calls add a little to each step, so the
  * headline figure comes from the plain loop). */
-static int time_phases(struct dem_system *s, uint64_t steps, double out_ns[3])
+static int time_phases(struct dem_system *s, uint64_t steps, double out_ns[4])
 {
-    double t[3] = {0.0, 0.0, 0.0};
+    double t[4] = {0.0, 0.0, 0.0, 0.0};
     for (uint64_t k = 0; k < steps; k++) {
         const double t0 = cli_now_s();
         dem_integrate_first(s);
@@ -215,15 +242,17 @@ static int time_phases(struct dem_system *s, uint64_t steps, double out_ns[3])
             return rc;
         const double t2 = cli_now_s();
         dem_contact_forces(s, 1);
-        dem_integrate_second(s);
         const double t3 = cli_now_s();
+        dem_integrate_second(s);
+        const double t4 = cli_now_s();
         s->step++;
         t[0] += t1 - t0;
         t[1] += t2 - t1;
         t[2] += t3 - t2;
+        t[3] += t4 - t3;
     }
     const double scale = 1e9 / ((double)steps * (double)s->n);
-    for (int k = 0; k < 3; k++)
+    for (int k = 0; k < 4; k++)
         out_ns[k] = t[k] * scale;
     return DEM_OK;
 }
@@ -249,7 +278,7 @@ int cmd_bench(int argc, char **argv)
     if (!err)
         err = dem_system_run(&s, o.steps);
     const double wall = cli_now_s() - t0;
-    double split[3] = {0.0, 0.0, 0.0};
+    double split[4] = {0.0, 0.0, 0.0, 0.0};
     if (!err)
         err = time_phases(&s, o.steps / 4 + 1, split);
     if (err) {
@@ -273,9 +302,9 @@ int cmd_bench(int argc, char **argv)
         json_object_set_new(out, "list_slots_per_particle",
                             json_real((double)s.nl.n_slots / (double)s.n));
         json_object_set_new(out, "split_ns_per_particle_step",
-                            json_pack("{s:f, s:f, s:f}", "first_half_kick_drift", split[0],
-                                      "neighbor_check_and_rebuild", split[1],
-                                      "forces_and_second_kick", split[2]));
+                            json_pack("{s:f, s:f, s:f, s:f}", "first_half_kick_drift", split[0],
+                                      "neighbor_check_and_rebuild", split[1], "forces",
+                                      split[2], "second_half_kick", split[3]));
         json_object_set_new(out, "engine_bytes_per_particle",
                             json_real(engine_bytes(&s) / (double)s.n));
         json_object_set_new(out, "max_rss_kb", json_integer((json_int_t)ru.ru_maxrss));

@@ -1000,6 +1000,11 @@ static int run_job(struct run *r)
     struct dem_frame f;
     memset(&f, 0, sizeof f);
     r->t_checkpoint = t_loop;
+    /* the cost split of result.json: the steps (of which neighbour list and forces, timed in
+     * dem_system_forces) and everything else in the loop (frames, checkpoints, progress) */
+    double t_steps = 0.0;
+    r->s.timing.on = 1;
+    r->s.timing.neigh_s = r->s.timing.forces_s = 0.0;
     in_loop = 1;
     progress_emit(&pr, "running", progress_record(r, rate));
     while (r->sh.cycle < p->cycles) {
@@ -1021,7 +1026,9 @@ static int run_job(struct run *r)
             if (rc)
                 return rc;
         }
+        const double t_step0 = cli_now_s();
         int done = dem_shear_step(&r->sh, &r->s);
+        t_steps += cli_now_s() - t_step0;
         if (done < 0) {
             fprintf(stderr, "demq-engine run: %s\n", r->s.errmsg);
             return RUN_EXIT_INTERNAL;
@@ -1084,6 +1091,7 @@ static int run_job(struct run *r)
 
     const double now = cli_now_s(), wall = now - r->wall_start, loop = now - t_loop;
     const double steps = (double)(r->s.step - step_loop);
+    const double per = steps > 0 ? 1e9 / (steps * (double)r->s.n) : 0.0;
     rate = loop > 0.0 ? steps / loop : 0.0;
     struct dem_coordination cz;
     if (dem_shear_coordination(&r->sh, &r->s, &cz))
@@ -1106,8 +1114,13 @@ static int run_job(struct run *r)
         json_object_set_new(res, "checkpoint_s_this_process", json_real(r->checkpoint_s));
         json_object_set_new(res, "checkpoint_bytes_last",
                             json_integer((json_int_t)r->checkpoint_bytes));
-        json_object_set_new(res, "ns_per_particle_step",
-                            json_real(steps > 0 ? 1e9 * loop / (steps * (double)r->s.n) : 0.0));
+        json_object_set_new(res, "ns_per_particle_step", json_real(per * loop));
+        json_object_set_new(
+            res, "split_ns_per_particle_step",
+            json_pack("{s:f, s:f, s:f, s:f}", "neighbour_list", per * r->s.timing.neigh_s,
+                      "forces", per * r->s.timing.forces_s, "integration_and_protocol",
+                      per * (t_steps - r->s.timing.neigh_s - r->s.timing.forces_s), "output",
+                      per * (loop - t_steps)));
     }
     rc = res ? write_json_file(jpath(r, "result.json"), res, 1) : RUN_EXIT_INTERNAL;
     if (!rc) {

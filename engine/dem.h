@@ -140,6 +140,12 @@ struct dem_system {
     uint64_t step;
     double virial[4]; /* sum over contacts of F_a del_b of the last evaluation: xx, xy, yx, yy */
     double virial_driven[4]; /* the part of virial from pairs with one driven partner */
+    /* With timing.on, dem_system_forces() adds the wall time of its two parts here (two clock
+     * reads each, about 50 ns a step): the cost split that `demq-engine run` reports. */
+    struct {
+        int on;
+        double neigh_s, forces_s;
+    } timing;
     int is_setup;
     char errmsg[512];
 };

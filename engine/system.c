@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "dem.h"
 
@@ -144,12 +145,31 @@ int dem_system_setup(struct dem_system *s, double skin)
     return dem_system_setup_history(s, skin, NULL);
 }
 
+static double wall_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
 int dem_system_forces(struct dem_system *s, int update_history)
 {
+    if (!s->timing.on) {
+        int rc = dem_neigh_update(s);
+        if (rc)
+            return rc;
+        dem_contact_forces(s, update_history);
+        return DEM_OK;
+    }
+    const double t0 = wall_s();
     int rc = dem_neigh_update(s);
     if (rc)
         return rc;
+    const double t1 = wall_s();
     dem_contact_forces(s, update_history);
+    const double t2 = wall_s();
+    s->timing.neigh_s += t1 - t0;
+    s->timing.forces_s += t2 - t1;
     return DEM_OK;
 }
 
