@@ -1,0 +1,106 @@
+/* cpu-throughput.c - what the AVX-512 contact kernel's instructions cost on this CPU, for the
+ * profile in docs/performance.md (the VM has no hardware counters). Built and run by
+ * bench/cpu-throughput. Each figure is a loop of the instruction alone: twelve independent
+ * chains for throughput, one chain for latency, timed against the core clock, which is measured
+ * first from a chain of dependent integer adds (one cycle each on every x86-64 core). A
+ * benchmark: it asserts nothing. */
+#include <stdio.h>
+#include <time.h>
+
+#define N 50000000L
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* twelve independent instances of OP on zmm0-11 with zmm20 as the other operand */
+#define Z12(op)                                                                                \
+    op " %%zmm20,%%zmm0,%%zmm0\n" op " %%zmm20,%%zmm1,%%zmm1\n" op " %%zmm20,%%zmm2,%%zmm2\n" \
+    op " %%zmm20,%%zmm3,%%zmm3\n" op " %%zmm20,%%zmm4,%%zmm4\n" op " %%zmm20,%%zmm5,%%zmm5\n" \
+    op " %%zmm20,%%zmm6,%%zmm6\n" op " %%zmm20,%%zmm7,%%zmm7\n" op " %%zmm20,%%zmm8,%%zmm8\n" \
+    op " %%zmm20,%%zmm9,%%zmm9\n" op " %%zmm20,%%zmm10,%%zmm10\n" op " %%zmm20,%%zmm11,%%zmm11\n"
+/* the same, unary (source zmm20) */
+#define U12(op)                                                                                 \
+    op " %%zmm20,%%zmm0\n" op " %%zmm20,%%zmm1\n" op " %%zmm20,%%zmm2\n" op " %%zmm20,%%zmm3\n" \
+    op " %%zmm20,%%zmm4\n" op " %%zmm20,%%zmm5\n" op " %%zmm20,%%zmm6\n" op " %%zmm20,%%zmm7\n" \
+    op " %%zmm20,%%zmm8\n" op " %%zmm20,%%zmm9\n" op " %%zmm20,%%zmm10\n" op " %%zmm20,%%zmm11\n"
+#define MIX12                                                                                   \
+    "vaddpd %%zmm20,%%zmm0,%%zmm0\n vmulpd %%zmm20,%%zmm1,%%zmm1\n"                             \
+    "vaddpd %%zmm20,%%zmm2,%%zmm2\n vmulpd %%zmm20,%%zmm3,%%zmm3\n"                             \
+    "vaddpd %%zmm20,%%zmm4,%%zmm4\n vmulpd %%zmm20,%%zmm5,%%zmm5\n"                             \
+    "vaddpd %%zmm20,%%zmm6,%%zmm6\n vmulpd %%zmm20,%%zmm7,%%zmm7\n"                             \
+    "vaddpd %%zmm20,%%zmm8,%%zmm8\n vmulpd %%zmm20,%%zmm9,%%zmm9\n"                             \
+    "vaddpd %%zmm20,%%zmm10,%%zmm10\n vmulpd %%zmm20,%%zmm11,%%zmm11\n"
+
+#define CLOBBER                                                                                 \
+    "xmm0", "xmm1", "xmm2", "xmm3", "xmm4", "xmm5", "xmm6", "xmm7", "xmm8", "xmm9", "xmm10",     \
+        "xmm11", "xmm20", "cc"
+
+static double ghz;
+
+static void report(const char *what, double seconds, long count)
+{
+    const double ns = seconds / (double)count * 1e9;
+    printf("| %s | %.3f | %.2f |\n", what, ns, ns * ghz);
+}
+
+/* one: 1.0 in every lane, so that no value leaves the normal range */
+#define THROUGHPUT(what, body)                                                                  \
+    do {                                                                                        \
+        long n = N;                                                                             \
+        const double t0 = now();                                                                \
+        __asm__ volatile("vbroadcastsd %1,%%zmm20\n"                                            \
+                         "vmovapd %%zmm20,%%zmm0\n vmovapd %%zmm20,%%zmm1\n"                    \
+                         "vmovapd %%zmm20,%%zmm2\n vmovapd %%zmm20,%%zmm3\n"                    \
+                         "vmovapd %%zmm20,%%zmm4\n vmovapd %%zmm20,%%zmm5\n"                    \
+                         "vmovapd %%zmm20,%%zmm6\n vmovapd %%zmm20,%%zmm7\n"                    \
+                         "vmovapd %%zmm20,%%zmm8\n vmovapd %%zmm20,%%zmm9\n"                    \
+                         "vmovapd %%zmm20,%%zmm10\n vmovapd %%zmm20,%%zmm11\n"                  \
+                         "1:\n" body "dec %0\n jnz 1b\n"                                        \
+                         : "+r"(n)                                                              \
+                         : "m"(one)                                                             \
+                         : CLOBBER);                                                            \
+        report(what, now() - t0, 12 * N);                                                       \
+    } while (0)
+
+#define LATENCY(what, insn)                                                                     \
+    do {                                                                                        \
+        long n = N;                                                                             \
+        const double t0 = now();                                                                \
+        __asm__ volatile("vbroadcastsd %1,%%zmm20\n vmovapd %%zmm20,%%zmm0\n"                   \
+                         "1:\n" insn "\n" insn "\n dec %0\n jnz 1b\n"                           \
+                         : "+r"(n)                                                              \
+                         : "m"(one)                                                             \
+                         : CLOBBER);                                                            \
+        report(what, now() - t0, 2 * N);                                                        \
+    } while (0)
+
+int main(void)
+{
+    const double one = 1.0;
+    long n = 4 * N, x = 0;
+    const double t0 = now();
+    __asm__ volatile("1:\n add $1,%1\n add $1,%1\n add $1,%1\n add $1,%1\n sub $4,%0\n jnz 1b\n"
+                     : "+r"(n), "+r"(x)
+                     :
+                     : "cc");
+    ghz = (double)(4 * N) / (now() - t0) * 1e-9;
+    printf("core clock: %.2f GHz (dependent integer adds)\n\n", ghz);
+    printf("| instruction (zmm, 8 doubles) | ns | cycles |\n|---|---|---|\n");
+    THROUGHPUT("vaddpd, throughput", Z12("vaddpd"));
+    THROUGHPUT("vmulpd, throughput", Z12("vmulpd"));
+    THROUGHPUT("vaddpd and vmulpd alternating, throughput", MIX12);
+    THROUGHPUT("vshuff64x2, throughput", Z12("vshuff64x2 $0x88,"));
+    THROUGHPUT("vunpcklpd, throughput", Z12("vunpcklpd"));
+    THROUGHPUT("vdivpd, throughput", Z12("vdivpd"));
+    THROUGHPUT("vsqrtpd, throughput", U12("vsqrtpd"));
+    LATENCY("vaddpd, latency", "vaddpd %%zmm20,%%zmm0,%%zmm0");
+    LATENCY("vmulpd, latency", "vmulpd %%zmm20,%%zmm0,%%zmm0");
+    LATENCY("vdivpd, latency", "vdivpd %%zmm20,%%zmm0,%%zmm0");
+    LATENCY("vsqrtpd, latency", "vsqrtpd %%zmm0,%%zmm0");
+    LATENCY("vshuff64x2, latency", "vshuff64x2 $0x88,%%zmm0,%%zmm0,%%zmm0");
+    return (int)(x & 0);
+}
