@@ -97,6 +97,35 @@ int main(void)
     THROUGHPUT("vunpcklpd, throughput", Z12("vunpcklpd"));
     THROUGHPUT("vdivpd, throughput", Z12("vdivpd"));
     THROUGHPUT("vsqrtpd, throughput", U12("vsqrtpd"));
+    {
+        /* 64-byte loads and stores within L1 (a 4 kB buffer), twelve per iteration */
+        static double buf[512] __attribute__((aligned(64)));
+        long m = N;
+        double t1 = now();
+        __asm__ volatile("1:\n"
+                         "vmovapd 0(%1),%%zmm0\n vmovapd 64(%1),%%zmm1\n vmovapd 128(%1),%%zmm2\n"
+                         "vmovapd 192(%1),%%zmm3\n vmovapd 256(%1),%%zmm4\n vmovapd 320(%1),%%zmm5\n"
+                         "vmovapd 384(%1),%%zmm6\n vmovapd 448(%1),%%zmm7\n vmovapd 512(%1),%%zmm8\n"
+                         "vmovapd 576(%1),%%zmm9\n vmovapd 640(%1),%%zmm10\n vmovapd 704(%1),%%zmm11\n"
+                         "dec %0\n jnz 1b\n"
+                         : "+r"(m)
+                         : "r"(buf)
+                         : CLOBBER, "memory");
+        report("64-byte load (L1), throughput", now() - t1, 12 * N);
+        m = N;
+        t1 = now();
+        __asm__ volatile("vbroadcastsd %2,%%zmm20\n"
+                         "1:\n"
+                         "vmovapd %%zmm20,0(%1)\n vmovapd %%zmm20,64(%1)\n vmovapd %%zmm20,128(%1)\n"
+                         "vmovapd %%zmm20,192(%1)\n vmovapd %%zmm20,256(%1)\n vmovapd %%zmm20,320(%1)\n"
+                         "vmovapd %%zmm20,384(%1)\n vmovapd %%zmm20,448(%1)\n vmovapd %%zmm20,512(%1)\n"
+                         "vmovapd %%zmm20,576(%1)\n vmovapd %%zmm20,640(%1)\n vmovapd %%zmm20,704(%1)\n"
+                         "dec %0\n jnz 1b\n"
+                         : "+r"(m)
+                         : "r"(buf), "m"(one)
+                         : CLOBBER, "memory");
+        report("64-byte store (L1), throughput", now() - t1, 12 * N);
+    }
     LATENCY("vaddpd, latency", "vaddpd %%zmm20,%%zmm0,%%zmm0");
     LATENCY("vmulpd, latency", "vmulpd %%zmm20,%%zmm0,%%zmm0");
     LATENCY("vdivpd, latency", "vdivpd %%zmm20,%%zmm0,%%zmm0");
