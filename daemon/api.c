@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "demqd.h"
@@ -103,6 +104,24 @@ static int field(struct demq_params *p, const char *name, json_t *v, long long *
     return rc;
 }
 
+/* A packing is read by the workers, on this machine: a path that is not a readable regular
+ * file now is refused at submission, with the reason, rather than failing every attempt. */
+static int check_packing(const struct demq_params *p, char *err, size_t n_err)
+{
+    if (!p->packing[0])
+        return 0;
+    struct stat st;
+    if (stat(p->packing, &st) != 0 || access(p->packing, R_OK) != 0) {
+        snprintf(err, n_err, "packing '%.400s': %s", p->packing, strerror(errno));
+        return -EINVAL;
+    }
+    if (!S_ISREG(st.st_mode)) {
+        snprintf(err, n_err, "packing '%.400s' is not a regular file", p->packing);
+        return -EINVAL;
+    }
+    return 0;
+}
+
 static int submit_job(struct demqd *d, json_t *req, char **out)
 {
     struct demq_params p;
@@ -116,7 +135,7 @@ static int submit_job(struct demqd *d, json_t *req, char **out)
         if (field(&p, name, v, &priority, &sweep, err, sizeof err))
             return reply_error(out, 400, "%s", err);
     }
-    if (demq_params_check(&p, err, sizeof err))
+    if (demq_params_check(&p, err, sizeof err) || check_packing(&p, err, sizeof err))
         return reply_error(out, 400, "%s", err);
     int is_created = 0, rc = demqd_db_begin(d);
     if (!rc)
@@ -232,6 +251,8 @@ static int submit_sweep(struct demqd *d, json_t *req, char **out)
                    (double)json_array_size(g.axis[2]);
     if (total > SWEEP_MAX_JOBS)
         return reply_error(out, 400, "a sweep of %.0f jobs is more than %d", total, SWEEP_MAX_JOBS);
+    if (check_packing(&g.base, err, sizeof err))
+        return reply_error(out, 400, "%s", err);
     json_t *keys = json_array();
     int n_created = 0, rc = submit_grid(d, &g, keys, &n_created, err, sizeof err);
     if (rc) {

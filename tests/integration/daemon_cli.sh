@@ -47,6 +47,11 @@ req_status 400 '{"mu":0.1,"gamma":1.5,"seed":1}'
 req_status 400 '{"mu":0.1,"gamma":0.05,"seed":1,"n":1000000000000}'
 req_status 400 '{"mu":0.1,"gamma":0.05,"seed":1,"n":10}'
 req_status 400 '{"mu":0.1,"gamma":0.05,"seed":1,"packing":"relative.h5"}'
+# a packing that is not there, or not a file, is refused when submitted, with the reason
+req_status 400 '{"mu":0.1,"gamma":0.05,"seed":1,"packing":"/nonexistent/p.h5"}'
+check grep -q "No such file or directory" reply.json
+req_status 400 '{"mu":0.1,"gamma":0.05,"seed":1,"packing":"/tmp"}'
+check grep -q "not a regular file" reply.json
 req_status 400 '{"mu":0.1,"gamma":0.05,"seed":1,"cycles":3,"strain":10}'
 req_status 400 '{"mu":0.1,"mu":0.2,"gamma":0.05,"seed":1}'
 req_status 400 '[1,2]'
@@ -85,8 +90,10 @@ check grep -q '^200 .*"jobs":12,"created":0' out.txt
 expect 1 "" -- dq req POST /v1/sweeps '{"name":"s2","mu":[0.1,-1],"gamma":[0.05],"seeds":[1]}'
 check grep -q '^400 .*mu' out.txt
 expect 1 "" -- dq req POST /v1/sweeps '{"name":"bad name","mu":[0.1],"gamma":[0.05],"seeds":[1]}'
+expect 1 "" -- dq req POST /v1/sweeps '{"name":"s3","mu":[0.1],"gamma":[0.05],"seeds":[1],"packing":"/nonexistent/p.h5"}'
+check grep -q '^400 .*No such file' out.txt
 check [ "$(dq get /v1/summary 'j["states"]["total"], j["sweeps"]["s1"]["queued"]')" = "12 12" ]
-check [ "$(dq get /v1/summary '"s2" in j["sweeps"]')" = False ]
+check [ "$(dq get /v1/summary '"s2" in j["sweeps"] or "s3" in j["sweeps"]')" = False ]
 
 echo "== list: filters and pagination =="
 check [ "$(dq get '/v1/jobs?mu=1' 'len(j["jobs"])')" = 6 ]
