@@ -27,6 +27,7 @@ struct demqd_config {
     size_t body_limit_bytes; /* larger request bodies: 413 */
     double progress_interval_s;
     double checkpoint_min_wall_s; /* passed to workers; < 0: the engine's default */
+    double idle_timeout_s;        /* an API connection with nothing to read this long is closed */
 };
 
 struct demqd {
@@ -38,7 +39,7 @@ struct demqd {
     double started_at;
     int log_fd;
     uv_pipe_t server;
-    uv_signal_t sigterm, sigint;
+    uv_signal_t sigterm, sigint, sighup;
     uv_timer_t sched_timer;
     struct demqd_worker *workers; /* running, linked through next */
     int n_workers;

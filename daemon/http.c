@@ -3,8 +3,10 @@
  * knows no routes. Requests on one connection are answered in order (each is handled to the end
  * inside on_message_complete: the API never waits), keep-alive as the client asks.
  *
- * A connection owns its uv_pipe_t and its buffers and is freed in the pipe's close callback;
- * a pending write holds its own buffer, freed in its callback (also when cancelled by close). */
+ * A connection owns its uv_pipe_t, an idle timer (restarted by every read; when it fires after
+ * --idle-timeout the connection is closed) and its buffers, and is freed when both handles have
+ * closed; a pending write holds its own buffer, freed in its callback (also when cancelled by
+ * close). */
 #include <errno.h>
 #include <http_parser.h>
 #include <stdio.h>
@@ -21,6 +23,8 @@
 struct conn {
     struct demqd *d;
     uv_pipe_t h;
+    uv_timer_t idle;
+    int n_handles_closed;
     http_parser parser;
     char url[URL_MAX_BYTES + 1];
     size_t n_url;
@@ -42,6 +46,8 @@ static http_parser_settings settings;
 static void conn_closed(uv_handle_t *h)
 {
     struct conn *c = h->data;
+    if (++c->n_handles_closed < 2)
+        return;
     c->d->n_conns--;
     free(c->body);
     free(c);
@@ -51,8 +57,19 @@ static void conn_close(struct conn *c)
 {
     if (!c->is_closing) {
         c->is_closing = 1;
+        uv_close((uv_handle_t *)&c->idle, conn_closed);
         uv_close((uv_handle_t *)&c->h, conn_closed);
     }
+}
+
+static void on_idle(uv_timer_t *t)
+{
+    conn_close(t->data);
+}
+
+static void idle_restart(struct conn *c)
+{
+    uv_timer_start(&c->idle, on_idle, (uint64_t)(c->d->cfg.idle_timeout_s * 1000.0 + 0.5), 0);
 }
 
 static void on_written(uv_write_t *req, int status)
@@ -216,6 +233,7 @@ static void on_read(uv_stream_t *s, ssize_t nread, const uv_buf_t *buf)
         if (!c->n_pending_writes || nread != UV_EOF)
             conn_close(c);
     } else if (nread > 0 && !c->is_closing) {
+        idle_restart(c);
         size_t done = http_parser_execute(&c->parser, &settings, buf->base, (size_t)nread);
         enum http_errno e = HTTP_PARSER_ERRNO(&c->parser);
         if (c->is_too_large) {
@@ -247,6 +265,8 @@ static void on_connection(uv_stream_t *server, int status)
     c->d = d;
     uv_pipe_init(d->loop, &c->h, 0);
     c->h.data = c;
+    uv_timer_init(d->loop, &c->idle);
+    c->idle.data = c;
     d->n_conns++;
     if (uv_accept(server, (uv_stream_t *)&c->h) || d->n_conns > MAX_CONNS || d->is_stopping) {
         conn_close(c);
@@ -254,6 +274,7 @@ static void on_connection(uv_stream_t *server, int status)
     }
     http_parser_init(&c->parser, HTTP_REQUEST);
     c->parser.data = c;
+    idle_restart(c);
     uv_read_start((uv_stream_t *)&c->h, on_alloc, on_read);
 }
 

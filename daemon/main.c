@@ -23,7 +23,7 @@
 static const char usage[] =
     "usage: demqd [--state-dir DIR] [--workers N] [--socket PATH] [--engine PATH]\n"
     "             [--max-attempts N] [--retry-backoff SEC] [--grace SEC]\n"
-    "             [--progress-interval SEC] [--checkpoint-min-wall SEC]\n"
+    "             [--progress-interval SEC] [--checkpoint-min-wall SEC] [--idle-timeout SEC]\n"
     "  --state-dir DIR         demq.db, demqd.sock, jobs/, demqd.log (default $DEMQ_STATE or\n"
     "                          ./demq-state)\n"
     "  --workers N             concurrent workers (default: the number of cores; 0 queues\n"
@@ -37,6 +37,9 @@ static const char usage[] =
     "  --progress-interval SEC the workers' progress records (default 2)\n"
     "  --checkpoint-min-wall SEC  the workers' least work between two cycle checkpoints\n"
     "                          (demq-engine run's option; default the engine's, 30)\n"
+    "  --idle-timeout SEC      close an API connection idle this long (default 300)\n"
+    "Signals: SIGTERM or SIGINT stop it (workers checkpoint first; a second one kills them);\n"
+    "SIGHUP reopens DIR/demqd.log (after logrotate or mv).\n"
     "API: HTTP/1.1 + JSON on the socket, schema/api.md; e.g.\n"
     "  curl --unix-socket DIR/demqd.sock http://x/v1/status\n";
 
@@ -97,6 +100,7 @@ static int parse_args(int argc, char **argv, struct demqd_config *c)
                                              {"grace", required_argument, 0, 'g'},
                                              {"progress-interval", required_argument, 0, 'p'},
                                              {"checkpoint-min-wall", required_argument, 0, 'C'},
+                                             {"idle-timeout", required_argument, 0, 'I'},
                                              {"help", no_argument, 0, 'h'},
                                              {"version", no_argument, 0, 'V'},
                                              {0, 0, 0, 0}};
@@ -132,6 +136,9 @@ static int parse_args(int argc, char **argv, struct demqd_config *c)
             break;
         case 'C':
             rc = parse_num("--checkpoint-min-wall", optarg, 0, 86400, &c->checkpoint_min_wall_s);
+            break;
+        case 'I':
+            rc = parse_num("--idle-timeout", optarg, 0.1, 86400, &c->idle_timeout_s);
             break;
         case 'h':
             fputs(usage, stdout);
@@ -291,6 +298,24 @@ static void on_signal(uv_signal_t *s, int signum)
         demqd_exec_stop_all(d);
 }
 
+/* SIGHUP: the log file is opened again by name, so that a rotated (moved) log is continued in a
+ * new file; if that fails the old descriptor is kept. */
+static void on_hup(uv_signal_t *s, int signum)
+{
+    (void)signum;
+    struct demqd *d = s->data;
+    int fd = open("demqd.log", O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0600);
+    if (fd < 0) {
+        demqd_log(d, "SIGHUP: cannot reopen demqd.log: %s (still writing the old one)",
+                  strerror(errno));
+        return;
+    }
+    if (d->log_fd >= 0)
+        close(d->log_fd);
+    d->log_fd = fd;
+    demqd_log(d, "SIGHUP: log reopened");
+}
+
 static int start(struct demqd *d)
 {
     int rc = demqd_db_open(d, "demq.db");
@@ -310,6 +335,9 @@ static int start(struct demqd *d)
     d->sigterm.data = d->sigint.data = d;
     uv_signal_start(&d->sigterm, on_signal, SIGTERM);
     uv_signal_start(&d->sigint, on_signal, SIGINT);
+    uv_signal_init(d->loop, &d->sighup);
+    d->sighup.data = d;
+    uv_signal_start(&d->sighup, on_hup, SIGHUP);
     demqd_log(d, "listening on '%s', %d worker(s), engine '%s' %s", d->cfg.socket_path,
               d->cfg.workers, d->cfg.engine, d->engine_version);
     demqd_exec_schedule(d);
@@ -329,7 +357,8 @@ int main(int argc, char **argv)
                                   .grace_s = 30,
                                   .body_limit_bytes = 1 << 20,
                                   .progress_interval_s = 2,
-                                  .checkpoint_min_wall_s = -1};
+                                  .checkpoint_min_wall_s = -1,
+                                  .idle_timeout_s = 300};
     d.cfg.state_dir = getenv("DEMQ_STATE") ? getenv("DEMQ_STATE") : "demq-state";
     if (parse_args(argc, argv, &d.cfg))
         return EX_USAGE;

@@ -27,4 +27,47 @@ check [ "$("$py" -c 'import sqlite3,sys; print(sqlite3.connect(sys.argv[1]).exec
 check dq req GET /v1/status
 echo "  $total requests, $n_jobs distinct jobs"
 stop_daemon
+
+echo "== idle connections are closed after --idle-timeout; busy ones are not =="
+start_daemon --workers 0 --idle-timeout 1
+idle_check() {
+  "$py" - "$sock" <<'PY'
+import socket, sys, time
+def conn():
+    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    s.connect(sys.argv[1])
+    return s
+req = b"GET /v1/status HTTP/1.1\r\nHost: x\r\n\r\n"
+# silent: closed after about 1 s
+s = conn(); s.settimeout(10); t0 = time.monotonic()
+assert s.recv(100) == b"", "an idle connection got data"
+dt = time.monotonic() - t0
+assert 0.8 < dt < 5, "closed after %.2f s" % dt
+# a request every 0.4 s for 3 s on one keep-alive connection: every one answered
+s = conn(); s.settimeout(5)
+for _ in range(8):
+    s.sendall(req)
+    got = b""
+    while b"\r\n\r\n" not in got:
+        got += s.recv(65536)
+    head, body = got.split(b"\r\n\r\n", 1)
+    n = int([l.split(b":")[1] for l in head.split(b"\r\n") if l.lower().startswith(b"content-length")][0])
+    while len(body) < n:
+        body += s.recv(65536)
+    assert head.startswith(b"HTTP/1.1 200"), head
+    time.sleep(0.4)
+print("idle closed after %.2f s; 8 requests 0.4 s apart on one connection answered" % dt)
+PY
+}
+check idle_check
+
+echo "== SIGHUP reopens the log (rotation) =="
+mv "$state/demqd.log" "$state/demqd.log.1"
+kill -HUP "$dpid"
+for _ in $(seq 50); do grep -q "SIGHUP: log reopened" "$state/demqd.log" 2>/dev/null && break; sleep 0.1; done
+check grep -q "SIGHUP: log reopened" "$state/demqd.log"
+check grep -q "listening on" "$state/demqd.log.1"
+check dq req GET /v1/status # still serving
+stop_daemon
+check grep -q "stopped" "$state/demqd.log"
 summary
