@@ -180,11 +180,24 @@ int dem_system_clone(struct dem_system *dst, const struct dem_system *src);
  * springs and counters are kept; the next force evaluation rebuilds the list. */
 void dem_system_scale(struct dem_system *s, double factor);
 
-/* Morton (Z-order) key of cell (a, b): interleaved bits, 16 per coordinate. */
+/* Morton (Z-order) key of cell (a, b): interleaved bits, 16 per coordinate (the order in which
+ * jamming places its disks). */
 uint32_t dem_system_morton(uint32_t a, uint32_t b);
-/* Reorders the particles (every per-particle array, ids included) along a Z-order curve of
- * cells of side 2 r_max, for memory locality. Before dem_system_setup() only. */
+/* The key of the engine's particle order: bands of height `band` in y, bottom to top, and
+ * within a band cells of width `band` in x, left to right (16 bits each, clamped). With bands
+ * of a quarter of a large diameter the half-list rows come out even: 3.2 list slots per disk
+ * on jammed packings, against 3.75 along a Z-order curve (docs/performance.md). */
+uint32_t dem_system_order_key(double x, double y, double xlo, double ylo, double band);
+#define DEM_ORDER_BAND (0.5 * DEM_R_LARGE) /* a quarter of a large diameter */
+/* Reorders the particles (every per-particle array, ids included) by dem_system_order_key()
+ * with bands of DEM_ORDER_BAND. Before dem_system_setup() only. */
 int dem_system_sort_spatial(struct dem_system *s);
+/* The same order applied to a set-up system: every per-disk array (forces included) and every
+ * spring follow their disks (a spring is negated where its pair's lower index changes), and the
+ * list is rebuilt as dem_system_restore() does, without a force evaluation, so the state is the
+ * same. Later sums run in another order, so the motion continues to round-off, not bit for
+ * bit: for protocols that are not restarted from checkpoints (jamming). */
+int dem_system_reorder(struct dem_system *s);
 
 /* One velocity-Verlet step; dem_system_run() does n of them. They fail (DEM_ENOMEM) only when
  * the neighbour list cannot grow, and the system cannot go on after that. */

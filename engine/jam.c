@@ -442,6 +442,15 @@ int dem_jam(const struct dem_jam_params *p, struct dem_system *s, struct dem_jam
     s->damping = 0.0;
     for (size_t i = 0; i < s->n; i++)
         s->vx[i] = s->vy[i] = s->w[i] = 0.0;
+    /* The disks have moved far from where they were placed: the packing is handed out in the
+     * engine's order (dem_system_order_key), whose half-list rows are even (3.3 list slots per
+     * disk at N = 1000 against 4.0), so every run from it is faster. Done at the end only, the
+     * protocol's path and its packing are those of the placement order. */
+    int ro = dem_system_reorder(s);
+    if (ro)
+        return ro;
+    for (size_t i = 0; i < s->n; i++) /* a fresh packing numbers its disks 1..n in order */
+        s->id[i] = (int64_t)i + 1;
     dem_contact_forces(s, 0);
     r->phi = dem_observe_packing_fraction(s);
     r->pressure = contact_pressure(s);

@@ -390,6 +390,17 @@ uint32_t dem_system_morton(uint32_t a, uint32_t b)
     return m;
 }
 
+static uint32_t band_index(double u)
+{
+    const double f = floor(u);
+    return f < 0.0 ? 0u : (f > 65535.0 ? 65535u : (uint32_t)f);
+}
+
+uint32_t dem_system_order_key(double x, double y, double xlo, double ylo, double band)
+{
+    return band_index((y - ylo) / band) << 16 | band_index((x - xlo) / band);
+}
+
 struct sort_key {
     uint32_t key, index;
 };
@@ -411,17 +422,10 @@ static void permute(void *array, size_t size, const struct sort_key *perm, size_
     memcpy(a, t, n * size);
 }
 
-int dem_system_sort_spatial(struct dem_system *s)
+/* The reordering itself; with inv, also inv[old index] = new index. */
+static int sort_order(struct dem_system *s, uint32_t *inv)
 {
-    if (s->is_setup) {
-        snprintf(s->errmsg, sizeof s->errmsg, "cannot reorder a system that is set up");
-        return DEM_EINVAL;
-    }
     const size_t n = s->n;
-    double rmax = 0.0;
-    for (size_t i = 0; i < n; i++)
-        rmax = s->r[i] > rmax ? s->r[i] : rmax;
-    const double side = rmax > 0.0 ? 2.0 * rmax : 1.0;
     struct sort_key *perm = malloc(n * sizeof *perm);
     void *tmp = malloc(n * sizeof(double));
     if (!perm || !tmp) {
@@ -429,14 +433,12 @@ int dem_system_sort_spatial(struct dem_system *s)
         free(tmp);
         return DEM_ENOMEM;
     }
-    for (size_t i = 0; i < n; i++) {
-        double fa = floor((s->x[i] - s->box.xlo) / side), fb = floor((s->y[i] - s->box.ylo) / side);
-        uint32_t a = fa < 0.0 ? 0u : (fa > 65535.0 ? 65535u : (uint32_t)fa);
-        uint32_t b = fb < 0.0 ? 0u : (fb > 65535.0 ? 65535u : (uint32_t)fb);
-        perm[i] = (struct sort_key){dem_system_morton(a, b), (uint32_t)i};
-    }
+    for (size_t i = 0; i < n; i++)
+        perm[i] = (struct sort_key){
+            dem_system_order_key(s->x[i], s->y[i], s->box.xlo, s->box.ylo, DEM_ORDER_BAND),
+            (uint32_t)i};
     qsort(perm, n, sizeof *perm, cmp_sort_key);
-    double *d[] = {s->x, s->y, s->vx, s->vy, s->w, s->r};
+    double *d[] = {s->x, s->y, s->vx, s->vy, s->w, s->r, s->fx, s->fy, s->tq};
     for (size_t k = 0; k < sizeof d / sizeof d[0]; k++)
         permute(d[k], sizeof(double), perm, n, tmp);
     permute(s->id, sizeof *s->id, perm, n, tmp);
@@ -444,7 +446,59 @@ int dem_system_sort_spatial(struct dem_system *s)
     permute(s->ix, sizeof *s->ix, perm, n, tmp);
     permute(s->iy, sizeof *s->iy, perm, n, tmp);
     permute(s->is_driven, 1, perm, n, tmp);
+    if (inv)
+        for (size_t k = 0; k < n; k++)
+            inv[perm[k].index] = (uint32_t)k;
     free(perm);
     free(tmp);
     return DEM_OK;
+}
+
+int dem_system_sort_spatial(struct dem_system *s)
+{
+    if (s->is_setup) {
+        snprintf(s->errmsg, sizeof s->errmsg, "cannot reorder a system that is set up");
+        return DEM_EINVAL;
+    }
+    return sort_order(s, NULL);
+}
+
+int dem_system_reorder(struct dem_system *s)
+{
+    if (!s->is_setup)
+        return sort_order(s, NULL);
+    struct dem_history h;
+    int rc = dem_history_collect(s, &h);
+    if (rc)
+        return rc;
+    uint32_t *inv = malloc(s->n * sizeof *inv);
+    if (!inv) {
+        dem_history_release(&h);
+        return DEM_ENOMEM;
+    }
+    const double skin = s->nl.skin;
+    s->is_setup = 0;
+    dem_neigh_release(&s->nl);
+    rc = sort_order(s, inv);
+    /* each spring to its pair's new indices, kept as (lower, higher): seen from the other disk
+     * a spring is the exact negative (every term of its update changes sign) */
+    for (size_t c = 0; !rc && c < h.n; c++) {
+        uint32_t a = inv[h.pair[2 * c]], b = inv[h.pair[2 * c + 1]];
+        if (a > b) {
+            const uint32_t t = a;
+            a = b;
+            b = t;
+            h.spring[2 * c] = -h.spring[2 * c];
+            h.spring[2 * c + 1] = -h.spring[2 * c + 1];
+        }
+        h.pair[2 * c] = a;
+        h.pair[2 * c + 1] = b;
+    }
+    /* the forces of the last evaluation came along with their disks (they were made from the
+     * half-step velocities and cannot be recomputed): restored, not set up */
+    if (!rc)
+        rc = dem_system_restore(s, skin, &h);
+    free(inv);
+    dem_history_release(&h);
+    return rc;
 }

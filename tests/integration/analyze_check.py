@@ -105,7 +105,9 @@ for t, v in cg_all.items():
             worst = max(worst, abs(v[b == k].mean() / win - sm[t, k]) / (v[b == k].mean() / win))
         else:
             check(np.isnan(sm[t, k]), "map bin without disks is NaN")
-check(worst < 1e-12, "spatio-temporal map recomputed (worst %.2g)" % worst)
+# the map is a mean of the coarse-grained Dr_i^2, which carry the cancellation of 15 positions
+# minus 15 positions (checked to rtol 1e-10 above): the same tolerance
+check(worst < 1e-10, "spatio-temporal map recomputed (worst %.2g)" % worst)
 check(np.allclose(a["clustering/level"][()], [np.nanmean(level[:100])], rtol=1e-14, atol=0),
       "window level")
 hist = a["voronoi/hist"][()]

@@ -3,8 +3,8 @@
 # from its checkpoint and finishes with the same trajectory as the job run alone (two attempts
 # recorded); cancel and hold of a running job (SIGTERM: the worker checkpoints, exits 75) and
 # release (resumes, same bytes); exit 64 fails without a retry; a job that keeps crashing
-# (exit 66: its packing is missing) fails after --max-attempts, and retry starts it again; a
-# worker that does not answer SIGTERM (stopped) is SIGKILLed after --grace.
+# (exit 66: its packing went missing after submission) fails after --max-attempts, and retry
+# starts it again; a worker that does not answer SIGTERM (stopped) is SIGKILLed after --grace.
 # usage: daemon_kill_worker.sh DEMQD DEMQ_ENGINE PACKING
 set -uo pipefail
 . "$(dirname "$0")/lib.sh"
@@ -65,7 +65,18 @@ d=$(submit '{"mu":0.1,"gamma":0.05,"seed":1,"cycles":3,"hires_cycles":"5-",'"$co
 check dq wait "/v1/jobs/$d" 'j["job"]["state"] == "failed"' 60
 check [ "$(job "$d" 'j["job"]["attempts"], j["job"]["attempts_list"][0]["exit_status"]')" = "1 64" ]
 check grep -q "hires-cycles" "$state/jobs/$d/attempts/1.log"
+# the daemon refuses a packing missing at submission (daemon_cli); one that goes missing while
+# its job is queued: both workers busy, submit, remove the file, free the workers
+cp "$packing" "$work/missing.h5"
+g1=$(submit '{"mu":0.7,"gamma":0.05,"seed":1,"cycles":2000,'"$common"'}')
+g2=$(submit '{"mu":0.8,"gamma":0.05,"seed":1,"cycles":2000,'"$common"'}')
+check dq wait "/v1/jobs/$g1" 'j["job"]["state"] == "running"' 60
+check dq wait "/v1/jobs/$g2" 'j["job"]["state"] == "running"' 60
 e=$(submit '{"mu":0.1,"gamma":0.05,"seed":1,"cycles":3,"n":256,"inertial_number":0.01,"packing":"'"$work/missing.h5"'"}')
+check [ "$(job "$e" 'j["job"]["state"]')" = queued ]
+rm "$work/missing.h5"
+check dq req POST "/v1/jobs/$g1/cancel" >/dev/null
+check dq req POST "/v1/jobs/$g2/cancel" >/dev/null
 check dq wait "/v1/jobs/$e" 'j["job"]["state"] == "failed"' 60
 check [ "$(job "$e" 'j["job"]["attempts"], j["job"]["failures"], [x["exit_status"] for x in j["job"]["attempts_list"]]')" = "3 3 [66, 66, 66]" ]
 check [ "$(job "$e" 'j["job"]["last_error"]')" = "worker exited 66" ]

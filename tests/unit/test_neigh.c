@@ -1,7 +1,9 @@
 /* test_neigh.c - VERIFICATION C15: the forces of a dense random configuration, and a whole
  * run, do not depend on the neighbour-list skin or on when the list was rebuilt, to the bit.
  * Also: the list finds exactly the pairs a brute-force search finds, and keeps each contact's
- * tangential history across rebuilds. */
+ * tangential history across rebuilds; dem_system_reorder() (jamming puts the disks back in the
+ * engine's order as they move) keeps every disk, spring and force, and the motion. */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -64,8 +66,88 @@ static void check_complete(const struct dem_system *s, double skin)
             CHECK(s->nl.j[k - DEM_NL_W] < s->nl.j[k]);
 }
 
+/* the spring of pair (id_a, id_b) in s, seen from id_a; 0 if they do not touch */
+static int spring_of(const struct dem_system *s, const uint32_t *index_of, int64_t id_a,
+                     int64_t id_b, double out[2])
+{
+    uint32_t i = index_of[id_a], j = index_of[id_b], lo = i < j ? i : j, hi = i < j ? j : i;
+    DEM_NL_ROW(&s->nl, lo, k)
+        if (s->nl.j[k] == hi && s->nl.is_touching[k]) {
+            const double sign = lo == i ? 1.0 : -1.0;
+            out[0] = sign * s->nl.sx[k];
+            out[1] = sign * s->nl.sy[k];
+            return 1;
+        }
+    return 0;
+}
+
+static void test_reorder(void)
+{
+    struct dem_system a, b;
+    make(&a, 0.3);
+    CHECK_EQ_INT(dem_system_run(&a, 1000), DEM_OK); /* springs of every kind */
+    CHECK_EQ_INT(dem_system_clone(&b, &a), DEM_OK);
+    CHECK_EQ_INT(dem_system_reorder(&b), DEM_OK);
+    CHECK(b.is_setup && b.n == a.n);
+    const size_t n = a.n;
+    /* index of each id, in a and in b (ids are 1..n) */
+    uint32_t *ia = calloc(n + 1, sizeof *ia), *ib = calloc(n + 1, sizeof *ib);
+    for (uint32_t i = 0; i < n; i++) {
+        ia[a.id[i]] = i;
+        ib[b.id[i]] = i;
+    }
+    size_t moved = 0, same = 0, n_touch_a = 0, n_touch_b = 0, springs_ok = 0;
+    double f_max = 0.0, fdiff = 0.0;
+    for (uint32_t i = 0; i < n; i++) {
+        const uint32_t k = ib[a.id[i]];
+        moved += k != i;
+        same += a.x[i] == b.x[k] && a.y[i] == b.y[k] && a.vx[i] == b.vx[k] &&
+                a.vy[i] == b.vy[k] && a.w[i] == b.w[k] && a.r[i] == b.r[k];
+        const double d[3] = {a.fx[i] - b.fx[k], a.fy[i] - b.fy[k], a.tq[i] - b.tq[k]};
+        for (int c = 0; c < 3; c++)
+            fdiff = fabs(d[c]) > fdiff ? fabs(d[c]) : fdiff;
+        f_max = fabs(a.fx[i]) > f_max ? fabs(a.fx[i]) : f_max;
+        DEM_NL_ROW(&a.nl, i, q)
+            if (a.nl.is_touching[q]) {
+                n_touch_a++;
+                double sa[2], sb[2];
+                spring_of(&a, ia, a.id[i], a.id[a.nl.j[q]], sa);
+                springs_ok += spring_of(&b, ib, a.id[i], a.id[a.nl.j[q]], sb) &&
+                              sa[0] == sb[0] && sa[1] == sb[1];
+            }
+        DEM_NL_ROW(&b.nl, i, q)
+            n_touch_b += b.nl.is_touching[q];
+    }
+    NOTE("reorder: %zu of %zu disks moved in the order; %zu contacts; largest force difference "
+         "%.2g (largest force %.3g)",
+         moved, n, n_touch_a, fdiff, f_max);
+    CHECK(moved > n / 10);
+    CHECK_EQ_INT(same, n);
+    CHECK(n_touch_a > n);
+    CHECK_EQ_INT(n_touch_b, n_touch_a);
+    CHECK_EQ_INT(springs_ok, n_touch_a);
+    CHECK(fdiff == 0.0); /* carried with their disks, not recomputed */
+    /* and the motion goes on: 500 steps later the disks are where they would have been */
+    CHECK_EQ_INT(dem_system_run(&a, 500), DEM_OK);
+    CHECK_EQ_INT(dem_system_run(&b, 500), DEM_OK);
+    double dmax = 0.0;
+    for (uint32_t i = 0; i < n; i++) {
+        const uint32_t k = ib[a.id[i]];
+        double dx = a.x[i] - b.x[k], dy = a.y[i] - b.y[k];
+        dem_box_min_image(&a.box, &dx, &dy);
+        dmax = fmax(dmax, fmax(fabs(dx), fabs(dy)));
+    }
+    NOTE("reorder: largest position difference after 500 steps %.2g", dmax);
+    CHECK(dmax < 1e-12);
+    free(ia);
+    free(ib);
+    dem_system_release(&a);
+    dem_system_release(&b);
+}
+
 int main(void)
 {
+    test_reorder();
     /* the packing itself is made by DEM steps: it must come out the same for any skin */
     struct dem_system a, b, c;
     make(&a, 0.05);
