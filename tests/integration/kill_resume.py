@@ -1,8 +1,10 @@
 """R2: SIGKILL a `demq-engine run` job at random moments, resuming it each time, until it
 finishes. Half the kills are at random delays, the other half the moment a checkpoint or
 trajectory file is being written (a .tmp file exists), so that kills land inside writes.
+The delays are drawn from 0.05 to 1 times BUDGET / KILLS, where BUDGET is the job's wall time
+uninterrupted (so the kills fit in the job however fast the engine runs).
 
-usage: kill_resume.py ENGINE JOB_DIR KILLS SEED -- RUN_ARGS...
+usage: kill_resume.py ENGINE JOB_DIR KILLS SEED BUDGET_S -- RUN_ARGS...
 Prints what it did; exit 0 if the job finished (result.json) after KILLS kills.
 Plain python3 (no numpy): it only runs processes.
 """
@@ -27,6 +29,7 @@ def tmp_exists(job):
 
 def main():
     engine, job, kills, seed = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+    budget = float(sys.argv[5])
     args = sys.argv[sys.argv.index("--") + 1:]
     rng = random.Random(seed)
     done, in_write, attempts = 0, 0, 0
@@ -44,7 +47,7 @@ def main():
                 return 1
             break
         target = "write" if done % 2 else "delay"
-        deadline = time.monotonic() + rng.uniform(0.05, 0.6)
+        deadline = time.monotonic() + rng.uniform(0.05, 1.0) * budget / kills
         killed = False
         while p.poll() is None:
             now = time.monotonic()

@@ -48,7 +48,9 @@ echo "== R2: 20 SIGKILLs, resumed each time, against an uninterrupted run =="
 r2=(--packing p256.h5 --mu 0.1 --gamma 0.05 --seed 1 --inertial-number 1e-2 --cycles 40
     --hires-cycles 5,20 --segment-frames 8 --checkpoint-min-wall 0)
 expect 0 "" -- "$engine" run --job-dir ref "${r2[@]}"
-check python3 "$here/kill_resume.py" "$engine" killed 20 7 -- "${r2[@]}"
+wall=$("$py" -c 'import json,sys; print(json.load(open(sys.argv[1]))["wall_s"])' ref/result.json)
+echo "  uninterrupted: $wall s"
+check python3 "$here/kill_resume.py" "$engine" killed 20 7 "$wall" -- "${r2[@]}"
 list() { (cd "$1" && ls traj | sort); }
 echo "  trajectory files: $(list ref | tr '\n' ' ')"
 check [ "$(list ref)" = "$(list killed)" ]
