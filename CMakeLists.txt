@@ -42,6 +42,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(ZLIB REQUIRED) # crc32 of checkpoints
+find_package(OpenMP REQUIRED COMPONENTS C) # the engine's threads (GCC's libgomp)
 
 add_subdirectory(engine)
 add_subdirectory(daemon)

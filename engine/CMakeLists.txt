@@ -18,7 +18,7 @@ target_include_directories(demq-engine-lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(demq-engine-lib PRIVATE ${DEMQ_ENGINE_FLAGS})
 target_include_directories(demq-engine-lib PRIVATE ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(demq-engine-lib PRIVATE ${HDF5_DEFINITIONS})
-target_link_libraries(demq-engine-lib PUBLIC ${HDF5_C_LIBRARIES} m)
+target_link_libraries(demq-engine-lib PUBLIC ${HDF5_C_LIBRARIES} OpenMP::OpenMP_C m)
 
 add_executable(demq-engine main.c cmd_integrate.c cmd_bench.c cmd_jam.c cmd_run.c ckpt.c
   cmd_analyze.c cmd_sweep.c)

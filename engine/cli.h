@@ -15,6 +15,8 @@
 
 int cli_parse_double(const char *opt, const char *text, double *out);
 int cli_parse_u64(const char *opt, const char *text, uint64_t *out);
+/* --threads N, 1 to 256 (the results do not depend on it) */
+int cli_parse_threads(const char *text, int *out);
 /* Checks, before a long computation, that path's directory exists and is writable: 0 or
  * EX_CANTCREAT with a message. */
 int cli_check_writable(const char *cmd, const char *path);

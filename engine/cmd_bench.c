@@ -12,7 +12,7 @@
 static const char bench_usage[] =
     "usage: demq-engine bench [--input FILE | --n N [--phi PHI] [--seed S]] [--steps K]\n"
     "                         [--warmup W] [--mu MU] [--skin S] [--write-data FILE]\n"
-    "                         [--replicate K | KxM]\n"
+    "                         [--replicate K | KxM] [--threads T]\n"
     "\n"
     "Times K steps (after W untimed warm-up steps) of the force + integrate loop and prints\n"
     "one JSON object: n, steps, wall_s, ns_per_particle_step, contacts_per_particle,\n"
@@ -30,6 +30,8 @@ static const char bench_usage[] =
     "  --write-data FILE  also write the benchmarked start configuration as a data file\n"
     "  --replicate K      with --input: K x K periodic copies of it (same local structure);\n"
     "                     KxM: K copies along x, M along y (e.g. 5x4: 20 copies)\n"
+    "  --threads T        threads (default 1; at most one per 2500 disks; the same bits for\n"
+    "                     any T)\n"
     "\n"
     "example: taskset -c 0 demq-engine bench --input dense5000.data --steps 20000\n";
 
@@ -37,6 +39,7 @@ struct bench_opts {
     const char *input, *write_data;
     uint64_t n, seed, steps, warmup, rep_x, rep_y;
     double phi, mu, skin;
+    int threads;
 };
 
 /* "K" (K x K) or "KxM" */
@@ -72,6 +75,7 @@ static int parse(int argc, char **argv, struct bench_opts *o)
                                              {"skin", required_argument, 0, 's'},
                                              {"write-data", required_argument, 0, 'd'},
                                              {"replicate", required_argument, 0, 'r'},
+                                             {"threads", required_argument, 0, 'T'},
                                              {"help", no_argument, 0, 'h'},
                                              {0, 0, 0, 0}};
     *o = (struct bench_opts){.n = 5000,
@@ -110,6 +114,9 @@ static int parse(int argc, char **argv, struct bench_opts *o)
             break;
         case 's':
             rc = cli_parse_double("--skin", optarg, &o->skin);
+            break;
+        case 'T':
+            rc = cli_parse_threads(optarg, &o->threads);
             break;
         case 'd':
             o->write_data = optarg;
@@ -267,6 +274,7 @@ int cmd_bench(int argc, char **argv)
     rc = load(&o, &s);
     if (rc)
         return rc;
+    s.n_threads = o.threads;
     if (o.write_data && dem_lammps_write(&s, o.write_data)) {
         fprintf(stderr, "demq-engine bench: %s\n", s.errmsg);
         dem_system_release(&s);
@@ -299,6 +307,7 @@ int cmd_bench(int argc, char **argv)
     if (out) {
         json_object_set_new(out, "neighbors_per_particle",
                             json_real((double)s.nl.n_pairs / (double)s.n));
+        json_object_set_new(out, "threads", json_integer(dem_system_threads(&s)));
         json_object_set_new(out, "list_slots_per_particle",
                             json_real((double)s.nl.n_slots / (double)s.n));
         json_object_set_new(out, "split_ns_per_particle_step",

@@ -28,6 +28,8 @@ static const char jam_usage[] =
     "  --write-data FILE also write the packing as a LAMMPS data file\n"
     "  --damping G       background damping rate of the relaxation (default 0.01)\n"
     "  --skin S          neighbour-list skin (default 0.3; results do not depend on it)\n"
+    "  --threads T       threads of the DEM steps (default 1; at most one per 2500 disks; the\n"
+    "                    packing does not depend on it, bit for bit)\n"
     "\n"
     "example: demq-engine jam --mu 0.1 --seed 1 --n 1000 --output packing.h5\n";
 
@@ -43,6 +45,7 @@ static int parse(int argc, char **argv, struct dem_jam_params *p, const char **o
                                              {"write-data", required_argument, 0, 'w'},
                                              {"damping", required_argument, 0, 'g'},
                                              {"skin", required_argument, 0, 's'},
+                                             {"threads", required_argument, 0, 'T'},
                                              {"help", no_argument, 0, 'h'},
                                              {0, 0, 0, 0}};
     dem_jam_defaults(p);
@@ -79,6 +82,9 @@ static int parse(int argc, char **argv, struct dem_jam_params *p, const char **o
             break;
         case 's':
             rc = cli_parse_double("--skin", optarg, &p->skin);
+            break;
+        case 'T':
+            rc = cli_parse_threads(optarg, &p->threads);
             break;
         case 'h':
             fputs(jam_usage, stdout);

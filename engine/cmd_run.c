@@ -67,6 +67,9 @@ static const char run_usage[] =
     "  --checkpoint-wall S    and at least every S seconds of work (default 600)\n"
     "  --exit-after-steps N   checkpoint and exit 75 once the run reaches step N (tests,\n"
     "                         scheduling)\n"
+    "  --threads T            threads of the DEM steps, jamming included (default 1; at most\n"
+    "                         one per 2500 disks): the same files bit for bit with any T,\n"
+    "                         also across a resume; worth it from about 10000 disks\n"
     "\n"
     "Checkpoints (DIR/checkpoints/, the newest two kept) hold the whole state; run again on the\n"
     "same DIR (no other option needed) to resume from the newest valid one, bit for bit as if\n"
@@ -170,6 +173,7 @@ static int parse(int argc, char **argv, struct run_opts *o)
                                              {"checkpoint-wall", required_argument, 0, 'W'},
                                              {"checkpoint-min-wall", required_argument, 0, 'M'},
                                              {"exit-after-steps", required_argument, 0, 'X'},
+                                             {"threads", required_argument, 0, 'T'},
                                              {"help", no_argument, 0, 'h'},
                                              {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
@@ -278,6 +282,9 @@ static int parse(int argc, char **argv, struct run_opts *o)
             break;
         case 'X':
             rc = cli_parse_u64("--exit-after-steps", optarg, &o->exit_after_steps);
+            break;
+        case 'T':
+            rc = cli_parse_threads(optarg, &o->threads);
             break;
         case 'F':
             rc = cli_parse_u64("--segment-frames", optarg, &o->p.segment_frames);
@@ -811,6 +818,7 @@ static int prepare_packing(struct run *r, char *used, size_t size)
         return load_packing(r, used);
     struct dem_jam_params jp;
     dem_jam_defaults(&jp);
+    jp.threads = r->o->threads;
     jp.n = (size_t)p->n;
     jp.mu = p->mu;
     jp.seed = p->seed;
@@ -1004,6 +1012,7 @@ static int run_job(struct run *r)
      * dem_system_forces) and everything else in the loop (frames, checkpoints, progress) */
     double t_steps = 0.0;
     r->s.timing.on = 1;
+    r->s.n_threads = o->threads;
     r->s.timing.neigh_s = r->s.timing.forces_s = 0.0;
     in_loop = 1;
     progress_emit(&pr, "running", progress_record(r, rate));
@@ -1115,6 +1124,7 @@ static int run_job(struct run *r)
         json_object_set_new(res, "checkpoint_bytes_last",
                             json_integer((json_int_t)r->checkpoint_bytes));
         json_object_set_new(res, "ns_per_particle_step", json_real(per * loop));
+        json_object_set_new(res, "threads", json_integer(dem_system_threads(&r->s)));
         json_object_set_new(
             res, "split_ns_per_particle_step",
             json_pack("{s:f, s:f, s:f, s:f}", "neighbour_list", per * r->s.timing.neigh_s,

@@ -11,7 +11,10 @@
  * So the sum on every disk runs in an order fixed by which pairs touch, never by the skin or
  * by when the list was built (VERIFICATION C15), and a restart that rebuilds the list gets the
  * same bits. The virial is summed in eight interleaved partial sums (row particle i mod 8, each
- * in list order), added together in lane order at the end.
+ * in list order) per block of 64 rows, the blocks added in order, then the lanes in order.
+ *
+ * Threads (dem_system.n_threads, par.h) each take whole blocks of rows, then a range of
+ * columns: every sum keeps its order, so any thread count gives the same bits.
  *
  * Pass 1 has two implementations with identical IEEE operations per pair and identical order
  * of every sum: rows_scalar() below, and the AVX-512 one in contact_avx512.c, which works a
@@ -24,6 +27,7 @@
 
 #include "contact_kernel.h"
 #include "dem.h"
+#include "par.h"
 
 /* One pair, exactly the scalar form of the vector kernel. Returns 0 if the pair does not touch
  * (history cleared). Otherwise sets the pair force (f1, f2) on i, tor3, and the spring. */
@@ -122,15 +126,19 @@ static inline int pair(const struct dem_law *law, const struct dem_box *box, int
 }
 
 /* A slice at a time, slot by slot, lane by lane: the order of memory, and for each row (lane)
- * its entries in slot order, as the vector kernel. */
-static void rows_scalar(struct dem_system *s, int update_history, double acc[8][DEM_NL_W])
+ * its entries in slot order, as the vector kernel; slices b0..b1-1, the virial per block. */
+static void rows_scalar(struct dem_system *s, int update_history, size_t b0, size_t b1,
+                        double (*blk)[8][DEM_NL_W])
 {
     struct dem_neigh *nl = &s->nl;
     const size_t n = s->n;
     const double *x = s->x, *y = s->y, *vx = s->vx, *vy = s->vy, *w = s->w, *rad = s->r,
                  *mass = s->m;
     const uint8_t *driven = s->is_driven;
-    for (size_t b = 0; b < nl->n_slices; b++) {
+    for (size_t b = b0; b < b1; b++) {
+        double(*acc)[DEM_NL_W] = blk[b / DEM_VIRIAL_BLOCK];
+        if (b % DEM_VIRIAL_BLOCK == 0)
+            memset(acc, 0, sizeof blk[0]);
         const size_t i0 = b * DEM_NL_W, lanes = n - i0 < DEM_NL_W ? n - i0 : DEM_NL_W;
         double fxi[DEM_NL_W] = {0.0}, fyi[DEM_NL_W] = {0.0}, tqi[DEM_NL_W] = {0.0};
         const size_t q_end = nl->slice_first[b + 1] - nl->slice_first[b];
@@ -198,25 +206,15 @@ const char *dem_contact_kernel_name(void)
     return kernel == DEM_KERNEL_AVX512 ? "avx512" : "scalar";
 }
 
-void dem_contact_forces(struct dem_system *s, int update_history)
+/* columns p0..p1-1: the partners below each disk, in ascending row */
+static void columns(struct dem_system *s, size_t p0, size_t p1)
 {
-    const size_t n = s->n;
-    struct dem_neigh *nl = &s->nl;
+    const struct dem_neigh *nl = &s->nl;
     double *restrict fx = s->fx, *restrict fy = s->fy, *restrict tq = s->tq;
-    double acc[8][DEM_NL_W] = {{0.0}};
-
-    if (kernel == DEM_KERNEL_AUTO)
-        dem_contact_kernel_select(DEM_KERNEL_AUTO);
-    if (kernel == DEM_KERNEL_AVX512)
-        dem_contact_rows_avx512(s, update_history, acc);
-    else
-        rows_scalar(s, update_history, acc);
-
-    /* columns: the partners below each disk, in ascending row */
     const size_t *restrict cf = nl->col_first;
     const uint32_t *restrict ck = nl->col_k;
     const double *restrict pf1 = nl->pf1, *restrict pf2 = nl->pf2, *restrict ptj = nl->ptj;
-    for (size_t p = 0; p < n; p++) {
+    for (size_t p = p0; p < p1; p++) {
         double a = fx[p], b = fy[p], c = tq[p];
         for (size_t q = cf[p]; q < cf[p + 1]; q++) {
             const uint32_t k = ck[q];
@@ -228,7 +226,46 @@ void dem_contact_forces(struct dem_system *s, int update_history)
         fy[p] = b;
         tq[p] = c;
     }
+}
 
+/* This thread's share: records of all, then rows of whole blocks, then columns. */
+static void passes(struct dem_system *s, int update_history, double (*blk)[8][DEM_NL_W])
+{
+    size_t lo, hi;
+    const int avx = kernel == DEM_KERNEL_AVX512;
+    if (avx) {
+        dem_par_range(s->n, DEM_NL_W, &lo, &hi);
+        dem_contact_pack_avx512(s, lo, hi);
+        DEM_BARRIER;
+    }
+    dem_par_range(s->nl.n_slices, DEM_VIRIAL_BLOCK, &lo, &hi);
+    if (avx)
+        dem_contact_rows_avx512(s, update_history, lo, hi, blk);
+    else
+        rows_scalar(s, update_history, lo, hi, blk);
+    DEM_BARRIER;
+    dem_par_range(s->n, DEM_NL_W, &lo, &hi);
+    columns(s, lo, hi);
+}
+
+void dem_contact_forces(struct dem_system *s, int update_history)
+{
+    const size_t n = s->n;
+    struct dem_neigh *nl = &s->nl;
+    double *restrict fx = s->fx, *restrict fy = s->fy, *restrict tq = s->tq;
+
+    if (kernel == DEM_KERNEL_AUTO)
+        dem_contact_kernel_select(DEM_KERNEL_AUTO);
+    const size_t n_blocks = (nl->n_slices + DEM_VIRIAL_BLOCK - 1) / DEM_VIRIAL_BLOCK;
+    double(*blk)[8][DEM_NL_W] = (double(*)[8][DEM_NL_W])nl->vblk;
+    DEM_RUN(s, passes(s, update_history, blk));
+
+    /* the virial: block by block in order, each lane apart, then the lanes in order */
+    double acc[8][DEM_NL_W] = {{0.0}};
+    for (size_t k = 0; k < n_blocks; k++)
+        for (int c = 0; c < 8; c++)
+            for (int l = 0; l < DEM_NL_W; l++)
+                acc[c][l] += blk[k][c][l];
     double sum[8];
     for (int c = 0; c < 8; c++) {
         sum[c] = acc[c][0];

@@ -61,12 +61,13 @@ static inline __mmask8 driven_mask(const uint8_t *d, size_t i0, size_t n)
                                         _mm_set_epi64x(0, (long long)v));
 }
 
-/* Packs x y vx vy w r m driven of every particle into nl->rec, eight doubles each. */
-static void pack_records(const struct dem_system *s)
+/* Packs x y vx vy w r m driven of particles lo..hi-1 (lo a multiple of 8) into nl->rec, eight
+ * doubles each. */
+void dem_contact_pack_avx512(const struct dem_system *s, size_t lo, size_t hi)
 {
     double *rec = s->nl.rec;
     const size_t n = s->n;
-    for (size_t i0 = 0; i0 < n; i0 += 8) {
+    for (size_t i0 = lo; i0 < hi; i0 += 8) {
         const __mmask8 vm = n - i0 >= 8 ? 0xFF : (__mmask8)((1u << (n - i0)) - 1);
         __m512d r[8];
         r[0] = _mm512_maskz_loadu_pd(vm, s->x + i0);
@@ -83,7 +84,8 @@ static void pack_records(const struct dem_system *s)
     }
 }
 
-void dem_contact_rows_avx512(struct dem_system *s, int update_history, double acc[8][DEM_NL_W])
+void dem_contact_rows_avx512(struct dem_system *s, int update_history, size_t b0, size_t b1,
+                             double (*blk)[8][DEM_NL_W])
 {
     struct dem_neigh *nl = &s->nl;
     const size_t n = s->n;
@@ -98,18 +100,20 @@ void dem_contact_rows_avx512(struct dem_system *s, int update_history, double ac
     const __m512d sign = _mm512_set1_pd(-0.0);
     const __m512d tiny = _mm512_set1_pd(1e-150), below_f = _mm512_set1_pd(1.0 - 1e-12);
     const __m128i ones8 = _mm_set1_epi8(1);
-    __m512d a[8];
+    __m512d a[8]; /* zeroed at each block's first slice (b0 is one) */
     for (int c = 0; c < 8; c++)
         a[c] = zero;
 
-    pack_records(s);
     const double *rec = nl->rec;
     /* Stage A of a chunk of slots: geometry and kinematics of every pair, into g (L1); stage B:
      * the forces from them. The same operations in the same order as one pass, but each
      * stage's dependency chain is half as long, so the core overlaps more slots. */
     __m512d g[CHUNK][G_N];
     __mmask8 g_touch[CHUNK], g_dr[CHUNK];
-    for (size_t b = 0; b < nl->n_slices; b++) {
+    for (size_t b = b0; b < b1; b++) {
+        if (b % DEM_VIRIAL_BLOCK == 0)
+            for (int c = 0; c < 8; c++)
+                a[c] = zero;
         const size_t i0 = b * DEM_NL_W;
         const __mmask8 vm = n - i0 >= 8 ? 0xFF : (__mmask8)((1u << (n - i0)) - 1);
         const __m512d xi = _mm512_maskz_loadu_pd(vm, s->x + i0);
@@ -289,12 +293,9 @@ void dem_contact_rows_avx512(struct dem_system *s, int update_history, double ac
         _mm512_mask_storeu_pd(s->fx + i0, vm, fxi);
         _mm512_mask_storeu_pd(s->fy + i0, vm, fyi);
         _mm512_mask_storeu_pd(s->tq + i0, vm, tqi);
-    }
-    for (int c = 0; c < 8; c++) {
-        double t[8];
-        _mm512_storeu_pd(t, a[c]);
-        for (int l = 0; l < 8; l++)
-            acc[c][l] += t[l];
+        if ((b + 1) % DEM_VIRIAL_BLOCK == 0 || b + 1 == b1)
+            for (int c = 0; c < 8; c++)
+                _mm512_storeu_pd(blk[b / DEM_VIRIAL_BLOCK][c], a[c]);
     }
 }
 
@@ -305,11 +306,21 @@ int dem_contact_avx512_available(void)
     return 0;
 }
 
-void dem_contact_rows_avx512(struct dem_system *s, int update_history, double acc[8][DEM_NL_W])
+void dem_contact_pack_avx512(const struct dem_system *s, size_t lo, size_t hi)
+{
+    (void)s;
+    (void)lo;
+    (void)hi;
+}
+
+void dem_contact_rows_avx512(struct dem_system *s, int update_history, size_t b0, size_t b1,
+                             double (*blk)[8][DEM_NL_W])
 {
     (void)s;
     (void)update_history;
-    (void)acc;
+    (void)b0;
+    (void)b1;
+    (void)blk;
 }
 
 #endif

@@ -79,6 +79,7 @@ struct dem_box {
  * entries are padding (j = i, never touching). The contact kernels work a slice at a time,
  * one row per SIMD lane (contact.c). History (sx, sy, is_touching) is aligned with j[]. */
 #define DEM_NL_W 8
+#define DEM_NL_VBLOCK_DISKS 64 /* disks per block of the virial's partial sums (contact.c) */
 #define DEM_NL_ROW(nl, i, k) for (size_t k = (nl)->first[i]; k < (nl)->last[i]; k += DEM_NL_W)
 struct dem_neigh {
     double skin;
@@ -99,6 +100,8 @@ struct dem_neigh {
      * row particle and the torque on its partner; +0 where not touching */
     double *pf1, *pf2, *ptj;
     double *rec;                /* scratch: 8 doubles per particle (x y vx vy w r m driven) */
+    double *vblk; /* scratch: the virial partial sums, 64 doubles per block of slices (a block
+                   * per 64 disks, DEM_NL_VBLOCK_DISKS), allocated with rec */
     double *x0, *y0;      /* positions at the last build (displacement criterion) */
     struct dem_box box0;  /* box at the last build: a changed box forces a rebuild */
     uint64_t n_builds;
@@ -146,6 +149,10 @@ struct dem_system {
         int on;
         double neigh_s, forces_s;
     } timing;
+    /* Threads of the particle loops and the force evaluation (OpenMP; 0 or 1: none), at most
+     * one per 2500 disks (dem_system_threads). Every result is the same bits for any count
+     * (par.h). Not part of the state. */
+    int n_threads;
     int is_setup;
     char errmsg[512];
 };
@@ -198,6 +205,8 @@ int dem_system_sort_spatial(struct dem_system *s);
  * same. Later sums run in another order, so the motion continues to round-off, not bit for
  * bit: for protocols that are not restarted from checkpoints (jamming). */
 int dem_system_reorder(struct dem_system *s);
+/* The threads s's loops use: n_threads, capped at one per 2500 disks. */
+int dem_system_threads(const struct dem_system *s);
 
 /* One velocity-Verlet step; dem_system_run() does n of them. They fail (DEM_ENOMEM) only when
  * the neighbour list cannot grow, and the system cannot go on after that. */
@@ -313,6 +322,7 @@ struct dem_jam_params {
     uint64_t max_relax_steps; /* per relaxation; beyond it the jam fails */
     double phi_max;           /* give up above this packing fraction (unreachable target) */
     double skin;
+    int threads;              /* threads of the DEM steps (dem_system.n_threads): same result */
 };
 void dem_jam_defaults(struct dem_jam_params *p);
 int dem_jam_check(const struct dem_jam_params *p, char *errmsg, size_t size);

@@ -3,6 +3,7 @@
  * whoever drives them. Positions are wrapped into the periodic box after every drift, so the
  * state never depends on when the neighbour list was last rebuilt. */
 #include "dem.h"
+#include "par.h"
 
 /* Periodic wrap of one coordinate, written as selects so that the loops vectorise. */
 static inline double wrap1(double x, double lo, double l, int32_t *image)
@@ -14,16 +15,15 @@ static inline double wrap1(double x, double lo, double l, int32_t *image)
 
 /* Driven particles have dtfm = dtir = dtv = 0 (system.c): for them the kicks and the drift
  * add exact zeros, so one branch-free loop serves all particles. */
-DEM_HOT_LOOP void dem_integrate_first(struct dem_system *s)
+DEM_HOT_LOOP static void first(struct dem_system *s, size_t lo, size_t n)
 {
-    const size_t n = s->n;
     const struct dem_box b = s->box;
     double *restrict x = s->x, *restrict y = s->y, *restrict vx = s->vx, *restrict vy = s->vy;
     double *restrict w = s->w;
     const double *restrict fx = s->fx, *restrict fy = s->fy, *restrict tq = s->tq;
     const double *restrict dtfm = s->dtfm, *restrict dtir = s->dtir, *restrict dtv = s->dtv;
     int32_t *restrict ix = s->ix, *restrict iy = s->iy;
-    DEM_IVDEP for (size_t i = 0; i < n; i++) {
+    DEM_IVDEP for (size_t i = lo; i < n; i++) {
         vx[i] += dtfm[i] * fx[i];
         vy[i] += dtfm[i] * fy[i];
         x[i] = wrap1(x[i] + dtv[i] * vx[i], b.xlo, b.lx, &ix[i]);
@@ -32,15 +32,38 @@ DEM_HOT_LOOP void dem_integrate_first(struct dem_system *s)
     }
 }
 
-DEM_HOT_LOOP void dem_integrate_second(struct dem_system *s)
+DEM_HOT_LOOP static void second(struct dem_system *s, size_t lo, size_t n)
 {
-    const size_t n = s->n;
     double *restrict vx = s->vx, *restrict vy = s->vy, *restrict w = s->w;
     const double *restrict fx = s->fx, *restrict fy = s->fy, *restrict tq = s->tq;
     const double *restrict dtfm = s->dtfm, *restrict dtir = s->dtir;
-    DEM_IVDEP for (size_t i = 0; i < n; i++) {
+    DEM_IVDEP for (size_t i = lo; i < n; i++) {
         vx[i] += dtfm[i] * fx[i];
         vy[i] += dtfm[i] * fy[i];
         w[i] += dtir[i] * tq[i];
     }
+}
+
+static void first_share(struct dem_system *s)
+{
+    size_t lo, hi;
+    dem_par_range(s->n, DEM_NL_W, &lo, &hi);
+    first(s, lo, hi);
+}
+
+static void second_share(struct dem_system *s)
+{
+    size_t lo, hi;
+    dem_par_range(s->n, DEM_NL_W, &lo, &hi);
+    second(s, lo, hi);
+}
+
+void dem_integrate_first(struct dem_system *s)
+{
+    DEM_RUN(s, first_share(s));
+}
+
+void dem_integrate_second(struct dem_system *s)
+{
+    DEM_RUN(s, second_share(s));
 }

@@ -418,6 +418,7 @@ int dem_jam(const struct dem_jam_params *p, struct dem_system *s, struct dem_jam
     rc = dem_system_init(s, p->n);
     if (rc)
         return rc;
+    s->n_threads = p->threads;
     dem_law_paper(&s->law, p->mu);
     rc = place_random(s, p);
     if (!rc)

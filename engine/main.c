@@ -38,6 +38,19 @@ int cli_parse_u64(const char *opt, const char *text, uint64_t *out)
     return 0;
 }
 
+int cli_parse_threads(const char *text, int *out)
+{
+    uint64_t v;
+    if (cli_parse_u64("--threads", text, &v))
+        return EX_USAGE;
+    if (v < 1 || v > 256) {
+        fprintf(stderr, "demq-engine: --threads must be 1 to 256, got %s\n", text);
+        return EX_USAGE;
+    }
+    *out = (int)v;
+    return 0;
+}
+
 int cli_check_writable(const char *cmd, const char *path)
 {
     char dir[4096];

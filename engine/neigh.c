@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "dem.h"
+#include "par.h"
 
 /* The arrays a build makes (the list, its history and columns), not the scratch. */
 static void free_list(struct dem_neigh *nl)
@@ -38,6 +39,7 @@ void dem_neigh_release(struct dem_neigh *nl)
 {
     free_list(nl);
     free(nl->rec);
+    free(nl->vblk);
     free(nl->x0);
     free(nl->y0);
     free(nl->cell_head);
@@ -329,7 +331,8 @@ static int ensure_scratch(struct dem_system *s)
         nl->x0 = malloc(s->n * sizeof *nl->x0);
         nl->y0 = malloc(s->n * sizeof *nl->y0);
         nl->rec = alloc64(8 * sizeof(double) * (s->n + DEM_NL_W));
-        if (!nl->cell_next || !nl->x0 || !nl->y0 || !nl->rec)
+        nl->vblk = malloc(64 * sizeof(double) * (s->n / DEM_NL_VBLOCK_DISKS + 1));
+        if (!nl->cell_next || !nl->x0 || !nl->y0 || !nl->rec || !nl->vblk)
             return DEM_ENOMEM;
     }
     return grow_u32(&nl->scratch, &nl->cap_scratch, s->n);
@@ -386,20 +389,36 @@ int dem_neigh_build(struct dem_system *s)
 
 /* 1 if some particle moved more than sqrt(limit) since the last build, in one branch-free
  * (vectorisable) pass. */
-DEM_HOT_LOOP static int moved_beyond(const struct dem_system *s, double limit)
+DEM_HOT_LOOP static int moved_beyond_range(const struct dem_system *s, double limit, size_t lo,
+                                           size_t hi)
 {
     const struct dem_neigh *nl = &s->nl;
     const double *restrict x = s->x, *restrict y = s->y, *restrict x0 = nl->x0,
                            *restrict y0 = nl->y0;
     const double lx = s->box.lx, ly = s->box.ly;
     long beyond = 0;
-    DEM_IVDEP for (size_t k = 0; k < s->n; k++) {
+    DEM_IVDEP for (size_t k = lo; k < hi; k++) {
         double dx = x[k] - x0[k], dy = y[k] - y0[k];
         dx = dx > 0.5 * lx ? dx - lx : (dx < -0.5 * lx ? dx + lx : dx);
         dy = dy > 0.5 * ly ? dy - ly : (dy < -0.5 * ly ? dy + ly : dy);
         beyond |= dx * dx + dy * dy > limit;
     }
     return beyond != 0;
+}
+
+static int moved_beyond(const struct dem_system *s, double limit)
+{
+    const int nt = dem_threads(s);
+    if (nt == 1)
+        return moved_beyond_range(s, limit, 0, s->n);
+    int beyond = 0;
+    _Pragma("omp parallel num_threads(nt) reduction(| : beyond)")
+    {
+        size_t lo, hi;
+        dem_par_range(s->n, DEM_NL_W, &lo, &hi);
+        beyond |= moved_beyond_range(s, limit, lo, hi);
+    }
+    return beyond;
 }
 
 int dem_neigh_update(struct dem_system *s)

@@ -30,6 +30,7 @@ struct run_opts {
     double checkpoint_wall;    /* at most this many seconds of work between them (600) */
     double checkpoint_min_wall; /* and not sooner than this after the last one (30; 0: off) */
     uint64_t exit_after_steps; /* checkpoint and exit 75 at this step (0: never) */
+    int threads;               /* dem_system.n_threads (1; no effect on any result) */
 };
 
 struct run {

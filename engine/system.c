@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "dem.h"
+#include "par.h"
 
 int dem_system_init(struct dem_system *s, size_t n)
 {
@@ -320,6 +321,7 @@ int dem_system_clone(struct dem_system *dst, const struct dem_system *src)
     memcpy(dst->virial, src->virial, sizeof src->virial);
     memcpy(dst->virial_driven, src->virial_driven, sizeof src->virial_driven);
     dst->is_setup = src->is_setup;
+    dst->n_threads = src->n_threads;
 
     const struct dem_neigh *a = &src->nl;
     struct dem_neigh *b = &dst->nl;
@@ -349,13 +351,14 @@ int dem_system_clone(struct dem_system *dst, const struct dem_system *src)
     b->pf2 = aligned_alloc(64, (mb + 63) / 64 * 64);
     b->ptj = aligned_alloc(64, (mb + 63) / 64 * 64);
     b->rec = aligned_alloc(64, 8 * sizeof(double) * (n + DEM_NL_W));
+    b->vblk = malloc(64 * sizeof(double) * (n / DEM_NL_VBLOCK_DISKS + 1));
     b->n_pairs = a->n_pairs;
     b->n_slots = b->cap_slots = m;
     b->n_slices = a->n_slices;
     b->cap_scratch = n;
     if (!b->first || !b->last || !b->len || !b->slice_first || !b->col_first || !b->col_k ||
         !b->j || !b->is_touching || !b->sx || !b->sy || !b->pf1 || !b->pf2 || !b->ptj ||
-        !b->rec || !b->x0 || !b->y0 || !b->cell_next || !b->scratch) {
+        !b->rec || !b->vblk || !b->x0 || !b->y0 || !b->cell_next || !b->scratch) {
         dem_system_release(dst);
         return DEM_ENOMEM;
     }
@@ -461,6 +464,11 @@ int dem_system_sort_spatial(struct dem_system *s)
         return DEM_EINVAL;
     }
     return sort_order(s, NULL);
+}
+
+int dem_system_threads(const struct dem_system *s)
+{
+    return dem_threads(s);
 }
 
 int dem_system_reorder(struct dem_system *s)

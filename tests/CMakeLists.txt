@@ -26,6 +26,7 @@ set_tests_properties(test_kernel PROPERTIES SKIP_RETURN_CODE 77)
 demq_unit_test(test_vanhove)
 demq_unit_test(test_cluster)
 demq_unit_test(test_sweep)
+demq_unit_test(test_threads)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)

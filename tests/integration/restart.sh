@@ -3,7 +3,8 @@
 # issue): R1 straight vs checkpoint + new process at the paper's parameters; R2 twenty
 # SIGKILLs (half inside file writes) against an uninterrupted run, trajectory and final
 # checkpoint compared; R3 truncated / byte-flipped checkpoints fall back, none valid starts
-# over; a full disk (a real tmpfs) during a checkpoint; SIGTERM mid-cycle at N = 5000.
+# over; a full disk (a real tmpfs) during a checkpoint; SIGTERM mid-cycle at N = 5000; the same
+# files with --threads 2, and when a run is resumed with another thread count.
 # usage: restart.sh DEMQ_ENGINE SHARED_DIR
 set -uo pipefail
 engine=$(readlink -f "$1")
@@ -57,6 +58,22 @@ check [ "$(list ref)" = "$(list killed)" ]
 for f in $(list ref); do check same "ref/traj/$f" "killed/traj/$f"; done
 check [ "$(basename "$(newest ref)")" = "$(basename "$(newest killed)")" ]
 check same "$(newest ref)" "$(newest killed)"
+
+echo "== threads: the same files with 2 threads, and across a resume with another count =="
+# N = 5000 (the kit's packing): a thread needs 2500 disks, so two run
+rt=(--packing "$shared/bench/lammps/dense5000.data" --mu 0.1 --gamma 0.05 --seed 1
+    --inertial-number 1e-2 --cycles 2 --hires-cycles 1 --segment-frames 1 --checkpoint-min-wall 0)
+expect 0 "" -- "$engine" run --job-dir t1 "${rt[@]}"
+expect 0 "" -- "$engine" run --job-dir t2 "${rt[@]}" --threads 2
+check [ "$("$py" -c 'import json,sys; print(json.load(open(sys.argv[1]))["threads"])' t2/result.json)" = 2 ]
+expect 75 "" -- "$engine" run --job-dir t21 "${rt[@]}" --threads 2 --exit-after-steps 8000
+expect 0 "" -- "$engine" run --job-dir t21 --threads 1
+for d in t2 t21; do
+  check [ "$(list t1)" = "$(list $d)" ]
+  for f in $(list t1); do check same "t1/traj/$f" "$d/traj/$f"; done
+  check same "$(newest t1)" "$(newest $d)"
+done
+echo "  $(list t1 | wc -l) trajectory files each, the same content"
 
 echo "== R3: damaged checkpoints =="
 r3=(--checkpoint-min-wall 0 --packing p256.h5 --mu 0.1 --gamma 0.05 --seed 1 --inertial-number 1e-2 --cycles 3)

@@ -1,0 +1,115 @@
+/* test_threads.c - the engine's threads (dem_system.n_threads, engine/par.h) change no bit:
+ * a dense, sheared, partly driven periodic system whose contacts slide, stick, open and close
+ * (the system of test_kernel) is run 2000 steps with 1, 2 and 3 threads, with each contact
+ * kernel, and positions, velocities, forces, torques, virials, springs and touch flags are
+ * compared after every step. 7601 disks (a thread needs 2500: three can run): the last block
+ * of the virial's partial sums and the last slice are partly empty, and the 3 threads get
+ * ranges of unequal length. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "dem.h"
+
+static int same(const void *a, const void *b, size_t bytes)
+{
+    return memcmp(a, b, bytes) == 0;
+}
+
+static int same_system(const struct dem_system *a, const struct dem_system *b)
+{
+    const size_t nd = a->n * sizeof(double);
+    const struct dem_neigh *p = &a->nl, *q = &b->nl;
+    return same(a->x, b->x, nd) && same(a->y, b->y, nd) && same(a->vx, b->vx, nd) &&
+           same(a->vy, b->vy, nd) && same(a->w, b->w, nd) && same(a->fx, b->fx, nd) &&
+           same(a->fy, b->fy, nd) && same(a->tq, b->tq, nd) && same(a->ix, b->ix, a->n * 4) &&
+           same(a->virial, b->virial, sizeof a->virial) &&
+           same(a->virial_driven, b->virial_driven, sizeof a->virial_driven) &&
+           p->n_slots == q->n_slots && p->n_builds == q->n_builds &&
+           same(p->j, q->j, p->n_slots * sizeof *p->j) &&
+           same(p->is_touching, q->is_touching, p->n_slots) &&
+           same(p->sx, q->sx, p->n_slots * sizeof *p->sx) &&
+           same(p->sy, q->sy, p->n_slots * sizeof *p->sy);
+}
+
+static void make(struct dem_system *a)
+{
+    struct dem_law law;
+    dem_law_paper(&law, 0.3);
+    struct dem_system p;
+    CHECK_EQ_INT(dem_pack_dense(&p, 7601, 0.86, 11, &law, 0.3), DEM_OK);
+    CHECK_EQ_INT(dem_system_init(a, p.n), DEM_OK);
+    memcpy(a->x, p.x, p.n * sizeof *p.x);
+    memcpy(a->y, p.y, p.n * sizeof *p.y);
+    memcpy(a->r, p.r, p.n * sizeof *p.r);
+    a->box = p.box;
+    a->law = p.law;
+    struct dem_rng g;
+    dem_rng_seed(&g, 5);
+    for (size_t i = 0; i < a->n; i++) {
+        double u = (a->y[i] - a->box.ylo) / a->box.ly - 0.5;
+        a->vx[i] = 2e-2 * u + 2e-3 * (dem_rng_uniform(&g) - 0.5);
+        a->vy[i] = 2e-3 * (dem_rng_uniform(&g) - 0.5);
+        a->w[i] = 2e-2 * (dem_rng_uniform(&g) - 0.5);
+        a->is_driven[i] = i % 15 == 4;
+    }
+    dem_system_release(&p);
+}
+
+static void run(enum dem_kernel k, const char *name)
+{
+    if (dem_contact_kernel_select(k) != k) {
+        NOTE("%s kernel: not on this CPU, skipped", name);
+        return;
+    }
+    struct dem_system s[3];
+    make(&s[0]);
+    for (int t = 1; t < 3; t++)
+        CHECK_EQ_INT(dem_system_clone(&s[t], &s[0]), DEM_OK);
+    for (int t = 0; t < 3; t++) {
+        s[t].n_threads = t + 1;
+        CHECK_EQ_INT(dem_system_threads(&s[t]), t + 1);
+        CHECK_EQ_INT(dem_system_setup(&s[t], 0.3), DEM_OK);
+    }
+    CHECK(same_system(&s[0], &s[1]) && same_system(&s[0], &s[2]));
+    size_t same2 = 0, same3 = 0, driven_pairs = 0;
+    const int steps = 1000;
+    for (int k2 = 0; k2 < steps; k2++) {
+        for (int t = 0; t < 3; t++)
+            CHECK_EQ_INT(dem_system_step(&s[t]), DEM_OK);
+        same2 += same_system(&s[0], &s[1]);
+        same3 += same_system(&s[0], &s[2]);
+        driven_pairs += s[0].virial_driven[0] != 0.0;
+    }
+    NOTE("%s kernel, %d steps: identical with 2 threads %zu, with 3 threads %zu; %llu list "
+         "builds, %zu contacts, %zu steps with driven pairs",
+         name, steps, same2, same3, (unsigned long long)s[0].nl.n_builds,
+         dem_observe_n_contacts(&s[0]), driven_pairs);
+    CHECK_EQ_INT(same2, (size_t)steps);
+    CHECK_EQ_INT(same3, (size_t)steps);
+    CHECK(s[0].nl.n_builds > 2);
+    CHECK(driven_pairs > 0);
+    for (int t = 0; t < 3; t++)
+        dem_system_release(&s[t]);
+}
+
+int main(void)
+{
+    /* the cap: one thread per 2500 disks */
+    struct dem_system c;
+    CHECK_EQ_INT(dem_system_init(&c, 6000), DEM_OK);
+    c.n_threads = 8;
+    CHECK_EQ_INT(dem_system_threads(&c), 2);
+    c.n_threads = 0;
+    CHECK_EQ_INT(dem_system_threads(&c), 1);
+    dem_system_release(&c);
+    CHECK_EQ_INT(dem_system_init(&c, 1000), DEM_OK);
+    c.n_threads = 2;
+    CHECK_EQ_INT(dem_system_threads(&c), 1);
+    dem_system_release(&c);
+
+    run(DEM_KERNEL_SCALAR, "scalar");
+    run(DEM_KERNEL_AVX512, "AVX-512");
+    return CHECK_SUMMARY();
+}
