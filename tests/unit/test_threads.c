@@ -11,27 +11,7 @@
 
 #include "check.h"
 #include "dem.h"
-
-static int same(const void *a, const void *b, size_t bytes)
-{
-    return memcmp(a, b, bytes) == 0;
-}
-
-static int same_system(const struct dem_system *a, const struct dem_system *b)
-{
-    const size_t nd = a->n * sizeof(double);
-    const struct dem_neigh *p = &a->nl, *q = &b->nl;
-    return same(a->x, b->x, nd) && same(a->y, b->y, nd) && same(a->vx, b->vx, nd) &&
-           same(a->vy, b->vy, nd) && same(a->w, b->w, nd) && same(a->fx, b->fx, nd) &&
-           same(a->fy, b->fy, nd) && same(a->tq, b->tq, nd) && same(a->ix, b->ix, a->n * 4) &&
-           same(a->virial, b->virial, sizeof a->virial) &&
-           same(a->virial_driven, b->virial_driven, sizeof a->virial_driven) &&
-           p->n_slots == q->n_slots && p->n_builds == q->n_builds &&
-           same(p->j, q->j, p->n_slots * sizeof *p->j) &&
-           same(p->is_touching, q->is_touching, p->n_slots) &&
-           same(p->sx, q->sx, p->n_slots * sizeof *p->sx) &&
-           same(p->sy, q->sy, p->n_slots * sizeof *p->sy);
-}
+#include "same_system.h"
 
 static void make(struct dem_system *a)
 {
