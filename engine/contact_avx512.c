@@ -110,192 +110,194 @@ void dem_contact_rows_avx512(struct dem_system *s, int update_history, size_t b0
      * stage's dependency chain is half as long, so the core overlaps more slots. */
     __m512d g[CHUNK][G_N];
     __mmask8 g_touch[CHUNK], g_dr[CHUNK];
-    for (size_t b = b0; b < b1; b++) {
-        if (b % DEM_VIRIAL_BLOCK == 0)
-            for (int c = 0; c < 8; c++)
-                a[c] = zero;
-        const size_t i0 = b * DEM_NL_W;
-        const __mmask8 vm = n - i0 >= 8 ? 0xFF : (__mmask8)((1u << (n - i0)) - 1);
-        const __m512d xi = _mm512_maskz_loadu_pd(vm, s->x + i0);
-        const __m512d yi = _mm512_maskz_loadu_pd(vm, s->y + i0);
-        const __m512d vxi = _mm512_maskz_loadu_pd(vm, s->vx + i0);
-        const __m512d vyi = _mm512_maskz_loadu_pd(vm, s->vy + i0);
-        const __m512d wi = _mm512_maskz_loadu_pd(vm, s->w + i0);
-        const __m512d ri = _mm512_maskz_loadu_pd(vm, s->r + i0);
-        const __m512d mi = _mm512_mask_loadu_pd(one, vm, s->m + i0);
-        const __mmask8 di = driven_mask(s->is_driven, i0, n);
-        const __m256i len = _mm256_loadu_si256((const __m256i *)(nl->len + i0));
-        __m512d fxi = zero, fyi = zero, tqi = zero;
-        const size_t q_all = nl->slice_first[b + 1] - nl->slice_first[b];
-        for (size_t c0 = 0; c0 < q_all; c0 += CHUNK) {
-            const size_t c_end = q_all - c0 < CHUNK ? q_all - c0 : CHUNK;
-            for (size_t c = 0; c < c_end; c++) {
-                const size_t q = c0 + c;
-                const size_t k0 = (nl->slice_first[b] + q) * DEM_NL_W;
-                const __mmask8 valid =
-                    vm & _mm256_cmpgt_epu32_mask(len, _mm256_set1_epi32((int)q));
-                const uint32_t *jj = nl->j + k0;
-                __m512d rj8[8];
-                for (int l = 0; l < 8; l++)
-                    rj8[l] = _mm512_load_pd(rec + 8 * (size_t)jj[l]);
-                transpose8(rj8);
-                const __m512d xj = rj8[0], yj = rj8[1], vxj = rj8[2], vyj = rj8[3], wj = rj8[4],
-                              rj = rj8[5], mj = rj8[6];
-                const __mmask8 dj = _mm512_cmp_pd_mask(rj8[7], zero, _CMP_NEQ_UQ);
+    for (size_t bb = b0; bb < b1; bb += DEM_VIRIAL_BLOCK) {
+        for (int c = 0; c < 8; c++)
+            a[c] = zero;
+        const size_t b_end = bb + DEM_VIRIAL_BLOCK < b1 ? bb + DEM_VIRIAL_BLOCK : b1;
+        for (size_t b = bb; b < b_end; b++) {
+            const size_t i0 = b * DEM_NL_W;
+            const __mmask8 vm = n - i0 >= 8 ? 0xFF : (__mmask8)((1u << (n - i0)) - 1);
+            const __m512d xi = _mm512_maskz_loadu_pd(vm, s->x + i0);
+            const __m512d yi = _mm512_maskz_loadu_pd(vm, s->y + i0);
+            const __m512d vxi = _mm512_maskz_loadu_pd(vm, s->vx + i0);
+            const __m512d vyi = _mm512_maskz_loadu_pd(vm, s->vy + i0);
+            const __m512d wi = _mm512_maskz_loadu_pd(vm, s->w + i0);
+            const __m512d ri = _mm512_maskz_loadu_pd(vm, s->r + i0);
+            const __m512d mi = _mm512_mask_loadu_pd(one, vm, s->m + i0);
+            const __mmask8 di = driven_mask(s->is_driven, i0, n);
+            const __m256i len = _mm256_loadu_si256((const __m256i *)(nl->len + i0));
+            __m512d fxi = zero, fyi = zero, tqi = zero;
+            const size_t q_all = nl->slice_first[b + 1] - nl->slice_first[b];
+            for (size_t c0 = 0; c0 < q_all; c0 += CHUNK) {
+                const size_t c_end = q_all - c0 < CHUNK ? q_all - c0 : CHUNK;
+                for (size_t c = 0; c < c_end; c++) {
+                    const size_t q = c0 + c;
+                    const size_t k0 = (nl->slice_first[b] + q) * DEM_NL_W;
+                    const __mmask8 valid =
+                        vm & _mm256_cmpgt_epu32_mask(len, _mm256_set1_epi32((int)q));
+                    const uint32_t *jj = nl->j + k0;
+                    __m512d rj8[8];
+                    for (int l = 0; l < 8; l++)
+                        rj8[l] = _mm512_load_pd(rec + 8 * (size_t)jj[l]);
+                    transpose8(rj8);
+                    const __m512d xj = rj8[0], yj = rj8[1], vxj = rj8[2], vyj = rj8[3], wj = rj8[4],
+                                  rj = rj8[5], mj = rj8[6];
+                    const __mmask8 dj = _mm512_cmp_pd_mask(rj8[7], zero, _CMP_NEQ_UQ);
 
-                __m512d delx = _mm512_sub_pd(xi, xj), dely = _mm512_sub_pd(yi, yj);
-                {
-                    const __mmask8 px = _mm512_cmp_pd_mask(delx, hx, _CMP_GT_OQ);
-                    const __mmask8 nx = _mm512_cmp_pd_mask(delx, mhx, _CMP_LT_OQ);
-                    const __mmask8 py = _mm512_cmp_pd_mask(dely, hy, _CMP_GT_OQ);
-                    const __mmask8 ny = _mm512_cmp_pd_mask(dely, mhy, _CMP_LT_OQ);
-                    delx = _mm512_mask_sub_pd(delx, px, delx, lx);
-                    delx = _mm512_mask_add_pd(delx, nx & (__mmask8)~px, delx, lx);
-                    dely = _mm512_mask_sub_pd(dely, py, dely, ly);
-                    dely = _mm512_mask_add_pd(dely, ny & (__mmask8)~py, dely, ly);
+                    __m512d delx = _mm512_sub_pd(xi, xj), dely = _mm512_sub_pd(yi, yj);
+                    {
+                        const __mmask8 px = _mm512_cmp_pd_mask(delx, hx, _CMP_GT_OQ);
+                        const __mmask8 nx = _mm512_cmp_pd_mask(delx, mhx, _CMP_LT_OQ);
+                        const __mmask8 py = _mm512_cmp_pd_mask(dely, hy, _CMP_GT_OQ);
+                        const __mmask8 ny = _mm512_cmp_pd_mask(dely, mhy, _CMP_LT_OQ);
+                        delx = _mm512_mask_sub_pd(delx, px, delx, lx);
+                        delx = _mm512_mask_add_pd(delx, nx & (__mmask8)~px, delx, lx);
+                        dely = _mm512_mask_sub_pd(dely, py, dely, ly);
+                        dely = _mm512_mask_add_pd(dely, ny & (__mmask8)~py, dely, ly);
+                    }
+                    const __m512d rsq =
+                        _mm512_add_pd(_mm512_mul_pd(delx, delx), _mm512_mul_pd(dely, dely));
+                    const __m512d radsum = _mm512_add_pd(ri, rj);
+                    const __mmask8 touch =
+                        valid & _mm512_cmp_pd_mask(rsq, _mm512_mul_pd(radsum, radsum), _CMP_LT_OQ);
+                    g_touch[c] = touch;
+                    g_dr[c] = touch & (di | dj);
+                    if (!touch)
+                        continue;
+                    const __m512d r = _mm512_sqrt_pd(rsq);
+                    const __m512d rinv = _mm512_div_pd(one, r);
+                    const __m512d rsqinv = _mm512_div_pd(one, rsq);
+
+                    const __m512d vr1 = _mm512_sub_pd(vxi, vxj), vr2 = _mm512_sub_pd(vyi, vyj);
+                    const __m512d vnnr =
+                        _mm512_add_pd(_mm512_mul_pd(vr1, delx), _mm512_mul_pd(vr2, dely));
+                    const __m512d vn1 = _mm512_mul_pd(_mm512_mul_pd(delx, vnnr), rsqinv);
+                    const __m512d vn2 = _mm512_mul_pd(_mm512_mul_pd(dely, vnnr), rsqinv);
+                    const __m512d vt1 = _mm512_sub_pd(vr1, vn1), vt2 = _mm512_sub_pd(vr2, vn2);
+                    const __m512d wr3 = _mm512_mul_pd(
+                        _mm512_add_pd(_mm512_mul_pd(ri, wi), _mm512_mul_pd(rj, wj)), rinv);
+
+                    __m512d meff = _mm512_div_pd(_mm512_mul_pd(mi, mj), _mm512_add_pd(mi, mj));
+                    meff = _mm512_mask_mov_pd(meff, di, mj);
+                    meff = _mm512_mask_mov_pd(meff, dj, mi);
+
+                    g[c][G_DELX] = delx;
+                    g[c][G_DELY] = dely;
+                    g[c][G_R] = r;
+                    g[c][G_RINV] = rinv;
+                    g[c][G_RSQINV] = rsqinv;
+                    g[c][G_VNNR] = vnnr;
+                    g[c][G_VTR1] = _mm512_add_pd(vt1, _mm512_mul_pd(dely, wr3));
+                    g[c][G_VTR2] = _mm512_sub_pd(vt2, _mm512_mul_pd(delx, wr3));
+                    g[c][G_MEFF] = meff;
+                    g[c][G_KNOV] = _mm512_mul_pd(kn, _mm512_sub_pd(radsum, r));
+                    g[c][G_RJ] = rj;
                 }
-                const __m512d rsq =
-                    _mm512_add_pd(_mm512_mul_pd(delx, delx), _mm512_mul_pd(dely, dely));
-                const __m512d radsum = _mm512_add_pd(ri, rj);
-                const __mmask8 touch =
-                    valid & _mm512_cmp_pd_mask(rsq, _mm512_mul_pd(radsum, radsum), _CMP_LT_OQ);
-                g_touch[c] = touch;
-                g_dr[c] = touch & (di | dj);
-                if (!touch)
-                    continue;
-                const __m512d r = _mm512_sqrt_pd(rsq);
-                const __m512d rinv = _mm512_div_pd(one, r);
-                const __m512d rsqinv = _mm512_div_pd(one, rsq);
+                for (size_t c = 0; c < c_end; c++) {
+                    const size_t k0 = (nl->slice_first[b] + c0 + c) * DEM_NL_W;
+                    const __mmask8 touch = g_touch[c];
+                    if (!touch) {
+                        _mm512_store_pd(nl->sx + k0, zero);
+                        _mm512_store_pd(nl->sy + k0, zero);
+                        _mm512_store_pd(nl->pf1 + k0, zero);
+                        _mm512_store_pd(nl->pf2 + k0, zero);
+                        _mm512_store_pd(nl->ptj + k0, zero);
+                        _mm_storel_epi64((__m128i *)(nl->is_touching + k0), _mm_setzero_si128());
+                        continue;
+                    }
+                    const __m512d delx = g[c][G_DELX], dely = g[c][G_DELY], r = g[c][G_R];
+                    const __m512d rinv = g[c][G_RINV], rsqinv = g[c][G_RSQINV];
+                    const __m512d vnnr = g[c][G_VNNR], vtr1 = g[c][G_VTR1], vtr2 = g[c][G_VTR2];
+                    const __m512d meff = g[c][G_MEFF];
 
-                const __m512d vr1 = _mm512_sub_pd(vxi, vxj), vr2 = _mm512_sub_pd(vyi, vyj);
-                const __m512d vnnr =
-                    _mm512_add_pd(_mm512_mul_pd(vr1, delx), _mm512_mul_pd(vr2, dely));
-                const __m512d vn1 = _mm512_mul_pd(_mm512_mul_pd(delx, vnnr), rsqinv);
-                const __m512d vn2 = _mm512_mul_pd(_mm512_mul_pd(dely, vnnr), rsqinv);
-                const __m512d vt1 = _mm512_sub_pd(vr1, vn1), vt2 = _mm512_sub_pd(vr2, vn2);
-                const __m512d wr3 = _mm512_mul_pd(
-                    _mm512_add_pd(_mm512_mul_pd(ri, wi), _mm512_mul_pd(rj, wj)), rinv);
+                    const __m512d damp =
+                        _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(meff, gamman), vnnr), rsqinv);
+                    const __m512d ccel = _mm512_sub_pd(_mm512_mul_pd(g[c][G_KNOV], rinv), damp);
 
-                __m512d meff = _mm512_div_pd(_mm512_mul_pd(mi, mj), _mm512_add_pd(mi, mj));
-                meff = _mm512_mask_mov_pd(meff, di, mj);
-                meff = _mm512_mask_mov_pd(meff, dj, mi);
+                    __m512d s1 = _mm512_load_pd(nl->sx + k0), s2 = _mm512_load_pd(nl->sy + k0);
+                    if (update_history) {
+                        s1 = _mm512_add_pd(s1, _mm512_mul_pd(vtr1, dt));
+                        s2 = _mm512_add_pd(s2, _mm512_mul_pd(vtr2, dt));
+                    }
+                    const __m512d shrmag2 =
+                        _mm512_add_pd(_mm512_mul_pd(s1, s1), _mm512_mul_pd(s2, s2));
+                    const __m512d rsht = _mm512_mul_pd(
+                        _mm512_add_pd(_mm512_mul_pd(s1, delx), _mm512_mul_pd(s2, dely)), rsqinv);
+                    if (update_history) {
+                        s1 = _mm512_sub_pd(s1, _mm512_mul_pd(rsht, delx));
+                        s2 = _mm512_sub_pd(s2, _mm512_mul_pd(rsht, dely));
+                    }
 
-                g[c][G_DELX] = delx;
-                g[c][G_DELY] = dely;
-                g[c][G_R] = r;
-                g[c][G_RINV] = rinv;
-                g[c][G_RSQINV] = rsqinv;
-                g[c][G_VNNR] = vnnr;
-                g[c][G_VTR1] = _mm512_add_pd(vt1, _mm512_mul_pd(dely, wr3));
-                g[c][G_VTR2] = _mm512_sub_pd(vt2, _mm512_mul_pd(delx, wr3));
-                g[c][G_MEFF] = meff;
-                g[c][G_KNOV] = _mm512_mul_pd(kn, _mm512_sub_pd(radsum, r));
-                g[c][G_RJ] = rj;
-            }
-            for (size_t c = 0; c < c_end; c++) {
-                const size_t k0 = (nl->slice_first[b] + c0 + c) * DEM_NL_W;
-                const __mmask8 touch = g_touch[c];
-                if (!touch) {
-                    _mm512_store_pd(nl->sx + k0, zero);
-                    _mm512_store_pd(nl->sy + k0, zero);
-                    _mm512_store_pd(nl->pf1 + k0, zero);
-                    _mm512_store_pd(nl->pf2 + k0, zero);
-                    _mm512_store_pd(nl->ptj + k0, zero);
-                    _mm_storel_epi64((__m128i *)(nl->is_touching + k0), _mm_setzero_si128());
-                    continue;
-                }
-                const __m512d delx = g[c][G_DELX], dely = g[c][G_DELY], r = g[c][G_R];
-                const __m512d rinv = g[c][G_RINV], rsqinv = g[c][G_RSQINV];
-                const __m512d vnnr = g[c][G_VNNR], vtr1 = g[c][G_VTR1], vtr2 = g[c][G_VTR2];
-                const __m512d meff = g[c][G_MEFF];
+                    const __m512d mg = _mm512_mul_pd(meff, gammat);
+                    const __m512d mgv1 = _mm512_mul_pd(mg, vtr1), mgv2 = _mm512_mul_pd(mg, vtr2);
+                    __m512d fs1 = _mm512_xor_pd(_mm512_add_pd(_mm512_mul_pd(kt, s1), mgv1), sign);
+                    __m512d fs2 = _mm512_xor_pd(_mm512_add_pd(_mm512_mul_pd(kt, s2), mgv2), sign);
+                    const __m512d fs2sq =
+                        _mm512_add_pd(_mm512_mul_pd(fs1, fs1), _mm512_mul_pd(fs2, fs2));
+                    const __m512d fn = _mm512_mul_pd(xmu, _mm512_abs_pd(_mm512_mul_pd(ccel, r)));
+                    const __mmask8 below =
+                        _mm512_cmp_pd_mask(fn, tiny, _CMP_GT_OQ) &
+                        _mm512_cmp_pd_mask(fs2sq, _mm512_mul_pd(_mm512_mul_pd(fn, fn), below_f),
+                                           _CMP_LT_OQ);
+                    const __mmask8 need = touch & (__mmask8)~below;
+                    if (need) {
+                        const __m512d fs = _mm512_sqrt_pd(fs2sq);
+                        const __mmask8 slide = need & _mm512_cmp_pd_mask(fs, fn, _CMP_GT_OQ);
+                        if (slide) {
+                            const __mmask8 nz =
+                                slide & _mm512_cmp_pd_mask(shrmag2, zero, _CMP_NEQ_UQ);
+                            const __mmask8 z = slide & (__mmask8)~nz;
+                            const __m512d ratio = _mm512_div_pd(fn, fs);
+                            const __m512d t1 = _mm512_div_pd(mgv1, kt),
+                                          t2 = _mm512_div_pd(mgv2, kt);
+                            s1 = _mm512_mask_sub_pd(
+                                s1, nz, _mm512_mul_pd(ratio, _mm512_add_pd(s1, t1)), t1);
+                            s2 = _mm512_mask_sub_pd(
+                                s2, nz, _mm512_mul_pd(ratio, _mm512_add_pd(s2, t2)), t2);
+                            fs1 = _mm512_mask_mul_pd(fs1, nz, fs1, ratio);
+                            fs2 = _mm512_mask_mul_pd(fs2, nz, fs2, ratio);
+                            fs1 = _mm512_mask_mov_pd(fs1, z, zero);
+                            fs2 = _mm512_mask_mov_pd(fs2, z, zero);
+                        }
+                    }
+                    _mm512_store_pd(nl->sx + k0, _mm512_maskz_mov_pd(touch, s1));
+                    _mm512_store_pd(nl->sy + k0, _mm512_maskz_mov_pd(touch, s2));
+                    _mm_storel_epi64((__m128i *)(nl->is_touching + k0),
+                                     _mm_maskz_mov_epi8(touch, ones8));
 
-                const __m512d damp =
-                    _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(meff, gamman), vnnr), rsqinv);
-                const __m512d ccel = _mm512_sub_pd(_mm512_mul_pd(g[c][G_KNOV], rinv), damp);
+                    const __m512d f1 = _mm512_add_pd(_mm512_mul_pd(delx, ccel), fs1);
+                    const __m512d f2 = _mm512_add_pd(_mm512_mul_pd(dely, ccel), fs2);
+                    const __m512d tor3 = _mm512_mul_pd(
+                        rinv, _mm512_sub_pd(_mm512_mul_pd(delx, fs2), _mm512_mul_pd(dely, fs1)));
+                    fxi = _mm512_mask_add_pd(fxi, touch, fxi, f1);
+                    fyi = _mm512_mask_add_pd(fyi, touch, fyi, f2);
+                    tqi = _mm512_mask_sub_pd(tqi, touch, tqi, _mm512_mul_pd(ri, tor3));
+                    _mm512_store_pd(nl->pf1 + k0, _mm512_maskz_mov_pd(touch, f1));
+                    _mm512_store_pd(nl->pf2 + k0, _mm512_maskz_mov_pd(touch, f2));
+                    _mm512_store_pd(nl->ptj + k0,
+                                    _mm512_maskz_mov_pd(touch, _mm512_mul_pd(g[c][G_RJ], tor3)));
 
-                __m512d s1 = _mm512_load_pd(nl->sx + k0), s2 = _mm512_load_pd(nl->sy + k0);
-                if (update_history) {
-                    s1 = _mm512_add_pd(s1, _mm512_mul_pd(vtr1, dt));
-                    s2 = _mm512_add_pd(s2, _mm512_mul_pd(vtr2, dt));
-                }
-                const __m512d shrmag2 =
-                    _mm512_add_pd(_mm512_mul_pd(s1, s1), _mm512_mul_pd(s2, s2));
-                const __m512d rsht = _mm512_mul_pd(
-                    _mm512_add_pd(_mm512_mul_pd(s1, delx), _mm512_mul_pd(s2, dely)), rsqinv);
-                if (update_history) {
-                    s1 = _mm512_sub_pd(s1, _mm512_mul_pd(rsht, delx));
-                    s2 = _mm512_sub_pd(s2, _mm512_mul_pd(rsht, dely));
-                }
-
-                const __m512d mg = _mm512_mul_pd(meff, gammat);
-                const __m512d mgv1 = _mm512_mul_pd(mg, vtr1), mgv2 = _mm512_mul_pd(mg, vtr2);
-                __m512d fs1 = _mm512_xor_pd(_mm512_add_pd(_mm512_mul_pd(kt, s1), mgv1), sign);
-                __m512d fs2 = _mm512_xor_pd(_mm512_add_pd(_mm512_mul_pd(kt, s2), mgv2), sign);
-                const __m512d fs2sq =
-                    _mm512_add_pd(_mm512_mul_pd(fs1, fs1), _mm512_mul_pd(fs2, fs2));
-                const __m512d fn = _mm512_mul_pd(xmu, _mm512_abs_pd(_mm512_mul_pd(ccel, r)));
-                const __mmask8 below =
-                    _mm512_cmp_pd_mask(fn, tiny, _CMP_GT_OQ) &
-                    _mm512_cmp_pd_mask(fs2sq, _mm512_mul_pd(_mm512_mul_pd(fn, fn), below_f),
-                                       _CMP_LT_OQ);
-                const __mmask8 need = touch & (__mmask8)~below;
-                if (need) {
-                    const __m512d fs = _mm512_sqrt_pd(fs2sq);
-                    const __mmask8 slide = need & _mm512_cmp_pd_mask(fs, fn, _CMP_GT_OQ);
-                    if (slide) {
-                        const __mmask8 nz =
-                            slide & _mm512_cmp_pd_mask(shrmag2, zero, _CMP_NEQ_UQ);
-                        const __mmask8 z = slide & (__mmask8)~nz;
-                        const __m512d ratio = _mm512_div_pd(fn, fs);
-                        const __m512d t1 = _mm512_div_pd(mgv1, kt), t2 = _mm512_div_pd(mgv2, kt);
-                        s1 = _mm512_mask_sub_pd(
-                            s1, nz, _mm512_mul_pd(ratio, _mm512_add_pd(s1, t1)), t1);
-                        s2 = _mm512_mask_sub_pd(
-                            s2, nz, _mm512_mul_pd(ratio, _mm512_add_pd(s2, t2)), t2);
-                        fs1 = _mm512_mask_mul_pd(fs1, nz, fs1, ratio);
-                        fs2 = _mm512_mask_mul_pd(fs2, nz, fs2, ratio);
-                        fs1 = _mm512_mask_mov_pd(fs1, z, zero);
-                        fs2 = _mm512_mask_mov_pd(fs2, z, zero);
+                    const __m512d wxx = _mm512_mul_pd(f1, delx), wxy = _mm512_mul_pd(f1, dely);
+                    const __m512d wyx = _mm512_mul_pd(f2, delx), wyy = _mm512_mul_pd(f2, dely);
+                    a[0] = _mm512_mask_add_pd(a[0], touch, a[0], wxx);
+                    a[1] = _mm512_mask_add_pd(a[1], touch, a[1], wxy);
+                    a[2] = _mm512_mask_add_pd(a[2], touch, a[2], wyx);
+                    a[3] = _mm512_mask_add_pd(a[3], touch, a[3], wyy);
+                    const __mmask8 dr = g_dr[c];
+                    if (dr) {
+                        a[4] = _mm512_mask_add_pd(a[4], dr, a[4], wxx);
+                        a[5] = _mm512_mask_add_pd(a[5], dr, a[5], wxy);
+                        a[6] = _mm512_mask_add_pd(a[6], dr, a[6], wyx);
+                        a[7] = _mm512_mask_add_pd(a[7], dr, a[7], wyy);
                     }
                 }
-                _mm512_store_pd(nl->sx + k0, _mm512_maskz_mov_pd(touch, s1));
-                _mm512_store_pd(nl->sy + k0, _mm512_maskz_mov_pd(touch, s2));
-                _mm_storel_epi64((__m128i *)(nl->is_touching + k0),
-                                 _mm_maskz_mov_epi8(touch, ones8));
-
-                const __m512d f1 = _mm512_add_pd(_mm512_mul_pd(delx, ccel), fs1);
-                const __m512d f2 = _mm512_add_pd(_mm512_mul_pd(dely, ccel), fs2);
-                const __m512d tor3 = _mm512_mul_pd(
-                    rinv, _mm512_sub_pd(_mm512_mul_pd(delx, fs2), _mm512_mul_pd(dely, fs1)));
-                fxi = _mm512_mask_add_pd(fxi, touch, fxi, f1);
-                fyi = _mm512_mask_add_pd(fyi, touch, fyi, f2);
-                tqi = _mm512_mask_sub_pd(tqi, touch, tqi, _mm512_mul_pd(ri, tor3));
-                _mm512_store_pd(nl->pf1 + k0, _mm512_maskz_mov_pd(touch, f1));
-                _mm512_store_pd(nl->pf2 + k0, _mm512_maskz_mov_pd(touch, f2));
-                _mm512_store_pd(nl->ptj + k0,
-                                _mm512_maskz_mov_pd(touch, _mm512_mul_pd(g[c][G_RJ], tor3)));
-
-                const __m512d wxx = _mm512_mul_pd(f1, delx), wxy = _mm512_mul_pd(f1, dely);
-                const __m512d wyx = _mm512_mul_pd(f2, delx), wyy = _mm512_mul_pd(f2, dely);
-                a[0] = _mm512_mask_add_pd(a[0], touch, a[0], wxx);
-                a[1] = _mm512_mask_add_pd(a[1], touch, a[1], wxy);
-                a[2] = _mm512_mask_add_pd(a[2], touch, a[2], wyx);
-                a[3] = _mm512_mask_add_pd(a[3], touch, a[3], wyy);
-                const __mmask8 dr = g_dr[c];
-                if (dr) {
-                    a[4] = _mm512_mask_add_pd(a[4], dr, a[4], wxx);
-                    a[5] = _mm512_mask_add_pd(a[5], dr, a[5], wxy);
-                    a[6] = _mm512_mask_add_pd(a[6], dr, a[6], wyx);
-                    a[7] = _mm512_mask_add_pd(a[7], dr, a[7], wyy);
-                }
             }
+            _mm512_mask_storeu_pd(s->fx + i0, vm, fxi);
+            _mm512_mask_storeu_pd(s->fy + i0, vm, fyi);
+            _mm512_mask_storeu_pd(s->tq + i0, vm, tqi);
         }
-        _mm512_mask_storeu_pd(s->fx + i0, vm, fxi);
-        _mm512_mask_storeu_pd(s->fy + i0, vm, fyi);
-        _mm512_mask_storeu_pd(s->tq + i0, vm, tqi);
-        if ((b + 1) % DEM_VIRIAL_BLOCK == 0 || b + 1 == b1)
-            for (int c = 0; c < 8; c++)
-                _mm512_storeu_pd(blk[b / DEM_VIRIAL_BLOCK][c], a[c]);
+        for (int c = 0; c < 8; c++)
+            _mm512_storeu_pd(blk[bb / DEM_VIRIAL_BLOCK][c], a[c]);
     }
 }
 
