@@ -1382,6 +1382,17 @@ static void find_script(const char *name, const char *env_name, char *script, si
 
 /* Runs argv (argv[0] a path) and waits; stdout to /dev/null if quiet. Returns its exit status,
  * 127 if it could not be started, 128 + N if signal N ended it. */
+/* calloc, or a message and exit 71 (EX_OSERR): the client cannot go on without it */
+static void *xcalloc(size_t n, size_t size)
+{
+    void *p = calloc(n ? n : 1, size);
+    if (!p) {
+        fprintf(stderr, "demq: out of memory\n");
+        exit(71);
+    }
+    return p;
+}
+
 static int run_wait(char *const argv[], int quiet)
 {
     fflush(stdout);
@@ -1498,7 +1509,7 @@ static int cmd_analyze(int argc, char **argv)
         snprintf(out, sizeof out, "%.3000s/analysis/selection", sdir);
 
     /* one analysis per job with a trajectory */
-    char **dirs = calloc(json_array_size(jobs) + 1, sizeof *dirs);
+    char **dirs = xcalloc(json_array_size(jobs) + 1, sizeof *dirs);
     size_t n_dirs = 0, n_failed = 0, i;
     json_t *j;
     json_array_foreach(jobs, i, j)
@@ -1530,14 +1541,15 @@ static int cmd_analyze(int argc, char **argv)
         }
         printf("%s/analysis.h5%s\n", jdir,
                strcmp(str(j, "state"), "running") ? "" : " (so far: the job is running)");
-        dirs[n_dirs++] = strdup(jdir);
+        dirs[n_dirs] = xcalloc(strlen(jdir) + 1, 1);
+        memcpy(dirs[n_dirs++], jdir, strlen(jdir));
     }
     json_decref(jobs);
 
     int ret = n_failed ? EXIT_FAILURE : 0;
     char sweep_h5[PATH_MAX + 160] = "";
     if (n_dirs && (o_sweep || n_dirs > 1)) {
-        char **av = calloc(n_dirs + 5, sizeof *av);
+        char **av = xcalloc(n_dirs + 5, sizeof *av);
         size_t k = 0;
         av[k++] = engine;
         av[k++] = "analyze-sweep";
@@ -1566,7 +1578,7 @@ static int cmd_analyze(int argc, char **argv)
                    "Debian's python3-h5py and python3-matplotlib run\n"
                    "  /usr/bin/python3 scripts/plot-analysis --output %s JOBDIR...\n", figs);
         } else {
-            char **av = calloc(n_dirs + 7, sizeof *av);
+            char **av = xcalloc(n_dirs + 7, sizeof *av);
             size_t k = 0;
             av[k++] = "/usr/bin/python3";
             av[k++] = script;

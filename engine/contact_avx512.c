@@ -16,9 +16,7 @@
 
 /* stage A's results per slot (see dem_contact_rows_avx512) */
 enum { G_DELX, G_DELY, G_R, G_RINV, G_RSQINV, G_VNNR, G_VTR1, G_VTR2, G_MEFF, G_KNOV, G_RJ, G_N };
-#ifndef CHUNK
 #define CHUNK 16 /* slots per stage: a slice has 3 to 5, a chunk's results stay in L1 */
-#endif
 
 int dem_contact_avx512_available(void)
 {

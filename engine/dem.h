@@ -226,6 +226,11 @@ int dem_neigh_build(struct dem_system *s);
 /* Rebuilds when some particle moved more than skin / 2 since the last build. */
 int dem_neigh_update(struct dem_system *s);
 void dem_neigh_release(struct dem_neigh *nl);
+/* 64-byte aligned memory (free() releases it), rounded up to whole 64-byte lines: the arrays
+ * the AVX-512 kernel loads whole vectors from. */
+void *dem_alloc64(size_t bytes);
+/* Seconds on the monotonic clock (the engine's one clock). */
+double dem_wall_s(void);
 
 /* ---- forces ------------------------------------------------------------------------- */
 

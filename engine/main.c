@@ -105,9 +105,7 @@ int cli_print_json(json_t *obj)
 
 double cli_now_s(void)
 {
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+    return dem_wall_s();
 }
 
 int cli_exit_for(int dem_code)

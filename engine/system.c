@@ -146,7 +146,7 @@ int dem_system_setup(struct dem_system *s, double skin)
     return dem_system_setup_history(s, skin, NULL);
 }
 
-static double wall_s(void)
+double dem_wall_s(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
@@ -162,13 +162,13 @@ int dem_system_forces(struct dem_system *s, int update_history)
         dem_contact_forces(s, update_history);
         return DEM_OK;
     }
-    const double t0 = wall_s();
+    const double t0 = dem_wall_s();
     int rc = dem_neigh_update(s);
     if (rc)
         return rc;
-    const double t1 = wall_s();
+    const double t1 = dem_wall_s();
     dem_contact_forces(s, update_history);
-    const double t2 = wall_s();
+    const double t2 = dem_wall_s();
     s->timing.neigh_s += t1 - t0;
     s->timing.forces_s += t2 - t1;
     return DEM_OK;
@@ -343,14 +343,14 @@ int dem_system_clone(struct dem_system *dst, const struct dem_system *src)
     b->scratch = malloc(n * sizeof *b->scratch);
     /* the arrays the kernels load whole vectors from are 64-byte aligned */
     const size_t mb = (m ? m : 1) * sizeof(double);
-    b->j = aligned_alloc(64, (m * sizeof *b->j + 63) / 64 * 64 + 64);
-    b->is_touching = aligned_alloc(64, (m + 63) / 64 * 64 + 64);
-    b->sx = aligned_alloc(64, (mb + 63) / 64 * 64);
-    b->sy = aligned_alloc(64, (mb + 63) / 64 * 64);
-    b->pf1 = aligned_alloc(64, (mb + 63) / 64 * 64);
-    b->pf2 = aligned_alloc(64, (mb + 63) / 64 * 64);
-    b->ptj = aligned_alloc(64, (mb + 63) / 64 * 64);
-    b->rec = aligned_alloc(64, 8 * sizeof(double) * (n + DEM_NL_W));
+    b->j = dem_alloc64((m ? m : 1) * sizeof *b->j);
+    b->is_touching = dem_alloc64(m ? m : 1);
+    b->sx = dem_alloc64(mb);
+    b->sy = dem_alloc64(mb);
+    b->pf1 = dem_alloc64(mb);
+    b->pf2 = dem_alloc64(mb);
+    b->ptj = dem_alloc64(mb);
+    b->rec = dem_alloc64(8 * sizeof(double) * (n + DEM_NL_W));
     b->vblk = malloc(64 * sizeof(double) * (n / DEM_NL_VBLOCK_DISKS + 1));
     b->n_pairs = a->n_pairs;
     b->n_slots = b->cap_slots = m;
