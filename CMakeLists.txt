@@ -44,6 +44,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(ZLIB REQUIRED) # crc32 of checkpoints
 find_package(OpenMP REQUIRED COMPONENTS C) # the engine's threads (GCC's libgomp)
 
+add_subdirectory(schema)
 add_subdirectory(engine)
 add_subdirectory(daemon)
 add_subdirectory(client)

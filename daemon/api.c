@@ -91,12 +91,21 @@ static int extra_field(const char *name, json_t *v, long long *priority, const c
     return -ENOENT;
 }
 
-static int field(struct demq_params *p, const char *name, json_t *v, long long *priority,
+/* A job parameter (API fields of the contract only), or priority and sweep. Workers run in
+ * the job directory, so a packing must be named by an absolute path. */
+static int field(struct demq_job_params *p, const char *name, json_t *v, long long *priority,
                  const char **sweep, char *err, size_t n_err)
 {
-    int rc = demq_params_set(p, name, v, err, n_err);
-    if (rc == -ENOENT)
+    const struct demq_param *def = demq_param_by_name(name);
+    int rc = -ENOENT;
+    if (def && (def->flags & DEMQ_PARAM_API))
+        rc = demq_job_params_set_json(p, def, name, v, err, n_err);
+    else
         rc = extra_field(name, v, priority, sweep, err, n_err);
+    if (!rc && def == &demq_param_table[DEMQ_P_PACKING] && p->packing[0] != '/') {
+        snprintf(err, n_err, "'packing' must be an absolute path");
+        rc = -EINVAL;
+    }
     if (rc == -ENOENT) {
         snprintf(err, n_err, "unknown field '%s'", name);
         rc = -EINVAL;
@@ -106,9 +115,9 @@ static int field(struct demq_params *p, const char *name, json_t *v, long long *
 
 /* A packing is read by the workers, on this machine: a path that is not a readable regular
  * file now is refused at submission, with the reason, rather than failing every attempt. */
-static int check_packing(const struct demq_params *p, char *err, size_t n_err)
+static int check_packing(const struct demq_job_params *p, char *err, size_t n_err)
 {
-    if (!p->packing[0])
+    if (!p->packing)
         return 0;
     struct stat st;
     if (stat(p->packing, &st) != 0 || access(p->packing, R_OK) != 0) {
@@ -124,22 +133,27 @@ static int check_packing(const struct demq_params *p, char *err, size_t n_err)
 
 static int submit_job(struct demqd *d, json_t *req, char **out)
 {
-    struct demq_params p;
-    demq_params_init(&p, d->engine_version);
+    struct demq_job_params p;
+    demq_job_params_init(&p);
     long long priority = 0;
     const char *sweep = NULL, *name;
     char err[512], key[DEMQ_KEY_LEN + 1];
     json_t *v;
     json_object_foreach(req, name, v)
     {
-        if (field(&p, name, v, &priority, &sweep, err, sizeof err))
+        if (field(&p, name, v, &priority, &sweep, err, sizeof err)) {
+            demq_job_params_release(&p);
             return reply_error(out, 400, "%s", err);
+        }
     }
-    if (demq_params_check(&p, err, sizeof err) || check_packing(&p, err, sizeof err))
+    if (demq_job_params_check(&p, 0, err, sizeof err) || check_packing(&p, err, sizeof err)) {
+        demq_job_params_release(&p);
         return reply_error(out, 400, "%s", err);
+    }
     int is_created = 0, rc = demqd_db_begin(d);
     if (!rc)
         rc = demqd_db_submit(d, &p, priority, sweep, key, &is_created);
+    demq_job_params_release(&p);
     if (!rc)
         rc = demqd_db_commit(d);
     if (rc) {
@@ -159,7 +173,7 @@ struct grid {
     json_t *axis[3]; /* mu, gamma, seeds */
     const char *name;
     long long priority;
-    struct demq_params base;
+    struct demq_job_params base; /* mu, gamma and seed are set per point */
 };
 
 static int grid_axis(struct grid *g, const char *name, json_t *v, char *err, size_t n_err)
@@ -194,14 +208,18 @@ static int grid_axis(struct grid *g, const char *name, json_t *v, char *err, siz
 static int grid_point(struct demqd *d, struct grid *g, size_t i, size_t j, size_t k, json_t *keys,
                       int *n_created, char *err, size_t n_err)
 {
-    struct demq_params p = g->base;
-    int rc = demq_params_set(&p, "mu", json_array_get(g->axis[0], i), err, n_err);
+    struct demq_job_params p = g->base; /* shares the base's strings: not released */
+    const struct demq_param *t = demq_param_table;
+    int rc = demq_job_params_set_json(&p, &t[DEMQ_P_MU], "mu", json_array_get(g->axis[0], i),
+                                      err, n_err);
     if (!rc)
-        rc = demq_params_set(&p, "gamma", json_array_get(g->axis[1], j), err, n_err);
+        rc = demq_job_params_set_json(&p, &t[DEMQ_P_GAMMA], "gamma",
+                                      json_array_get(g->axis[1], j), err, n_err);
     if (!rc)
-        rc = demq_params_set(&p, "seed", json_array_get(g->axis[2], k), err, n_err);
+        rc = demq_job_params_set_json(&p, &t[DEMQ_P_SEED], "seed", json_array_get(g->axis[2], k),
+                                      err, n_err);
     if (!rc)
-        rc = demq_params_check(&p, err, n_err);
+        rc = demq_job_params_check(&p, 0, err, n_err);
     if (rc)
         return -EINVAL;
     char key[DEMQ_KEY_LEN + 1];
@@ -231,30 +249,26 @@ static int submit_grid(struct demqd *d, struct grid *g, json_t *keys, int *n_cre
     return rc;
 }
 
-static int submit_sweep(struct demqd *d, json_t *req, char **out)
+static int submit_sweep_grid(struct demqd *d, struct grid *g, json_t *req, char **out)
 {
-    struct grid g = {.priority = 0};
-    demq_params_init(&g.base, d->engine_version);
-    g.base.mu = g.base.gamma = 0.5; /* set per point */
-    g.base.seed = 0;
     char err[512];
     const char *name;
     json_t *v;
     json_object_foreach(req, name, v)
     {
-        if (grid_axis(&g, name, v, err, sizeof err))
+        if (grid_axis(g, name, v, err, sizeof err))
             return reply_error(out, 400, "%s", err);
     }
-    if (!g.name || !g.axis[0] || !g.axis[1] || !g.axis[2])
+    if (!g->name || !g->axis[0] || !g->axis[1] || !g->axis[2])
         return reply_error(out, 400, "a sweep needs 'name', 'mu', 'gamma' and 'seeds'");
-    double total = (double)json_array_size(g.axis[0]) * (double)json_array_size(g.axis[1]) *
-                   (double)json_array_size(g.axis[2]);
+    double total = (double)json_array_size(g->axis[0]) * (double)json_array_size(g->axis[1]) *
+                   (double)json_array_size(g->axis[2]);
     if (total > SWEEP_MAX_JOBS)
         return reply_error(out, 400, "a sweep of %.0f jobs is more than %d", total, SWEEP_MAX_JOBS);
-    if (check_packing(&g.base, err, sizeof err))
+    if (check_packing(&g->base, err, sizeof err))
         return reply_error(out, 400, "%s", err);
     json_t *keys = json_array();
-    int n_created = 0, rc = submit_grid(d, &g, keys, &n_created, err, sizeof err);
+    int n_created = 0, rc = submit_grid(d, g, keys, &n_created, err, sizeof err);
     if (rc) {
         json_decref(keys);
         return rc == -EINVAL ? reply_error(out, 400, "%s", err) : db_error(d, out, rc);
@@ -262,9 +276,18 @@ static int submit_sweep(struct demqd *d, json_t *req, char **out)
     if (n_created)
         demqd_exec_schedule(d);
     return reply_json(out, n_created ? 201 : 200,
-                      json_pack("{s:s, s:I, s:i, s:o}", "sweep", g.name, "jobs",
+                      json_pack("{s:s, s:I, s:i, s:o}", "sweep", g->name, "jobs",
                                 (json_int_t)json_array_size(keys), "created", n_created, "keys",
                                 keys));
+}
+
+static int submit_sweep(struct demqd *d, json_t *req, char **out)
+{
+    struct grid g = {.priority = 0};
+    demq_job_params_init(&g.base);
+    int rc = submit_sweep_grid(d, &g, req, out);
+    demq_job_params_release(&g.base);
+    return rc;
 }
 
 static int percent_decode(char *s)

@@ -193,7 +193,7 @@ static int find_job(struct demqd *d, const char *key, long long *id, char **cano
     return rc;
 }
 
-static int insert_job(struct demqd *d, const struct demq_params *p, const char *key,
+static int insert_job(struct demqd *d, const struct demq_job_params *p, const char *key,
                       const char *canonical, long long priority, long long *id)
 {
     sqlite3_stmt *st =
@@ -205,7 +205,7 @@ static int insert_job(struct demqd *d, const struct demq_params *p, const char *
     double now = demqd_now();
     sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);
     sqlite3_bind_text(st, 2, canonical, -1, SQLITE_STATIC);
-    sqlite3_bind_text(st, 3, p->engine_version, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 3, d->engine_version, -1, SQLITE_STATIC);
     sqlite3_bind_double(st, 4, p->mu);
     sqlite3_bind_double(st, 5, p->gamma);
     sqlite3_bind_int64(st, 6, (sqlite3_int64)p->seed);
@@ -219,7 +219,7 @@ static int insert_job(struct demqd *d, const struct demq_params *p, const char *
         sqlite3_bind_null(st, 10);
         sqlite3_bind_double(st, 11, p->strain);
     }
-    bind_text_or_null(st, 12, p->hires_cycles);
+    bind_text_or_null(st, 12, p->hires_text);
     bind_text_or_null(st, 13, p->packing);
     sqlite3_bind_int64(st, 14, priority);
     sqlite3_bind_double(st, 15, now);
@@ -251,13 +251,13 @@ static int add_to_sweep(struct demqd *d, const char *sweep, long long job_id)
 
 /* Inside the caller's transaction. The same canonical parameters give the same key: the
  * existing job is returned, its priority untouched. */
-int demqd_db_submit(struct demqd *d, const struct demq_params *p, long long priority,
+int demqd_db_submit(struct demqd *d, const struct demq_job_params *p, long long priority,
                     const char *sweep, char key[DEMQ_KEY_LEN + 1], int *is_created)
 {
-    char *canonical = demq_params_canonical(p), *old = NULL;
+    char *canonical = demq_job_params_canonical(p, d->engine_version), *old = NULL;
     if (!canonical)
         return -ENOMEM;
-    demq_params_key(canonical, key);
+    demq_job_params_key(canonical, key);
     long long id;
     int rc = find_job(d, key, &id, &old);
     *is_created = rc == -ENOENT;
@@ -603,9 +603,10 @@ int demqd_db_action(struct demqd *d, const char *key, enum demqd_action a, long 
     return rc;
 }
 
-static void row_params(sqlite3_stmt *st, struct demq_params *p)
+/* The parameters of a claimed job, as submitted (validated then): what its worker is given. */
+static int row_params(sqlite3_stmt *st, struct demq_job_params *p)
 {
-    demq_params_init(p, (const char *)sqlite3_column_text(st, 2));
+    demq_job_params_init(p);
     p->mu = sqlite3_column_double(st, 3);
     p->gamma = sqlite3_column_double(st, 4);
     p->seed = (uint64_t)sqlite3_column_int64(st, 5);
@@ -616,10 +617,18 @@ static void row_params(sqlite3_stmt *st, struct demq_params *p)
         p->cycles = (uint64_t)sqlite3_column_int64(st, 9);
     else
         p->strain = sqlite3_column_double(st, 10);
-    if (sqlite3_column_type(st, 11) != SQLITE_NULL)
-        snprintf(p->hires_cycles, sizeof p->hires_cycles, "%s", sqlite3_column_text(st, 11));
-    if (sqlite3_column_type(st, 12) != SQLITE_NULL)
-        snprintf(p->packing, sizeof p->packing, "%s", sqlite3_column_text(st, 12));
+    if (sqlite3_column_type(st, 11) != SQLITE_NULL &&
+        !(p->hires_text = strdup((const char *)sqlite3_column_text(st, 11))))
+        return -ENOMEM;
+    if (sqlite3_column_type(st, 12) != SQLITE_NULL &&
+        !(p->packing = strdup((const char *)sqlite3_column_text(st, 12))))
+        return -ENOMEM;
+    return 0;
+}
+
+void demqd_claim_release(struct demqd_claim *c)
+{
+    demq_job_params_release(&c->p);
 }
 
 static int claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_step)
@@ -635,9 +644,10 @@ static int claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_
     if (rc == SQLITE_ROW) {
         c->job_id = sqlite3_column_int64(st, 0);
         snprintf(c->key, sizeof c->key, "%s", sqlite3_column_text(st, 1));
-        row_params(st, &c->p);
         c->attempt_n = sqlite3_column_int(st, 13) + 1;
-        rc = 0;
+        rc = row_params(st, &c->p);
+        if (rc)
+            snprintf(d->errmsg, sizeof d->errmsg, "claim: out of memory");
     } else {
         rc = rc == SQLITE_DONE ? -ENOENT : db_fail(d, "claim");
     }
@@ -671,16 +681,20 @@ static int claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_
     return 0;
 }
 
-/* The next eligible queued job becomes running with a new attempt row; -ENOENT if none. */
+/* The next eligible queued job becomes running with a new attempt row; -ENOENT if none. On
+ * success the caller owns c->p (demqd_claim_release). */
 int demqd_db_claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_step)
 {
+    demq_job_params_init(&c->p);
     int rc = demqd_db_begin(d);
     if (!rc)
         rc = claim(d, c, resumed_from_step);
     if (!rc)
         rc = demqd_db_commit(d);
-    if (rc)
+    if (rc) {
         demqd_db_rollback(d);
+        demqd_claim_release(c);
+    }
     return rc;
 }
 

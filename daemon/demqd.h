@@ -9,7 +9,7 @@
 #include <stddef.h>
 #include <uv.h>
 
-#include "params.h"
+#include "contract.h"
 
 #define DEMQD_VERSION "0.1.0"
 
@@ -56,7 +56,7 @@ struct demqd_claim {
     long long job_id, attempt_id;
     int attempt_n;
     char key[DEMQ_KEY_LEN + 1];
-    struct demq_params p;
+    struct demq_job_params p; /* owned: demqd_claim_release() */
 };
 enum demqd_action { DEMQD_CANCEL, DEMQD_HOLD, DEMQD_RELEASE, DEMQD_RETRY, DEMQD_PRIORITY };
 struct demqd_filter {
@@ -72,13 +72,14 @@ void demqd_db_close(struct demqd *d);
 int demqd_db_begin(struct demqd *d);
 int demqd_db_commit(struct demqd *d);
 void demqd_db_rollback(struct demqd *d);
-int demqd_db_submit(struct demqd *d, const struct demq_params *p, long long priority,
+int demqd_db_submit(struct demqd *d, const struct demq_job_params *p, long long priority,
                     const char *sweep, char key[DEMQ_KEY_LEN + 1], int *is_created);
 json_t *demqd_db_job(struct demqd *d, const char *key, int with_attempts);
 json_t *demqd_db_list(struct demqd *d, const struct demqd_filter *f);
 json_t *demqd_db_summary(struct demqd *d);
 int demqd_db_action(struct demqd *d, const char *key, enum demqd_action a, long long priority,
                     int *is_running);
+void demqd_claim_release(struct demqd_claim *c);
 int demqd_db_claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_step);
 int demqd_db_attempt_started(struct demqd *d, long long attempt_id, long long pid,
                              long long resumed_from_step);

@@ -264,16 +264,17 @@ static void build_argv(struct demqd *d, const struct demqd_claim *c, const char 
         arg_uint(a, "--cycles", c->p.cycles);
     else
         arg_real(a, "--strain", c->p.strain);
-    if (c->p.hires_cycles[0]) {
+    if (c->p.hires_text) {
         arg(a, "--hires-cycles");
-        arg(a, c->p.hires_cycles);
+        arg(a, c->p.hires_text);
     }
-    if (c->p.packing[0]) {
+    if (c->p.packing) {
         arg(a, "--packing");
         arg(a, c->p.packing);
     }
     arg(a, "--progress-fd");
-    arg(a, "3");
+    snprintf(a->store[a->n], 64, "%d", DEMQ_PROGRESS_FD);
+    arg(a, a->store[a->n]);
     arg_real(a, "--progress-interval", d->cfg.progress_interval_s);
     if (d->cfg.checkpoint_min_wall_s >= 0)
         arg_real(a, "--checkpoint-min-wall", d->cfg.checkpoint_min_wall_s);
@@ -384,6 +385,7 @@ void demqd_exec_schedule(struct demqd *d)
             return;
         }
         start_worker(d, &c);
+        demqd_claim_release(&c);
     }
     /* With a worker free, wake up when the next job in backoff becomes eligible. Its time may
      * have passed since the claim above looked (then in 1 ms): a timer armed only for future

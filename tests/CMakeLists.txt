@@ -57,13 +57,14 @@ target_link_libraries(test_jam_mu PRIVATE demq-engine-lib)
 add_test(NAME test_jam_mu COMMAND test_jam_mu)
 set_tests_properties(test_jam_mu PROPERTIES LABELS slow)
 
-# demqd: unit test of its pure parts, integration tests with real daemons, workers and kills.
+# The contract of the three programs (schema/contract/): unit test. demqd: integration tests
+# with real daemons, workers and kills.
 # The daemon tests share one jammed packing (fixture daemon_packing, about 10 s once).
-add_executable(test_daemon_params unit/test_daemon_params.c)
-target_include_directories(test_daemon_params PRIVATE unit)
-target_link_libraries(test_daemon_params PRIVATE demqd-params)
-add_test(NAME test_daemon_params COMMAND test_daemon_params)
-set_tests_properties(test_daemon_params PROPERTIES LABELS unit)
+add_executable(test_contract unit/test_contract.c)
+target_include_directories(test_contract PRIVATE unit)
+target_link_libraries(test_contract PRIVATE demq-contract)
+add_test(NAME test_contract COMMAND test_contract)
+set_tests_properties(test_contract PROPERTIES LABELS unit)
 
 set(DEMQD_PACKING ${CMAKE_CURRENT_BINARY_DIR}/daemon-p256.h5)
 add_test(NAME daemon_packing

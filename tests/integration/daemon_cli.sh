@@ -55,6 +55,15 @@ check grep -q "not a regular file" reply.json
 req_status 400 '{"mu":0.1,"gamma":0.05,"seed":1,"cycles":3,"strain":10}'
 req_status 400 '{"mu":0.1,"mu":0.2,"gamma":0.05,"seed":1}'
 req_status 400 '[1,2]'
+# cycle lists: the daemon validates with the engine's own parser (schema/contract), so a list
+# the engine would refuse is refused at submission, not queued to fail later
+for h in '5-3' '1--2' ',,' '5-' '7,' ''; do
+  req_status 400 '{"mu":0.1,"gamma":0.05,"seed":1,"cycles":10,"hires_cycles":"'"$h"'"}'
+  check grep -q "hires_cycles" reply.json
+done
+req_status 400 '{"mu":0.1,"gamma":0.05,"seed":1,"cycles":10,"hires_cycles":"2,10"}'
+check grep -q "hires cycle 10 is not in the run" reply.json
+req_status 400 '{"mu":0.1,"gamma":0.05,"seed":1,"pressure":1e308}'
 head -c 10000000 /dev/zero | tr '\0' ' ' >big.json
 got=$(curl -s -o reply.json -w '%{http_code}' --unix-socket "$sock" --data-binary @big.json http://x/v1/jobs)
 [ "$got" = 413 ] && grep -q "larger than" reply.json && ok || bad "10 MB body: $got $(cat reply.json)"

@@ -2,7 +2,7 @@
 # The local executor's exits: a worker SIGKILLed mid-run is retried after a backoff, resumes
 # from its checkpoint and finishes with the same trajectory as the job run alone (two attempts
 # recorded); cancel and hold of a running job (SIGTERM: the worker checkpoints, exits 75) and
-# release (resumes, same bytes); exit 64 fails without a retry; a job that keeps crashing
+# release (resumes, same bytes); exit 65 fails without a retry; a job that keeps crashing
 # (exit 66: its packing went missing after submission) fails after --max-attempts, and retry
 # starts it again; a worker that does not answer SIGTERM (stopped) is SIGKILLed after --grace.
 # usage: daemon_kill_worker.sh DEMQD DEMQ_ENGINE PACKING
@@ -60,11 +60,13 @@ check same_traj "$state/jobs/$c" alone-c
 # the comparison can fail: different jobs, different trajectories
 if same_traj alone-a alone-c >/dev/null; then bad "cannot tell jobs apart"; else ok; fi
 
-echo "== exit 64: failed, no retry; exit 66 every time: failed after 3 attempts =="
-d=$(submit '{"mu":0.1,"gamma":0.05,"seed":1,"cycles":3,"hires_cycles":"5-",'"$common"'}')
+echo "== exit 65: failed, no retry; exit 66 every time: failed after 3 attempts =="
+# a packing the daemon can read but the engine finds malformed: the job is wrong, not unlucky
+printf 'not a packing\n' >"$work/junk.h5"
+d=$(submit '{"mu":0.1,"gamma":0.05,"seed":1,"cycles":3,"n":256,"inertial_number":0.01,"packing":"'"$work/junk.h5"'"}')
 check dq wait "/v1/jobs/$d" 'j["job"]["state"] == "failed"' 60
-check [ "$(job "$d" 'j["job"]["attempts"], j["job"]["attempts_list"][0]["exit_status"]')" = "1 64" ]
-check grep -q "hires-cycles" "$state/jobs/$d/attempts/1.log"
+check [ "$(job "$d" 'j["job"]["attempts"], j["job"]["attempts_list"][0]["exit_status"]')" = "1 65" ]
+check grep -q "junk.h5" "$state/jobs/$d/attempts/1.log"
 # the daemon refuses a packing missing at submission (daemon_cli); one that goes missing while
 # its job is queued: both workers busy, submit, remove the file, free the workers
 cp "$packing" "$work/missing.h5"
