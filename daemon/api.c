@@ -210,11 +210,11 @@ static int grid_point(struct demqd *d, struct grid *g, size_t i, size_t j, size_
 {
     struct demq_job_params p = g->base; /* shares the base's strings: not released */
     const struct demq_param *t = demq_param_table;
-    int rc = demq_job_params_set_json(&p, &t[DEMQ_P_MU], "mu", json_array_get(g->axis[0], i),
-                                      err, n_err);
+    int rc = demq_job_params_set_json(&p, &t[DEMQ_P_MU], "mu", json_array_get(g->axis[0], i), err,
+                                      n_err);
     if (!rc)
-        rc = demq_job_params_set_json(&p, &t[DEMQ_P_GAMMA], "gamma",
-                                      json_array_get(g->axis[1], j), err, n_err);
+        rc = demq_job_params_set_json(&p, &t[DEMQ_P_GAMMA], "gamma", json_array_get(g->axis[1], j),
+                                      err, n_err);
     if (!rc)
         rc = demq_job_params_set_json(&p, &t[DEMQ_P_SEED], "seed", json_array_get(g->axis[2], k),
                                       err, n_err);
@@ -317,17 +317,14 @@ static int parse_number(const char *s, double *x)
 
 static int list_param(struct demqd_filter *f, char *k, char *v, char *err, size_t n_err)
 {
-    static const char *const states[] = {"queued", "running",   "succeeded",
-                                         "failed", "cancelled", "held"};
     double x;
     if (percent_decode(k) || percent_decode(v))
         goto bad;
     if (!strcmp(k, "state")) {
-        for (int i = 0; i < 6; i++)
-            if (!strcmp(v, states[i]))
-                f->state = v;
-        if (!f->state)
+        int s = demqd_state_parse(v);
+        if (s < 0)
             goto bad;
+        f->state = demqd_state_name[s];
     } else if (!strcmp(k, "sweep")) {
         f->sweep = v;
     } else if (!strcmp(k, "mu") || !strcmp(k, "gamma")) {
@@ -449,47 +446,127 @@ static int with_body(struct demqd *d, int (*fn)(struct demqd *, json_t *, char *
     return status_code;
 }
 
-static int route(struct demqd *d, const char *method, char *path, char *query, const char *body,
-                 size_t n_body, char **out)
+/* ---- the routes ------------------------------------------------------------------------ */
+
+/* A request as the route table sees it: the path's segments after /v1/. */
+struct request {
+    char *seg[3];
+    int n_seg;
+    char *query;
+    const char *body;
+    size_t n_body;
+};
+
+static int get_status(struct demqd *d, struct request *r, char **out)
 {
-    int is_get = !strcmp(method, "GET"), is_post = !strcmp(method, "POST");
-    char *seg[5] = {0};
+    (void)r;
+    return status(d, out);
+}
+
+static int get_summary(struct demqd *d, struct request *r, char **out)
+{
+    (void)r;
+    json_t *s = demqd_db_summary(d);
+    return s ? reply_json(out, 200, s) : db_error(d, out, -EIO);
+}
+
+static int post_sweeps(struct demqd *d, struct request *r, char **out)
+{
+    return with_body(d, submit_sweep, r->body, r->n_body, out);
+}
+
+static int post_jobs(struct demqd *d, struct request *r, char **out)
+{
+    return with_body(d, submit_job, r->body, r->n_body, out);
+}
+
+static int get_jobs(struct demqd *d, struct request *r, char **out)
+{
+    return list_jobs(d, r->query, out);
+}
+
+static int get_job(struct demqd *d, struct request *r, char **out)
+{
+    json_t *job = demqd_db_job(d, r->seg[1], 1);
+    return job ? reply_json(out, 200, json_pack("{s:o}", "job", job))
+               : reply_error(out, 404, "%s", d->errmsg);
+}
+
+static int post_job_action(struct demqd *d, struct request *r, char **out)
+{
+    return job_action(d, r->seg[1], r->seg[2], r->body, r->n_body, out);
+}
+
+/* Each path under /v1/ with its methods. "KEY" matches a job key, "*" any segment. */
+static const struct route {
+    const char *method, *path[3];
+    int (*fn)(struct demqd *d, struct request *r, char **out);
+} routes[] = {
+    {"GET", {"status"}, get_status},
+    {"GET", {"summary"}, get_summary},
+    {"POST", {"sweeps"}, post_sweeps},
+    {"GET", {"jobs"}, get_jobs},
+    {"POST", {"jobs"}, post_jobs},
+    {"GET", {"jobs", "KEY"}, get_job},
+    {"POST", {"jobs", "KEY", "*"}, post_job_action},
+};
+#define N_ROUTES (sizeof routes / sizeof routes[0])
+
+/* 1 if the route's path is the request's; *bad_key is set when only a key segment differs */
+static int path_matches(const struct route *rt, const struct request *r, int *bad_key)
+{
+    int n = 0;
+    while (n < 3 && rt->path[n])
+        n++;
+    if (n != r->n_seg)
+        return 0;
+    int is_bad_key = 0;
+    for (int i = 0; i < n; i++) {
+        if (!strcmp(rt->path[i], "KEY"))
+            is_bad_key |= !is_key(r->seg[i]);
+        else if (strcmp(rt->path[i], "*") && strcmp(rt->path[i], r->seg[i]))
+            return 0;
+    }
+    *bad_key |= is_bad_key;
+    return !is_bad_key;
+}
+
+static int route(struct demqd *d, const char *method, struct request *r, char **out)
+{
+    char allowed[32] = "";
+    int bad_key = 0;
+    for (size_t i = 0; i < N_ROUTES; i++) {
+        if (!path_matches(&routes[i], r, &bad_key))
+            continue;
+        if (!strcmp(method, routes[i].method))
+            return routes[i].fn(d, r, out);
+        size_t len = strlen(allowed);
+        snprintf(allowed + len, sizeof allowed - len, "%s%s", len ? " or " : "", routes[i].method);
+    }
+    if (allowed[0])
+        return reply_error(out, 405, "use %s", allowed);
+    if (bad_key)
+        return reply_error(out, 404, "no job '%s' (a key is 16 hex digits)", r->seg[1]);
+    return reply_error(out, 404, "no such resource '/v1/%s'", r->seg[0]);
+}
+
+/* Splits "/v1/a/b/c" into the request's segments: 0, or -1 if it is not a path under /v1/ with
+ * one to three segments. */
+static int split_path(char *path, struct request *r)
+{
+    char *seg[5];
     int n = 0;
     for (char *save = NULL, *s = strtok_r(path, "/", &save); s; s = strtok_r(NULL, "/", &save))
         if (n < 5)
             seg[n++] = s;
         else
-            n = 6;
-    if (n < 2 || strcmp(seg[0], "v1") || n > 4)
-        return reply_error(out, 404, "no such resource (the API is under /v1/)");
-    if (n == 2 && !strcmp(seg[1], "status"))
-        return is_get ? status(d, out) : reply_error(out, 405, "use GET");
-    if (n == 2 && !strcmp(seg[1], "summary")) {
-        json_t *s = is_get ? demqd_db_summary(d) : NULL;
-        return !is_get ? reply_error(out, 405, "use GET")
-               : s     ? reply_json(out, 200, s)
-                       : db_error(d, out, -EIO);
-    }
-    if (n == 2 && !strcmp(seg[1], "sweeps"))
-        return is_post ? with_body(d, submit_sweep, body, n_body, out)
-                       : reply_error(out, 405, "use POST");
-    if (strcmp(seg[1], "jobs"))
-        return reply_error(out, 404, "no such resource '/v1/%s'", seg[1]);
-    if (n == 2)
-        return is_post  ? with_body(d, submit_job, body, n_body, out)
-               : is_get ? list_jobs(d, query, out)
-                        : reply_error(out, 405, "use GET or POST");
-    if (!is_key(seg[2]))
-        return reply_error(out, 404, "no job '%s' (a key is 16 hex digits)", seg[2]);
-    if (n == 3) {
-        if (!is_get)
-            return reply_error(out, 405, "use GET");
-        json_t *job = demqd_db_job(d, seg[2], 1);
-        return job ? reply_json(out, 200, json_pack("{s:o}", "job", job))
-                   : reply_error(out, 404, "%s", d->errmsg);
-    }
-    return is_post ? job_action(d, seg[2], seg[3], body, n_body, out)
-                   : reply_error(out, 405, "use POST");
+            return -1;
+    if (n < 2 || n > 4 || strcmp(seg[0], "v1"))
+        return -1;
+    r->n_seg = n - 1;
+    for (int i = 1; i < n; i++)
+        r->seg[i - 1] = seg[i];
+    return 0;
 }
 
 int demqd_api_handle(struct demqd *d, const char *method, const char *url, const char *body,
@@ -508,5 +585,8 @@ int demqd_api_handle(struct demqd *d, const char *method, const char *url, const
                  url + u.field_data[UF_QUERY].off);
     if (d->is_stopping && strcmp(method, "GET"))
         return reply_error(out, 503, "the daemon is stopping");
-    return route(d, method, path, has_query ? query : NULL, body, n_body, out);
+    struct request r = {.query = has_query ? query : NULL, .body = body, .n_body = n_body};
+    if (split_path(path, &r))
+        return reply_error(out, 404, "no such resource (the API is under /v1/)");
+    return route(d, method, &r, out);
 }

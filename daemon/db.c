@@ -25,6 +25,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <time.h>
 
 #include "demqd.h"
@@ -439,10 +440,25 @@ json_t *demqd_db_list(struct demqd *d, const struct demqd_filter *f)
                      has_more ? json_integer(last) : json_null());
 }
 
+const char *const demqd_state_name[DEMQD_N_STATES] = {"queued", "running",   "succeeded",
+                                                      "failed", "cancelled", "held"};
+
+int demqd_state_parse(const char *name)
+{
+    for (int i = 0; i < DEMQD_N_STATES; i++)
+        if (!strcasecmp(name, demqd_state_name[i]))
+            return i;
+    return -1;
+}
+
 static json_t *state_counts(void)
 {
-    return json_pack("{s:i, s:i, s:i, s:i, s:i, s:i, s:i}", "queued", 0, "running", 0, "succeeded",
-                     0, "failed", 0, "cancelled", 0, "held", 0, "total", 0);
+    json_t *c = json_object();
+    for (int i = 0; c && i < DEMQD_N_STATES; i++)
+        json_object_set_new(c, demqd_state_name[i], json_integer(0));
+    if (c)
+        json_object_set_new(c, "total", json_integer(0));
+    return c;
 }
 
 static void count_add(json_t *counts, const char *state, long long n)
@@ -492,7 +508,8 @@ json_t *demqd_db_summary(struct demqd *d)
     return json_pack("{s:o, s:o}", "states", states, "sweeps", sweeps);
 }
 
-static int job_state(struct demqd *d, const char *key, long long *id, char state[16], char stop[16])
+static int job_state(struct demqd *d, const char *key, long long *id, enum demqd_state *state,
+                     char stop[16])
 {
     sqlite3_stmt *st = prep(d, "SELECT id, state, coalesce(stop_requested, '') FROM jobs "
                                "WHERE key = ?");
@@ -502,9 +519,10 @@ static int job_state(struct demqd *d, const char *key, long long *id, char state
     int rc = step(st);
     if (rc == SQLITE_ROW) {
         *id = sqlite3_column_int64(st, 0);
-        snprintf(state, 16, "%s", (const char *)sqlite3_column_text(st, 1));
+        int s = demqd_state_parse((const char *)sqlite3_column_text(st, 1));
         snprintf(stop, 16, "%s", (const char *)sqlite3_column_text(st, 2));
-        rc = 0;
+        *state = (enum demqd_state)s;
+        rc = s < 0 ? db_fail(d, "a job in an unknown state") : 0;
     } else if (rc == SQLITE_DONE) {
         snprintf(d->errmsg, sizeof d->errmsg, "no job '%s'", key);
         rc = -ENOENT;
@@ -515,72 +533,39 @@ static int job_state(struct demqd *d, const char *key, long long *id, char state
     return rc;
 }
 
-static int set_state(struct demqd *d, long long id, const char *state, const char *stop)
+static int set_state(struct demqd *d, long long id, enum demqd_state state, const char *stop)
 {
     sqlite3_stmt *st = prep(d, "UPDATE jobs SET state = ?, stop_requested = ?, updated_at = ? "
                                "WHERE id = ?");
     if (!st)
         return -EIO;
-    sqlite3_bind_text(st, 1, state, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 1, demqd_state_name[state], -1, SQLITE_STATIC);
     bind_text_or_null(st, 2, stop);
     sqlite3_bind_double(st, 3, demqd_now());
     sqlite3_bind_int64(st, 4, id);
     return run(d, st);
 }
 
-static int conflict(struct demqd *d, const char *what, const char *key, const char *state)
+static int conflict(struct demqd *d, const char *what, const char *key, enum demqd_state state)
 {
-    snprintf(d->errmsg, sizeof d->errmsg, "cannot %s job '%s': it is %s", what, key, state);
+    snprintf(d->errmsg, sizeof d->errmsg, "cannot %s job '%s': it is %s", what, key,
+             demqd_state_name[state]);
     return -EBUSY;
 }
 
-/* The transitions asked for through the API (the diagram at the top). */
-static int action(struct demqd *d, const char *key, enum demqd_action a, long long priority,
-                  int *is_running)
+static int set_priority(struct demqd *d, long long id, long long priority)
 {
-    long long id;
-    char state[16], stop[16];
-    int rc = job_state(d, key, &id, state, stop);
-    if (rc)
-        return rc;
-    int running = !strcmp(state, "running");
-    *is_running = 0;
-    if (a == DEMQD_PRIORITY) {
-        sqlite3_stmt *st = prep(d, "UPDATE jobs SET priority = ?, updated_at = ? WHERE id = ?");
-        if (!st)
-            return -EIO;
-        sqlite3_bind_int64(st, 1, priority);
-        sqlite3_bind_double(st, 2, demqd_now());
-        sqlite3_bind_int64(st, 3, id);
-        return run(d, st);
-    }
-    if (a == DEMQD_CANCEL) {
-        if (running) {
-            *is_running = 1;
-            return set_state(d, id, "running", "cancel");
-        }
-        if (!strcmp(state, "queued") || !strcmp(state, "held"))
-            return set_state(d, id, "cancelled", NULL);
-        return conflict(d, "cancel", key, state);
-    }
-    if (a == DEMQD_HOLD) {
-        if (running) {
-            *is_running = 1;
-            return set_state(d, id, "running", "hold");
-        }
-        if (!strcmp(state, "queued") || !strcmp(state, "held"))
-            return set_state(d, id, "held", NULL);
-        return conflict(d, "hold", key, state);
-    }
-    if (a == DEMQD_RELEASE) {
-        if (running && !strcmp(stop, "hold"))
-            return set_state(d, id, "running", NULL); /* the worker returns to queued */
-        if (!strcmp(state, "held") || !strcmp(state, "queued"))
-            return set_state(d, id, "queued", NULL);
-        return conflict(d, "release", key, state);
-    }
-    if (strcmp(state, "failed") && strcmp(state, "cancelled"))
-        return conflict(d, "retry", key, state);
+    sqlite3_stmt *st = prep(d, "UPDATE jobs SET priority = ?, updated_at = ? WHERE id = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_int64(st, 1, priority);
+    sqlite3_bind_double(st, 2, demqd_now());
+    sqlite3_bind_int64(st, 3, id);
+    return run(d, st);
+}
+
+static int requeue_failed(struct demqd *d, long long id)
+{
     sqlite3_stmt *st = prep(d, "UPDATE jobs SET state = 'queued', failures = 0, next_eligible "
                                "= 0, last_error = NULL, updated_at = ? WHERE id = ?");
     if (!st)
@@ -588,6 +573,45 @@ static int action(struct demqd *d, const char *key, enum demqd_action a, long lo
     sqlite3_bind_double(st, 1, demqd_now());
     sqlite3_bind_int64(st, 2, id);
     return run(d, st);
+}
+
+/* The transitions asked for through the API (the diagram at the top). A running job is only
+ * marked: its worker is asked to stop, and its end lands in the state asked for. */
+static int action(struct demqd *d, const char *key, enum demqd_action a, long long priority,
+                  int *is_running)
+{
+    long long id;
+    enum demqd_state state;
+    char stop[16];
+    int rc = job_state(d, key, &id, &state, stop);
+    if (rc)
+        return rc;
+    const int is_waiting = state == DEMQD_QUEUED || state == DEMQD_HELD;
+    *is_running = 0;
+    switch (a) {
+    case DEMQD_PRIORITY:
+        return set_priority(d, id, priority);
+    case DEMQD_CANCEL:
+    case DEMQD_HOLD:
+        if (state == DEMQD_RUNNING) {
+            *is_running = 1;
+            return set_state(d, id, DEMQD_RUNNING, a == DEMQD_CANCEL ? "cancel" : "hold");
+        }
+        if (is_waiting)
+            return set_state(d, id, a == DEMQD_CANCEL ? DEMQD_CANCELLED : DEMQD_HELD, NULL);
+        return conflict(d, a == DEMQD_CANCEL ? "cancel" : "hold", key, state);
+    case DEMQD_RELEASE:
+        if (state == DEMQD_RUNNING && !strcmp(stop, "hold"))
+            return set_state(d, id, DEMQD_RUNNING, NULL); /* the worker returns to queued */
+        if (is_waiting)
+            return set_state(d, id, DEMQD_QUEUED, NULL);
+        return conflict(d, "release", key, state);
+    case DEMQD_RETRY:
+        if (state != DEMQD_FAILED && state != DEMQD_CANCELLED)
+            return conflict(d, "retry", key, state);
+        return requeue_failed(d, id);
+    }
+    return -EINVAL;
 }
 
 int demqd_db_action(struct demqd *d, const char *key, enum demqd_action a, long long priority,
@@ -725,33 +749,37 @@ int demqd_db_progress(struct demqd *d, long long job_id, const char *json_line)
 }
 
 struct ending {
-    const char *state, *outcome;
+    enum demqd_state state;
+    const char *outcome;
     int failures;
     double next_eligible;
     char error[640];
 };
 
-/* Where an attempt's end takes the job (the diagram at the top). */
+/* Where an attempt's end takes the job (the diagram at the top): the contract says what an
+ * exit status means (demq_exit_outcome); a stop that was asked for lands where it was asked. */
 static void decide(struct demqd *d, const char *stop, int failures, int exit_status,
                    int term_signal, const char *hint, struct ending *e)
 {
-    const char *stopped = !strcmp(stop, "cancel") ? "cancelled"
-                          : !strcmp(stop, "hold") ? "held"
-                                                  : "queued";
+    const enum demqd_state stopped = !strcmp(stop, "cancel") ? DEMQD_CANCELLED
+                                     : !strcmp(stop, "hold") ? DEMQD_HELD
+                                                             : DEMQD_QUEUED;
     e->failures = failures;
     e->next_eligible = 0;
     e->error[0] = 0;
-    if (!term_signal && exit_status == 0) {
-        e->state = "succeeded";
+    const enum demq_outcome o =
+        exit_status < 0 ? DEMQ_OUTCOME_CRASHED : demq_exit_outcome(exit_status, term_signal);
+    if (o == DEMQ_OUTCOME_SUCCEEDED) {
+        e->state = DEMQD_SUCCEEDED;
         e->outcome = "succeeded";
-    } else if (!term_signal && exit_status == 75) {
+    } else if (o == DEMQ_OUTCOME_CHECKPOINTED) {
         e->state = stopped;
         e->outcome = "checkpointed";
-    } else if (!term_signal && (exit_status == 64 || exit_status == 65)) {
-        e->state = "failed";
+    } else if (o == DEMQ_OUTCOME_REFUSED) {
+        e->state = DEMQD_FAILED;
         e->outcome = "failed";
         snprintf(e->error, sizeof e->error, "engine exited %d (%s): see the attempt's log",
-                 exit_status, exit_status == 64 ? "usage" : "bad parameters");
+                 exit_status, demq_exit_reason(exit_status));
     } else if (hint && !strcmp(hint, "lost")) {
         e->state = stopped;
         e->outcome = "lost";
@@ -768,7 +796,7 @@ static void decide(struct demqd *d, const char *stop, int failures, int exit_sta
             return;
         }
         e->failures = failures + 1;
-        e->state = e->failures >= d->cfg.max_attempts ? "failed" : "queued";
+        e->state = e->failures >= d->cfg.max_attempts ? DEMQD_FAILED : DEMQD_QUEUED;
         e->next_eligible = demqd_now() + d->cfg.backoff_s * pow(2.0, e->failures - 1);
     }
 }
@@ -814,7 +842,7 @@ static int finish(struct demqd *d, long long job_id, long long attempt_id, int e
                  "= ?, last_error = coalesce(?, last_error), updated_at = ? WHERE id = ?");
     if (!st)
         return -EIO;
-    sqlite3_bind_text(st, 1, e.state, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 1, demqd_state_name[e.state], -1, SQLITE_STATIC);
     sqlite3_bind_int(st, 2, e.failures);
     sqlite3_bind_double(st, 3, e.next_eligible);
     bind_text_or_null(st, 4, e.error);

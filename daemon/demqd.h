@@ -30,6 +30,13 @@ struct demqd_config {
     double idle_timeout_s;        /* an API connection with nothing to read this long is closed */
 };
 
+/* log.c: the daemon's log */
+struct demqd_log {
+    int fd;                    /* -1 until opened */
+    unsigned long long n_lost; /* lines that could not be written since the last one that was */
+    char path[4096];
+};
+
 struct demqd {
     uv_loop_t *loop;
     struct demqd_config cfg;
@@ -37,7 +44,9 @@ struct demqd {
     char engine_version[64];
     char host[256];
     double started_at;
-    int log_fd;
+    struct demqd_log log;
+    /* exec.c calls this when stopping and the last worker is gone (set by main.c) */
+    void (*on_drained)(struct demqd *d);
     uv_pipe_t server;
     uv_signal_t sigterm, sigint, sighup;
     uv_timer_t sched_timer;
@@ -50,8 +59,24 @@ struct demqd {
 
 double demqd_now(void);
 void demqd_log(struct demqd *d, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+int demqd_log_open(struct demqd *d, const char *path); /* 0 or -errno; replaces the old fd */
+int demqd_log_reopen(struct demqd *d);                 /* SIGHUP: the same path again */
 
-/* db.c: the queue */
+/* db.c: the queue. A job's states (schema/queue.md); the names are what the database, the API
+ * and the client show. */
+enum demqd_state {
+    DEMQD_QUEUED,
+    DEMQD_RUNNING,
+    DEMQD_SUCCEEDED,
+    DEMQD_FAILED,
+    DEMQD_CANCELLED,
+    DEMQD_HELD,
+    DEMQD_N_STATES
+};
+extern const char *const demqd_state_name[DEMQD_N_STATES];
+/* A state's name, in any letter case: its enum value, or -1. */
+int demqd_state_parse(const char *name);
+
 struct demqd_claim {
     long long job_id, attempt_id;
     int attempt_n;
@@ -104,8 +129,6 @@ int demqd_exec_worker_main(int argc, char **argv); /* demqd --exec-worker PPID -
 /* recovery: stop a worker left by a previous daemon (SIGTERM, SIGKILL after grace) */
 void demqd_exec_stop_old(struct demqd *d, long long pid, const char *host, const char *key,
                          int phase);
-/* main.c: called when stopping and the last worker is gone */
-void demqd_on_drained(struct demqd *d);
 
 /* http.c and api.c */
 int demqd_http_start(struct demqd *d);

@@ -15,6 +15,7 @@
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -39,7 +40,7 @@ struct demqd_worker {
     char key[DEMQ_KEY_LEN + 1];
     int log_fd;
     int n_open;
-    int has_exited, has_eof, is_stopping, is_line_overflow;
+    int has_proc, has_exited, has_eof, is_stopping, is_line_overflow;
     int64_t exit_status;
     int term_signal;
     size_t n_line;
@@ -105,10 +106,11 @@ static void complete(struct demqd_worker *w, const char *hint)
     uv_timer_stop(&w->kill_timer);
     close_handle((uv_handle_t *)&w->kill_timer);
     close_handle((uv_handle_t *)&w->progress);
-    close_handle((uv_handle_t *)&w->proc);
+    if (w->has_proc) /* uv_spawn was called (it initialises the handle even when it fails) */
+        close_handle((uv_handle_t *)&w->proc);
     if (d->is_stopping) {
         if (d->n_workers == 0)
-            demqd_on_drained(d);
+            d->on_drained(d);
     } else {
         demqd_exec_schedule(d);
     }
@@ -181,32 +183,39 @@ static void on_read(uv_stream_t *s, ssize_t nread, const uv_buf_t *buf)
 /* The step of the newest checkpoint on disk (ckpt-<step>.h5), -1 if none. */
 static long long newest_checkpoint(const char *job_dir)
 {
-    char path[4400];
-    snprintf(path, sizeof path, "%.4300s/checkpoints", job_dir);
-    DIR *dir = opendir(path);
+    char path[PATH_MAX];
+    DIR *dir =
+        demq_path_join(path, sizeof path, job_dir, DEMQ_JOB_CHECKPOINTS) ? NULL : opendir(path);
     long long best = -1;
     struct dirent *e;
     while (dir && (e = readdir(dir))) {
-        long long step;
-        char tail[8];
-        if (sscanf(e->d_name, "ckpt-%lld%7s", &step, tail) == 2 && !strcmp(tail, ".h5") &&
-            step > best)
-            best = step;
+        uint64_t step;
+        if (demq_checkpoint_step(e->d_name, &step) && (long long)step > best)
+            best = (long long)step;
     }
     if (dir)
         closedir(dir);
     return best;
 }
 
+static int too_long(struct demqd *d, const char *what)
+{
+    snprintf(d->errmsg, sizeof d->errmsg, "the path of %s is too long", what);
+    return -ENAMETOOLONG;
+}
+
 static int make_dirs(struct demqd *d, const char *key, char *dir, size_t n_dir)
 {
-    snprintf(dir, n_dir, "%.4000s/jobs/%s", d->cfg.state_dir, key);
-    char attempts[4400];
-    snprintf(attempts, sizeof attempts, "%.4300s/attempts", dir);
+    char jobs[PATH_MAX], attempts[PATH_MAX];
+    if (demq_path_join(jobs, sizeof jobs, d->cfg.state_dir, "jobs") ||
+        demq_path_join(dir, n_dir, jobs, key) ||
+        demq_path_join(attempts, sizeof attempts, dir, DEMQ_JOB_ATTEMPTS))
+        return too_long(d, "a job directory");
     if ((mkdir(dir, 0755) && errno != EEXIST) || (mkdir(attempts, 0755) && errno != EEXIST)) {
+        int err = errno;
         snprintf(d->errmsg, sizeof d->errmsg, "cannot create '%.300s': %s", attempts,
-                 strerror(errno));
-        return -errno;
+                 strerror(err));
+        return -err;
     }
     return 0;
 }
@@ -282,12 +291,14 @@ static void build_argv(struct demqd *d, const struct demqd_claim *c, const char 
 
 static int open_log(struct demqd *d, const char *dir, int n)
 {
-    char path[4400];
-    snprintf(path, sizeof path, "%.4300s/attempts/%d.log", dir, n);
+    char name[64], path[PATH_MAX];
+    if (demq_attempt_log_name(name, sizeof name, n) || demq_path_join(path, sizeof path, dir, name))
+        return too_long(d, "an attempt's log");
     int fd = open(path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
     if (fd < 0) {
-        snprintf(d->errmsg, sizeof d->errmsg, "cannot open '%.300s': %s", path, strerror(errno));
-        return -errno;
+        int err = errno;
+        snprintf(d->errmsg, sizeof d->errmsg, "cannot open '%.300s': %s", path, strerror(err));
+        return -err;
     }
     return fd;
 }
@@ -310,6 +321,8 @@ static int spawn(struct demqd *d, struct demqd_worker *w, const struct demqd_cla
                                 .cwd = dir,
                                 .stdio_count = 4,
                                 .stdio = stdio};
+    w->has_proc = 1;
+    w->n_open++;
     int rc = uv_spawn(d->loop, &w->proc, &opt);
     if (rc) {
         snprintf(d->errmsg, sizeof d->errmsg, "cannot start '%s': %s", a.argv[0], uv_strerror(rc));
@@ -341,11 +354,11 @@ static void start_worker(struct demqd *d, const struct demqd_claim *c)
     uv_pipe_init(d->loop, &w->progress, 0);
     uv_timer_init(d->loop, &w->kill_timer);
     w->proc.data = w->progress.data = w->kill_timer.data = w;
-    w->n_open = 3;
+    w->n_open = 2; /* the pipe and the timer; the process handle once uv_spawn is called */
     w->next = d->workers;
     d->workers = w;
     d->n_workers++;
-    char dir[4200];
+    char dir[PATH_MAX];
     int rc = make_dirs(d, c->key, dir, sizeof dir);
     if (!rc && (rc = open_log(d, dir, c->attempt_n)) >= 0) {
         w->log_fd = rc;

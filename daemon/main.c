@@ -43,31 +43,6 @@ static const char usage[] =
     "API: HTTP/1.1 + JSON on the socket, schema/api.md; e.g.\n"
     "  curl --unix-socket DIR/demqd.sock http://x/v1/status\n";
 
-double demqd_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-void demqd_log(struct demqd *d, const char *fmt, ...)
-{
-    char line[2048];
-    time_t t = time(NULL);
-    struct tm tm;
-    gmtime_r(&t, &tm);
-    int n = (int)strftime(line, sizeof line, "%Y-%m-%dT%H:%M:%SZ ", &tm);
-    n += snprintf(line + n, sizeof line - (size_t)n, "demqd[%ld]: ", (long)getpid());
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(line + n, sizeof line - (size_t)n - 1, fmt, ap);
-    va_end(ap);
-    strcat(line, "\n");
-    if (d->log_fd >= 0 && write(d->log_fd, line, strlen(line)) < 0)
-        d->log_fd = -1;
-    fputs(line, stderr);
-}
-
 static int fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 static int fail(const char *fmt, ...)
 {
@@ -237,7 +212,7 @@ static int open_state(struct demqd *d)
         return fail("state dir '%s': %s", c->state_dir, strerror(errno));
     c->state_dir = abs;
     char *lock = join(abs, "demqd.lock"), *jobs = join(abs, "jobs"), *log = join(abs, "demqd.log");
-    int fd = open(lock, O_RDWR | O_CREAT | O_CLOEXEC, 0600), rc = 0;
+    int fd = open(lock, O_RDWR | O_CREAT | O_CLOEXEC, 0600), rc = 0, err;
     if (fd < 0)
         rc = fail("cannot open '%s': %s", lock, strerror(errno));
     else if (flock(fd, LOCK_EX | LOCK_NB)) {
@@ -254,8 +229,8 @@ static int open_state(struct demqd *d)
     }
     if (!rc && mkdir(jobs, 0755) && errno != EEXIST)
         rc = fail("cannot create '%s': %s", jobs, strerror(errno));
-    if (!rc && (d->log_fd = open(log, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0600)) < 0)
-        rc = fail("cannot open '%s': %s", log, strerror(errno));
+    if (!rc && (err = demqd_log_open(d, log)) < 0)
+        rc = fail("cannot open '%s': %s", log, strerror(-err));
     if (!c->socket_path)
         c->socket_path = join(abs, "demqd.sock");
     free(lock);
@@ -271,7 +246,7 @@ static void close_any(uv_handle_t *h, void *arg)
         uv_close(h, NULL);
 }
 
-void demqd_on_drained(struct demqd *d)
+static void on_drained(struct demqd *d)
 {
     demqd_log(d, "all workers stopped: exiting");
     uv_walk(d->loop, close_any, NULL);
@@ -293,7 +268,7 @@ static void on_signal(uv_signal_t *s, int signum)
     demqd_http_stop(d);
     uv_timer_stop(&d->sched_timer);
     if (d->n_workers == 0)
-        demqd_on_drained(d);
+        on_drained(d);
     else
         demqd_exec_stop_all(d);
 }
@@ -304,15 +279,12 @@ static void on_hup(uv_signal_t *s, int signum)
 {
     (void)signum;
     struct demqd *d = s->data;
-    int fd = open("demqd.log", O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0600);
-    if (fd < 0) {
-        demqd_log(d, "SIGHUP: cannot reopen demqd.log: %s (still writing the old one)",
-                  strerror(errno));
+    int rc = demqd_log_reopen(d);
+    if (rc < 0) {
+        demqd_log(d, "SIGHUP: cannot reopen '%s': %s (still writing the old one)", d->log.path,
+                  strerror(-rc));
         return;
     }
-    if (d->log_fd >= 0)
-        close(d->log_fd);
-    d->log_fd = fd;
     demqd_log(d, "SIGHUP: log reopened");
 }
 
@@ -350,7 +322,8 @@ int main(int argc, char **argv)
         return demqd_exec_worker_main(argc, argv);
     static struct demqd d;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    d.log_fd = -1;
+    d.log.fd = -1;
+    d.on_drained = on_drained;
     d.cfg = (struct demqd_config){.workers = cores > 0 ? (int)cores : 1,
                                   .max_attempts = 5,
                                   .backoff_s = 10,

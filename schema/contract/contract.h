@@ -92,7 +92,7 @@ struct demq_job_params {
     char *hires_text; /* the cycle list as given (API and key), or NULL */
     uint64_t *hires;  /* the list parsed: sorted, each once */
     size_t n_hires;
-    char *packing; /* a packing file to start from, or NULL (jammed from the seed) */
+    char *packing;  /* a packing file to start from, or NULL (jammed from the seed) */
     unsigned given; /* bit (1u << id) per field that was set */
 };
 
@@ -132,8 +132,8 @@ json_t *demq_job_params_file(const struct demq_job_params *p, const char *engine
 int demq_job_params_from_file(struct demq_job_params *p, json_t *file, char *err, size_t n_err);
 /* The fields `given` has set in `cli` must equal those of the job's file: -EINVAL and a
  * message "--gamma 0.05 conflicts with the job's gamma = 0.02" for the first that differs. */
-int demq_job_params_conflict(const struct demq_job_params *file,
-                             const struct demq_job_params *cli, char *err, size_t n_err);
+int demq_job_params_conflict(const struct demq_job_params *file, const struct demq_job_params *cli,
+                             char *err, size_t n_err);
 
 /* ---- cycle lists ------------------------------------------------------------------------ */
 

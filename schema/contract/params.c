@@ -16,26 +16,23 @@
 /* The order is enum demq_param_id's. Ranges: P <= 0.1 keeps overlaps of the linear law small
  * (a larger P is no granular packing); a skin of more than 10 radii would list every disk. */
 const struct demq_param demq_param_table[DEMQ_P_COUNT] = {
-    {"mu", "--mu", "the friction coefficient mu", DEMQ_PARAM_REAL, API | REQ, 0.0, HUGE_VAL, 0,
-     1},
-    {"gamma", "--gamma", "the strain amplitude Gamma", DEMQ_PARAM_REAL, API | REQ, 0.0, 1.0, 1,
-     0},
+    {"mu", "--mu", "the friction coefficient mu", DEMQ_PARAM_REAL, API | REQ, 0.0, HUGE_VAL, 0, 1},
+    {"gamma", "--gamma", "the strain amplitude Gamma", DEMQ_PARAM_REAL, API | REQ, 0.0, 1.0, 1, 0},
     {"seed", "--seed", "the seed", DEMQ_PARAM_COUNT, API | REQ, 0.0, 9223372036854775807.0, 0, 0},
     {"n", "--n", "the number of disks", DEMQ_PARAM_COUNT, API, DEMQ_N_MIN, DEMQ_N_MAX, 0, 0},
     {"pressure", "--pressure", "the pressure", DEMQ_PARAM_REAL, API, 0.0, 0.1, 1, 0},
     {"inertial_number", "--inertial-number", "the inertial number I", DEMQ_PARAM_REAL, API, 0.0,
      1.0, 1, 0},
-    {"cycles", "--cycles", "the number of cycles", DEMQ_PARAM_COUNT, API, 1, DEMQ_CYCLES_MAX, 0,
-     0},
+    {"cycles", "--cycles", "the number of cycles", DEMQ_PARAM_COUNT, API, 1, DEMQ_CYCLES_MAX, 0, 0},
     {"strain", "--strain", "the accumulated strain", DEMQ_PARAM_REAL, API, 0.0, HUGE_VAL, 1, 1},
-    {"hires_cycles", "--hires-cycles", "the high-resolution cycles", DEMQ_PARAM_CYCLES, API, 0,
-     0, 0, 0},
+    {"hires_cycles", "--hires-cycles", "the high-resolution cycles", DEMQ_PARAM_CYCLES, API, 0, 0,
+     0, 0},
     {"packing", "--packing", "the packing file", DEMQ_PARAM_PATH, API, 0, 0, 0, 0},
     {"barostat_time", "--barostat-time", "the barostat's response time", DEMQ_PARAM_REAL, 0, 0.0,
      HUGE_VAL, 0, 1},
     {"skin", "--skin", "the neighbour-list skin", DEMQ_PARAM_REAL, 0, 0.0, 10.0, 1, 0},
-    {"segment_frames", "--segment-frames", "the frames per trajectory segment",
-     DEMQ_PARAM_COUNT, 0, 0, 1e9, 0, 0},
+    {"segment_frames", "--segment-frames", "the frames per trajectory segment", DEMQ_PARAM_COUNT, 0,
+     0, 1e9, 0, 0},
 };
 
 const struct demq_param *demq_param_by_name(const char *name)
@@ -162,14 +159,14 @@ static int label_quoted(const char *label)
     return strncmp(label, "--", 2) != 0;
 }
 
-static int out_of_range(const struct demq_param *def, const char *label, const char *got,
-                        char *err, size_t n_err)
+static int out_of_range(const struct demq_param *def, const char *label, const char *got, char *err,
+                        size_t n_err)
 {
     char range[96];
     range_text(def, range, sizeof range);
     const int q = label_quoted(label);
-    snprintf(err, n_err, "%s%s%s must be %s, got %s (%s)", q ? "'" : "", label, q ? "'" : "",
-             range, got, def->what);
+    snprintf(err, n_err, "%s%s%s must be %s, got %s (%s)", q ? "'" : "", label, q ? "'" : "", range,
+             got, def->what);
     return -EDOM;
 }
 
@@ -264,8 +261,8 @@ int demq_job_params_set_json(struct demq_job_params *p, const struct demq_param 
         if (!json_is_integer(v) || json_integer_value(v) < 0) {
             char range[96];
             range_text(def, range, sizeof range);
-            snprintf(err, n_err, "%s%s%s must be an integer %s", q ? "'" : "", label,
-                     q ? "'" : "", range);
+            snprintf(err, n_err, "%s%s%s must be an integer %s", q ? "'" : "", label, q ? "'" : "",
+                     range);
             return -EINVAL;
         }
         rc = set_count(p, def, label, (uint64_t)json_integer_value(v), err, n_err);
@@ -361,8 +358,9 @@ int demq_job_params_check(const struct demq_job_params *p, int is_cli, char *err
         }
     }
     if (p->cycles && given(p, DEMQ_P_STRAIN)) {
-        snprintf(err, n_err, is_cli ? "give --cycles or --strain, not both"
-                                    : "give 'cycles' or 'strain', not both");
+        snprintf(err, n_err,
+                 is_cli ? "give --cycles or --strain, not both"
+                        : "give 'cycles' or 'strain', not both");
         return -EINVAL;
     }
     const uint64_t cycles = demq_job_params_cycles(p, NULL);
@@ -413,15 +411,15 @@ json_t *demq_job_params_file(const struct demq_job_params *p, const char *engine
     json_t *h = json_array();
     for (size_t k = 0; h && k < p->n_hires; k++)
         json_array_append_new(h, json_integer((json_int_t)p->hires[k]));
-    json_t *o = json_pack(
-        "{s:s, s:i, s:s, s:f, s:f, s:I, s:I, s:f, s:f, s:I, s:o, s:f, s:f, s:o, s:I}", "format",
-        "demq-job", "format_version", 1, "engine_version", engine_version, "mu", p->mu, "gamma",
-        p->gamma, "seed", (json_int_t)p->seed, "n", (json_int_t)p->n, "pressure", p->pressure,
-        "inertial_number", p->inertial_number, "cycles",
-        (json_int_t)demq_job_params_cycles(p, NULL), "hires_cycles", h, "barostat_time",
-        p->barostat_time, "skin", p->skin, "packing",
-        p->packing ? json_string(p->packing) : json_null(), "segment_frames",
-        (json_int_t)p->segment_frames);
+    json_t *o =
+        json_pack("{s:s, s:i, s:s, s:f, s:f, s:I, s:I, s:f, s:f, s:I, s:o, s:f, s:f, s:o, s:I}",
+                  "format", "demq-job", "format_version", 1, "engine_version", engine_version, "mu",
+                  p->mu, "gamma", p->gamma, "seed", (json_int_t)p->seed, "n", (json_int_t)p->n,
+                  "pressure", p->pressure, "inertial_number", p->inertial_number, "cycles",
+                  (json_int_t)demq_job_params_cycles(p, NULL), "hires_cycles", h, "barostat_time",
+                  p->barostat_time, "skin", p->skin, "packing",
+                  p->packing ? json_string(p->packing) : json_null(), "segment_frames",
+                  (json_int_t)p->segment_frames);
     /* a length given as a strain (or the default strain) stays recorded as one: a resume that
      * is told --strain again then agrees with the job */
     const int from_strain = p->cycles == 0 || p->has_strain;
@@ -475,9 +473,8 @@ static int file_hires(struct demq_job_params *p, json_t *h, char *err, size_t n_
 int demq_job_params_from_file(struct demq_job_params *p, json_t *file, char *err, size_t n_err)
 {
     static const enum demq_param_id fields[] = {
-        DEMQ_P_MU,     DEMQ_P_GAMMA,         DEMQ_P_SEED, DEMQ_P_N,
-        DEMQ_P_PRESSURE, DEMQ_P_INERTIAL,    DEMQ_P_CYCLES, DEMQ_P_BAROSTAT_TIME,
-        DEMQ_P_SKIN,   DEMQ_P_SEGMENT_FRAMES};
+        DEMQ_P_MU,       DEMQ_P_GAMMA,  DEMQ_P_SEED,          DEMQ_P_N,    DEMQ_P_PRESSURE,
+        DEMQ_P_INERTIAL, DEMQ_P_CYCLES, DEMQ_P_BAROSTAT_TIME, DEMQ_P_SKIN, DEMQ_P_SEGMENT_FRAMES};
     for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
         int rc = file_field(p, file, fields[i], err, n_err);
         if (rc)
@@ -525,17 +522,17 @@ static int conflict_value(const struct demq_job_params *file, const struct demq_
                  (unsigned long long)*count_field(f, id));
         return -EINVAL;
     }
-    if (def->kind == DEMQ_PARAM_CYCLES ? same_list(file, cli)
-                                       : !strcmp(file->packing ? file->packing : "",
-                                                 cli->packing ? cli->packing : ""))
+    if (def->kind == DEMQ_PARAM_CYCLES
+            ? same_list(file, cli)
+            : !strcmp(file->packing ? file->packing : "", cli->packing ? cli->packing : ""))
         return 0;
 differ:
     snprintf(err, n_err, "%s conflicts with the job", def->option);
     return -EINVAL;
 }
 
-int demq_job_params_conflict(const struct demq_job_params *file,
-                             const struct demq_job_params *cli, char *err, size_t n_err)
+int demq_job_params_conflict(const struct demq_job_params *file, const struct demq_job_params *cli,
+                             char *err, size_t n_err)
 {
     for (size_t i = 0; i < DEMQ_P_COUNT; i++)
         if (given(cli, (enum demq_param_id)i)) {

@@ -125,8 +125,10 @@ static void test_text(void)
 
 static void test_cycles(void)
 {
-    static const char *const bad[] = {"", ",", ",,", "7,", ",7", "5-3", "1--2", "1-", "-1",
-                                      "a", "1 2", "1,,2", "+1", "99999999999999999999", "0-10001"};
+    static const char *const bad[] = {
+        "",       ",",  ",,", "7,",  ",7",   "5-3", "1--2",
+        "1-",     "-1", "a",  "1 2", "1,,2", "+1",  "99999999999999999999",
+        "0-10001"};
     char err[160];
     uint64_t *list;
     size_t n;
