@@ -13,12 +13,16 @@ endif()
 option(DEMQ_WERROR "Treat warnings as errors (CI)" OFF)
 option(DEMQ_NATIVE "Compile the engine with -march=native (binaries then stay on this CPU)" OFF)
 option(DEMQ_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DEMQ_FAULTS "Compile the failure points (schema/contract/fault.h) for the fault tests" OFF)
 
 add_compile_definitions(_POSIX_C_SOURCE=200809L)
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wstrict-prototypes
                     -Wmissing-prototypes -Wformat=2)
 if(DEMQ_WERROR)
   add_compile_options(-Werror)
+endif()
+if(DEMQ_FAULTS)
+  add_compile_definitions(DEMQ_FAULTS)
 endif()
 if(DEMQ_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer

@@ -21,7 +21,7 @@ endforeach()
 string(APPEND DEMQD_MIGRATIONS_H "};\n")
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/migrations.h CONTENT "${DEMQD_MIGRATIONS_H}")
 
-add_executable(demqd main.c log.c db.c exec.c http.c api.c)
+add_executable(demqd main.c log.c db.c exec.c http.c api.c sweep.c)
 target_include_directories(demqd PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${HTTP_PARSER_INCLUDE_DIR})
 target_link_libraries(demqd PRIVATE demq-contract SQLite::SQLite3 PkgConfig::LIBUV
                       ${HTTP_PARSER_LIBRARY} m)

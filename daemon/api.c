@@ -131,8 +131,9 @@ static int check_packing(const struct demq_job_params *p, char *err, size_t n_er
     return 0;
 }
 
-static int submit_job(struct demqd *d, json_t *req, char **out)
+static int submit_job(struct demqd *d, json_t *req, char **out, const struct demqd_later *later)
 {
+    (void)later;
     struct demq_job_params p;
     demq_job_params_init(&p);
     long long priority = 0;
@@ -169,14 +170,7 @@ static int submit_job(struct demqd *d, json_t *req, char **out)
                       json_pack("{s:b, s:o}", "created", is_created, "job", job));
 }
 
-struct grid {
-    json_t *axis[3]; /* mu, gamma, seeds */
-    const char *name;
-    long long priority;
-    struct demq_job_params base; /* mu, gamma and seed are set per point */
-};
-
-static int grid_axis(struct grid *g, const char *name, json_t *v, char *err, size_t n_err)
+static int grid_axis(struct demqd_grid *g, const char *name, json_t *v, char *err, size_t n_err)
 {
     static const char *const axes[] = {"mu", "gamma", "seeds"};
     for (int i = 0; i < 3; i++)
@@ -185,15 +179,16 @@ static int grid_axis(struct grid *g, const char *name, json_t *v, char *err, siz
                 snprintf(err, n_err, "'%s' must be a list of 1 to 10000 values", name);
                 return -EINVAL;
             }
-            g->axis[i] = v;
+            g->axis[i] = json_incref(v);
             return 0;
         }
     if (!strcmp(name, "name")) {
         if (!json_is_string(v) || !demq_is_valid_name(json_string_value(v))) {
-            snprintf(err, n_err, "'name' must be 1 to 100 characters of [A-Za-z0-9._-]");
+            snprintf(err, n_err,
+                     "'name' must be 1 to 100 characters of [A-Za-z0-9._-], not '.' or '..'");
             return -EINVAL;
         }
-        g->name = json_string_value(v);
+        snprintf(g->name, sizeof g->name, "%s", json_string_value(v));
         return 0;
     }
     if (!strcmp(name, "mu") || !strcmp(name, "gamma") || !strcmp(name, "seed") ||
@@ -204,52 +199,31 @@ static int grid_axis(struct grid *g, const char *name, json_t *v, char *err, siz
     return field(&g->base, name, v, &g->priority, NULL, err, n_err);
 }
 
-/* One job of the grid: the base parameters with one mu, Gamma and seed. */
-static int grid_point(struct demqd *d, struct grid *g, size_t i, size_t j, size_t k, json_t *keys,
-                      int *n_created, char *err, size_t n_err)
+/* Every point of the grid is valid before any is inserted: each value of each axis on its own,
+ * and the checks across fields (which depend on Gamma only: the cycles a strain gives) once
+ * per Gamma. */
+static int grid_check(struct demqd_grid *g, char *err, size_t n_err)
 {
+    static const enum demq_param_id ids[3] = {DEMQ_P_MU, DEMQ_P_GAMMA, DEMQ_P_SEED};
+    static const char *const labels[3] = {"mu", "gamma", "seeds"};
     struct demq_job_params p = g->base; /* shares the base's strings: not released */
-    const struct demq_param *t = demq_param_table;
-    int rc = demq_job_params_set_json(&p, &t[DEMQ_P_MU], "mu", json_array_get(g->axis[0], i), err,
-                                      n_err);
-    if (!rc)
-        rc = demq_job_params_set_json(&p, &t[DEMQ_P_GAMMA], "gamma", json_array_get(g->axis[1], j),
-                                      err, n_err);
-    if (!rc)
-        rc = demq_job_params_set_json(&p, &t[DEMQ_P_SEED], "seed", json_array_get(g->axis[2], k),
-                                      err, n_err);
-    if (!rc)
-        rc = demq_job_params_check(&p, 0, err, n_err);
-    if (rc)
-        return -EINVAL;
-    char key[DEMQ_KEY_LEN + 1];
-    int is_created;
-    rc = demqd_db_submit(d, &p, g->priority, g->name, key, &is_created);
-    if (!rc) {
-        *n_created += is_created;
-        json_array_append_new(keys, json_string(key));
-    }
-    return rc;
+    for (int a = 0; a < 3; a++)         /* the first point, so that every field is set */
+        if (demq_job_params_set_json(&p, &demq_param_table[ids[a]], labels[a],
+                                     json_array_get(g->axis[a], 0), err, n_err))
+            return -EINVAL;
+    for (int a = 0; a < 3; a++)
+        for (size_t i = 0; i < json_array_size(g->axis[a]); i++) {
+            struct demq_job_params q = p;
+            if (demq_job_params_set_json(&q, &demq_param_table[ids[a]], labels[a],
+                                         json_array_get(g->axis[a], i), err, n_err) ||
+                (a == 1 && demq_job_params_check(&q, 0, err, n_err)))
+                return -EINVAL;
+        }
+    return 0;
 }
 
-static int submit_grid(struct demqd *d, struct grid *g, json_t *keys, int *n_created, char *err,
-                       size_t n_err)
-{
-    size_t n[3] = {json_array_size(g->axis[0]), json_array_size(g->axis[1]),
-                   json_array_size(g->axis[2])};
-    int rc = demqd_db_begin(d);
-    for (size_t i = 0; !rc && i < n[0]; i++)
-        for (size_t j = 0; !rc && j < n[1]; j++)
-            for (size_t k = 0; !rc && k < n[2]; k++)
-                rc = grid_point(d, g, i, j, k, keys, n_created, err, n_err);
-    if (!rc)
-        rc = demqd_db_commit(d);
-    if (rc)
-        demqd_db_rollback(d);
-    return rc;
-}
-
-static int submit_sweep_grid(struct demqd *d, struct grid *g, json_t *req, char **out)
+static int submit_sweep_grid(struct demqd *d, struct demqd_grid *g, json_t *req, char **out,
+                             const struct demqd_later *later)
 {
     char err[512];
     const char *name;
@@ -259,34 +233,27 @@ static int submit_sweep_grid(struct demqd *d, struct grid *g, json_t *req, char 
         if (grid_axis(g, name, v, err, sizeof err))
             return reply_error(out, 400, "%s", err);
     }
-    if (!g->name || !g->axis[0] || !g->axis[1] || !g->axis[2])
+    if (!g->name[0] || !g->axis[0] || !g->axis[1] || !g->axis[2])
         return reply_error(out, 400, "a sweep needs 'name', 'mu', 'gamma' and 'seeds'");
     double total = (double)json_array_size(g->axis[0]) * (double)json_array_size(g->axis[1]) *
                    (double)json_array_size(g->axis[2]);
     if (total > SWEEP_MAX_JOBS)
         return reply_error(out, 400, "a sweep of %.0f jobs is more than %d", total, SWEEP_MAX_JOBS);
-    if (check_packing(&g->base, err, sizeof err))
+    if (check_packing(&g->base, err, sizeof err) || grid_check(g, err, sizeof err))
         return reply_error(out, 400, "%s", err);
-    json_t *keys = json_array();
-    int n_created = 0, rc = submit_grid(d, g, keys, &n_created, err, sizeof err);
-    if (rc) {
-        json_decref(keys);
-        return rc == -EINVAL ? reply_error(out, 400, "%s", err) : db_error(d, out, rc);
-    }
-    if (n_created)
-        demqd_exec_schedule(d);
-    return reply_json(out, n_created ? 201 : 200,
-                      json_pack("{s:s, s:I, s:i, s:o}", "sweep", g->name, "jobs",
-                                (json_int_t)json_array_size(keys), "created", n_created, "keys",
-                                keys));
+    int rc = demqd_sweep_start(d, g, later);
+    return rc ? reply_error(out, 500, "%s", d->errmsg) : DEMQD_API_LATER;
 }
 
-static int submit_sweep(struct demqd *d, json_t *req, char **out)
+/* POST /v1/sweeps: validated here, inserted by sweep.c in chunks, answered when done. */
+static int submit_sweep(struct demqd *d, json_t *req, char **out, const struct demqd_later *later)
 {
-    struct grid g = {.priority = 0};
-    demq_job_params_init(&g.base);
-    int rc = submit_sweep_grid(d, &g, req, out);
-    demq_job_params_release(&g.base);
+    struct demqd_grid *g = demqd_grid_create();
+    if (!g)
+        return reply_error(out, 500, "out of memory");
+    int rc = submit_sweep_grid(d, g, req, out, later);
+    if (rc != DEMQD_API_LATER)
+        demqd_grid_free(g);
     return rc;
 }
 
@@ -434,14 +401,15 @@ static int is_key(const char *s)
     return strlen(s) == DEMQ_KEY_LEN && strspn(s, "0123456789abcdef") == DEMQ_KEY_LEN;
 }
 
-static int with_body(struct demqd *d, int (*fn)(struct demqd *, json_t *, char **),
-                     const char *body, size_t n_body, char **out)
+static int with_body(struct demqd *d,
+                     int (*fn)(struct demqd *, json_t *, char **, const struct demqd_later *),
+                     const char *body, size_t n_body, char **out, const struct demqd_later *later)
 {
     char err[512];
     json_t *req = parse_body(body, n_body, err, sizeof err);
     if (!req)
         return reply_error(out, 400, "%s", err);
-    int status_code = fn(d, req, out);
+    int status_code = fn(d, req, out, later);
     json_decref(req);
     return status_code;
 }
@@ -455,6 +423,7 @@ struct request {
     char *query;
     const char *body;
     size_t n_body;
+    const struct demqd_later *later;
 };
 
 static int get_status(struct demqd *d, struct request *r, char **out)
@@ -472,12 +441,12 @@ static int get_summary(struct demqd *d, struct request *r, char **out)
 
 static int post_sweeps(struct demqd *d, struct request *r, char **out)
 {
-    return with_body(d, submit_sweep, r->body, r->n_body, out);
+    return with_body(d, submit_sweep, r->body, r->n_body, out, r->later);
 }
 
 static int post_jobs(struct demqd *d, struct request *r, char **out)
 {
-    return with_body(d, submit_job, r->body, r->n_body, out);
+    return with_body(d, submit_job, r->body, r->n_body, out, r->later);
 }
 
 static int get_jobs(struct demqd *d, struct request *r, char **out)
@@ -570,7 +539,7 @@ static int split_path(char *path, struct request *r)
 }
 
 int demqd_api_handle(struct demqd *d, const char *method, const char *url, const char *body,
-                     size_t n_body, char **out)
+                     size_t n_body, char **out, const struct demqd_later *later)
 {
     struct http_parser_url u;
     http_parser_url_init(&u);
@@ -585,7 +554,8 @@ int demqd_api_handle(struct demqd *d, const char *method, const char *url, const
                  url + u.field_data[UF_QUERY].off);
     if (d->is_stopping && strcmp(method, "GET"))
         return reply_error(out, 503, "the daemon is stopping");
-    struct request r = {.query = has_query ? query : NULL, .body = body, .n_body = n_body};
+    struct request r = {
+        .query = has_query ? query : NULL, .body = body, .n_body = n_body, .later = later};
     if (split_path(path, &r))
         return reply_error(out, 404, "no such resource (the API is under /v1/)");
     return route(d, method, &r, out);

@@ -29,6 +29,7 @@
 #include <time.h>
 
 #include "demqd.h"
+#include "fault.h"
 #include "migrations.h"
 
 static int db_fail(struct demqd *d, const char *what)
@@ -37,21 +38,61 @@ static int db_fail(struct demqd *d, const char *what)
     return -EIO;
 }
 
-static sqlite3_stmt *prep(struct demqd *d, const char *sql)
+/* A statement compiled for this call only (SQL built at run time): done() finalizes it. */
+static sqlite3_stmt *prep_once(struct demqd *d, const char *sql)
 {
     sqlite3_stmt *st = NULL;
-    if (sqlite3_prepare_v2(d->db, sql, -1, &st, NULL) != SQLITE_OK) {
+    if (DEMQ_FAULT_POINT("db.prepare") || sqlite3_prepare_v2(d->db, sql, -1, &st, NULL)) {
         db_fail(d, "prepare");
         return NULL;
     }
     return st;
 }
 
+/* The statement of a string literal, compiled once and kept (a sweep submits 10^5 jobs with
+ * the same few statements): the cache is keyed by the literal's address, and a statement still
+ * in use (stepping, in a loop that calls prep again) is not handed out twice. done() resets
+ * it for the next use. */
+static sqlite3_stmt *prep(struct demqd *d, const char *sql)
+{
+    int free_slot = -1;
+    for (int i = 0; i < DEMQD_N_STMTS; i++) {
+        if (d->stmt_sql[i] == sql && !sqlite3_stmt_busy(d->stmt[i]))
+            return d->stmt[i];
+        if (!d->stmt_sql[i] && free_slot < 0)
+            free_slot = i;
+    }
+    if (free_slot < 0)
+        return prep_once(d, sql);
+    sqlite3_stmt *st = NULL;
+    if (DEMQ_FAULT_POINT("db.prepare") ||
+        sqlite3_prepare_v3(d->db, sql, -1, SQLITE_PREPARE_PERSISTENT, &st, NULL)) {
+        db_fail(d, "prepare");
+        return NULL;
+    }
+    d->stmt_sql[free_slot] = sql;
+    d->stmt[free_slot] = st;
+    return st;
+}
+
+static void done(struct demqd *d, sqlite3_stmt *st)
+{
+    for (int i = 0; i < DEMQD_N_STMTS; i++)
+        if (d->stmt[i] == st && d->stmt_sql[i]) {
+            sqlite3_reset(st);
+            sqlite3_clear_bindings(st);
+            return;
+        }
+    done(d, st);
+}
+
 /* sqlite3_step with a retry loop on top of the busy timeout (another process may hold a read
  * lock during a checkpoint of the WAL). */
 static int step(sqlite3_stmt *st)
 {
-    int rc;
+    int rc, err = DEMQ_FAULT_POINT("db.step");
+    if (err)
+        return err == ENOSPC ? SQLITE_FULL : SQLITE_IOERR;
     for (int i = 0; i < 50; i++) {
         rc = sqlite3_step(st);
         if (rc != SQLITE_BUSY && rc != SQLITE_LOCKED)
@@ -66,6 +107,10 @@ static int step(sqlite3_stmt *st)
 static int exec_sql(struct demqd *d, const char *sql)
 {
     char *msg = NULL;
+    if (!strcmp(sql, "COMMIT") && DEMQ_FAULT_POINT("db.commit")) {
+        snprintf(d->errmsg, sizeof d->errmsg, "database: commit: disk I/O error (fault point)");
+        return -EIO;
+    }
     for (int i = 0; i < 50; i++) {
         int rc = sqlite3_exec(d->db, sql, NULL, NULL, &msg);
         if (rc == SQLITE_OK)
@@ -92,10 +137,29 @@ int demqd_db_commit(struct demqd *d)
     return exec_sql(d, "COMMIT");
 }
 
+/* The chunks of a sweep (sweep.c) are committed without waiting for the disk (WAL with
+ * synchronous=NORMAL: consistent after a crash, but the last commits may be lost on a power
+ * cut); nobody has been told about them yet. The last chunk is committed durably (FULL), and
+ * its fsync of the write-ahead log makes every earlier chunk durable with it: the client is
+ * answered only after that. A waited-for fsync costs 10-30 ms on these disks: one per chunk
+ * would stall the loop for as long. */
+int demqd_db_begin_batch(struct demqd *d, int is_durable)
+{
+    int rc = is_durable ? 0 : exec_sql(d, "PRAGMA synchronous = NORMAL");
+    return rc ? rc : demqd_db_begin(d);
+}
+
+int demqd_db_commit_batch(struct demqd *d)
+{
+    int rc = demqd_db_commit(d), rc2 = exec_sql(d, "PRAGMA synchronous = FULL");
+    return rc ? rc : rc2;
+}
+
 void demqd_db_rollback(struct demqd *d)
 {
     if (!sqlite3_get_autocommit(d->db))
         sqlite3_exec(d->db, "ROLLBACK", NULL, NULL, NULL);
+    sqlite3_exec(d->db, "PRAGMA synchronous = FULL", NULL, NULL, NULL);
 }
 
 /* Run one statement that returns no rows. */
@@ -104,7 +168,7 @@ static int run(struct demqd *d, sqlite3_stmt *st)
     if (!st)
         return -EIO;
     int rc = step(st) == SQLITE_DONE ? 0 : db_fail(d, "step");
-    sqlite3_finalize(st);
+    done(d, st);
     return rc;
 }
 
@@ -114,7 +178,7 @@ static int migrate(struct demqd *d)
     if (!st)
         return -EIO;
     int version = step(st) == SQLITE_ROW ? sqlite3_column_int(st, 0) : -1;
-    sqlite3_finalize(st);
+    done(d, st);
     if (version < 0)
         return db_fail(d, "user_version");
     int n = (int)(sizeof demqd_migrations / sizeof demqd_migrations[0]);
@@ -151,7 +215,7 @@ int demqd_db_open(struct demqd *d, const char *path)
     if (!st)
         return -EIO;
     int is_wal = step(st) == SQLITE_ROW && !strcmp((const char *)sqlite3_column_text(st, 0), "wal");
-    sqlite3_finalize(st);
+    done(d, st);
     if (!is_wal) {
         snprintf(d->errmsg, sizeof d->errmsg, "database '%s': cannot use WAL mode", path);
         return -EIO;
@@ -162,6 +226,11 @@ int demqd_db_open(struct demqd *d, const char *path)
 
 void demqd_db_close(struct demqd *d)
 {
+    for (int i = 0; i < DEMQD_N_STMTS; i++) {
+        sqlite3_finalize(d->stmt[i]);
+        d->stmt[i] = NULL;
+        d->stmt_sql[i] = NULL;
+    }
     if (d->db)
         sqlite3_close(d->db);
     d->db = NULL;
@@ -190,7 +259,7 @@ static int find_job(struct demqd *d, const char *key, long long *id, char **cano
     } else {
         rc = rc == SQLITE_DONE ? -ENOENT : db_fail(d, "find job");
     }
-    sqlite3_finalize(st);
+    done(d, st);
     return rc;
 }
 
@@ -351,7 +420,7 @@ static json_t *job_attempts(struct demqd *d, long long job_id)
             json_object_set_new(o, names[i], col_json(st, i));
         json_array_append_new(a, o);
     }
-    sqlite3_finalize(st);
+    done(d, st);
     return a;
 }
 
@@ -365,7 +434,7 @@ static json_t *job_sweeps(struct demqd *d, long long job_id)
     json_t *a = json_array();
     while (a && step(st) == SQLITE_ROW)
         json_array_append_new(a, json_string((const char *)sqlite3_column_text(st, 0)));
-    sqlite3_finalize(st);
+    done(d, st);
     return a;
 }
 
@@ -383,7 +452,7 @@ json_t *demqd_db_job(struct demqd *d, const char *key, int with_attempts)
         snprintf(d->errmsg, sizeof d->errmsg, "no job '%s'", key);
     else
         db_fail(d, "show job");
-    sqlite3_finalize(st);
+    done(d, st);
     if (o && with_attempts) {
         long long id = json_integer_value(json_object_get(o, "id"));
         json_object_set_new(o, "attempts_list", job_attempts(d, id));
@@ -405,7 +474,7 @@ json_t *demqd_db_list(struct demqd *d, const struct demqd_filter *f)
     if (f->has_gamma)
         strcat(sql, " AND gamma = ?5");
     strcat(sql, " ORDER BY id LIMIT ?6");
-    sqlite3_stmt *st = prep(d, sql);
+    sqlite3_stmt *st = prep_once(d, sql);
     if (!st)
         return NULL;
     sqlite3_bind_int64(st, 1, f->after);
@@ -433,7 +502,7 @@ json_t *demqd_db_list(struct demqd *d, const struct demqd_filter *f)
         json_decref(jobs);
         jobs = NULL;
     }
-    sqlite3_finalize(st);
+    done(d, st);
     if (!jobs)
         return NULL;
     return json_pack("{s:o, s:o}", "jobs", jobs, "next",
@@ -485,7 +554,7 @@ static int add_counts(struct demqd *d, sqlite3_stmt *st, json_t *states, json_t 
         }
         count_add(c, (const char *)sqlite3_column_text(st, col), sqlite3_column_int64(st, col + 1));
     }
-    sqlite3_finalize(st);
+    done(d, st);
     return rc == SQLITE_DONE ? 0 : db_fail(d, "summary");
 }
 
@@ -529,7 +598,7 @@ static int job_state(struct demqd *d, const char *key, long long *id, enum demqd
     } else {
         rc = db_fail(d, "job state");
     }
-    sqlite3_finalize(st);
+    done(d, st);
     return rc;
 }
 
@@ -675,7 +744,7 @@ static int claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_
     } else {
         rc = rc == SQLITE_DONE ? -ENOENT : db_fail(d, "claim");
     }
-    sqlite3_finalize(st);
+    done(d, st);
     if (rc)
         return rc;
     double now = demqd_now();
@@ -816,7 +885,7 @@ static int finish(struct demqd *d, long long job_id, long long attempt_id, int e
         failures = sqlite3_column_int(st, 1);
     }
     rc = rc == SQLITE_ROW ? 0 : db_fail(d, "finish");
-    sqlite3_finalize(st);
+    done(d, st);
     if (rc)
         return rc;
     struct ending e;
@@ -874,7 +943,7 @@ double demqd_db_next_eligible(struct demqd *d)
     if (!st)
         return 0;
     double t = step(st) == SQLITE_ROW ? sqlite3_column_double(st, 0) : 0;
-    sqlite3_finalize(st);
+    done(d, st);
     return t;
 }
 
@@ -911,7 +980,7 @@ int demqd_db_recover(struct demqd *d,
                  sqlite3_column_text(st, 4) ? (const char *)sqlite3_column_text(st, 4) : "");
     }
     rc = rc == SQLITE_DONE ? 0 : rc == SQLITE_ROW ? -ENOMEM : db_fail(d, "recover");
-    sqlite3_finalize(st);
+    done(d, st);
     for (int phase = 0; !rc && phase < 2; phase++)
         for (int i = 0; i < n; i++)
             if (a[i].pid > 0)

@@ -7,6 +7,8 @@
 #include <jansson.h>
 #include <sqlite3.h>
 #include <stddef.h>
+#include <sys/types.h>
+#include <time.h>
 #include <uv.h>
 
 #include "contract.h"
@@ -14,6 +16,7 @@
 #define DEMQD_VERSION "0.1.0"
 
 struct demqd_worker;
+struct demqd_later;
 
 struct demqd_config {
     char *state_dir;
@@ -28,6 +31,7 @@ struct demqd_config {
     double progress_interval_s;
     double checkpoint_min_wall_s; /* passed to workers; < 0: the engine's default */
     double idle_timeout_s;        /* an API connection with nothing to read this long is closed */
+    double request_timeout_s;     /* a request must arrive whole within this (else 408) */
 };
 
 /* log.c: the daemon's log */
@@ -37,10 +41,14 @@ struct demqd_log {
     char path[4096];
 };
 
+#define DEMQD_N_STMTS 64
+
 struct demqd {
     uv_loop_t *loop;
     struct demqd_config cfg;
     sqlite3 *db;
+    const char *stmt_sql[DEMQD_N_STMTS]; /* db.c's statement cache */
+    sqlite3_stmt *stmt[DEMQD_N_STMTS];
     char engine_version[64];
     char host[256];
     double started_at;
@@ -48,6 +56,9 @@ struct demqd {
     /* exec.c calls this when stopping and the last worker is gone (set by main.c) */
     void (*on_drained)(struct demqd *d);
     uv_pipe_t server;
+    dev_t socket_dev; /* the socket we bound (demqd_http_stop removes only that one) */
+    ino_t socket_ino;
+    struct timespec socket_ctime;
     uv_signal_t sigterm, sigint, sighup;
     uv_timer_t sched_timer;
     struct demqd_worker *workers; /* running, linked through next */
@@ -97,6 +108,8 @@ void demqd_db_close(struct demqd *d);
 int demqd_db_begin(struct demqd *d);
 int demqd_db_commit(struct demqd *d);
 void demqd_db_rollback(struct demqd *d);
+int demqd_db_begin_batch(struct demqd *d, int is_durable); /* a commit that need not wait */
+int demqd_db_commit_batch(struct demqd *d);
 int demqd_db_submit(struct demqd *d, const struct demq_job_params *p, long long priority,
                     const char *sweep, char key[DEMQ_KEY_LEN + 1], int *is_created);
 json_t *demqd_db_job(struct demqd *d, const char *key, int with_attempts);
@@ -130,11 +143,32 @@ int demqd_exec_worker_main(int argc, char **argv); /* demqd --exec-worker PPID -
 void demqd_exec_stop_old(struct demqd *d, long long pid, const char *host, const char *key,
                          int phase);
 
+/* sweep.c: a sweep's points inserted in chunks between other requests */
+struct demqd_grid {
+    json_t *axis[3]; /* mu, gamma, seeds (references held) */
+    char name[128];
+    long long priority;
+    struct demq_job_params base; /* mu, gamma and seed are set per point */
+};
+struct demqd_grid *demqd_grid_create(void);
+void demqd_grid_free(struct demqd_grid *g);
+/* Takes g (validated) and answers through later when every point is in the queue. */
+int demqd_sweep_start(struct demqd *d, struct demqd_grid *g, const struct demqd_later *later);
+
 /* http.c and api.c */
 int demqd_http_start(struct demqd *d);
 void demqd_http_stop(struct demqd *d);
-/* Route one request: status and body (caller frees) */
+/* A request whose answer comes later (a large sweep is inserted in chunks between other
+ * requests): the route returns DEMQD_API_LATER and calls answer(ctx, status, body) once,
+ * exactly once, from a later loop iteration; http.c keeps the connection (and the order of its
+ * answers) until then, even if the client has gone. */
+#define DEMQD_API_LATER 0
+struct demqd_later {
+    void (*answer)(void *ctx, int status, char *body); /* takes the body (malloc'ed) */
+    void *ctx;
+};
+/* Route one request: its status and body (caller frees), or DEMQD_API_LATER. */
 int demqd_api_handle(struct demqd *d, const char *method, const char *url, const char *body,
-                     size_t n_body, char **response);
+                     size_t n_body, char **response, const struct demqd_later *later);
 
 #endif

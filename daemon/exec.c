@@ -26,6 +26,7 @@
 #include <unistd.h>
 
 #include "demqd.h"
+#include "fault.h"
 
 #define LINE_MAX_BYTES 65536
 
@@ -204,20 +205,54 @@ static int too_long(struct demqd *d, const char *what)
     return -ENAMETOOLONG;
 }
 
-static int make_dirs(struct demqd *d, const char *key, char *dir, size_t n_dir)
+/* openat(at, name) as a directory that is not a symlink, made first if missing (0755) */
+static int open_subdir(struct demqd *d, int at, const char *name, const char *path)
 {
-    char jobs[PATH_MAX], attempts[PATH_MAX];
-    if (demq_path_join(jobs, sizeof jobs, d->cfg.state_dir, "jobs") ||
-        demq_path_join(dir, n_dir, jobs, key) ||
-        demq_path_join(attempts, sizeof attempts, dir, DEMQ_JOB_ATTEMPTS))
-        return too_long(d, "a job directory");
-    if ((mkdir(dir, 0755) && errno != EEXIST) || (mkdir(attempts, 0755) && errno != EEXIST)) {
-        int err = errno;
-        snprintf(d->errmsg, sizeof d->errmsg, "cannot create '%.300s': %s", attempts,
+    int err = DEMQ_FAULT_POINT("exec.mkdir");
+    if (!err && mkdirat(at, name, 0755) && errno != EEXIST)
+        err = errno;
+    int fd = err ? -1 : openat(at, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+    if (fd < 0) {
+        err = err ? err : errno;
+        snprintf(d->errmsg, sizeof d->errmsg, "cannot create '%.300s'%s: %s", path,
+                 err == ELOOP || err == ENOTDIR ? " (not a directory, or a symlink)" : "",
                  strerror(err));
         return -err;
     }
-    return 0;
+    return fd;
+}
+
+/* jobs/KEY/ and jobs/KEY/attempts/, made and opened from the state directory down without
+ * following a symlink anywhere (a job directory swapped for a link elsewhere is refused), and
+ * the attempt's log opened in it: the log's descriptor, or -errno. dir gets the job
+ * directory's path (for the worker's --job-dir). */
+static int make_dirs(struct demqd *d, const char *key, int attempt_n, char *dir, size_t n_dir)
+{
+    char jobs[PATH_MAX], name[64];
+    if (demq_path_join(jobs, sizeof jobs, d->cfg.state_dir, "jobs") ||
+        demq_path_join(dir, n_dir, jobs, key) ||
+        demq_attempt_log_name(name, sizeof name, attempt_n))
+        return too_long(d, "a job directory");
+    int jfd = open_subdir(d, AT_FDCWD, "jobs", jobs); /* the daemon runs in the state dir */
+    int kfd = jfd < 0 ? jfd : open_subdir(d, jfd, key, dir);
+    int afd = kfd < 0 ? kfd : open_subdir(d, kfd, DEMQ_JOB_ATTEMPTS, dir);
+    int fd = afd;
+    if (afd >= 0) {
+        fd = openat(afd, strchr(name, '/') + 1,
+                    O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0644);
+        if (fd < 0) {
+            fd = -errno;
+            snprintf(d->errmsg, sizeof d->errmsg, "cannot open '%.300s/%s': %s", dir, name,
+                     strerror(errno));
+        }
+    }
+    if (afd >= 0)
+        close(afd);
+    if (kfd >= 0)
+        close(kfd);
+    if (jfd >= 0)
+        close(jfd);
+    return fd;
 }
 
 #define N_ARGS 40
@@ -289,20 +324,6 @@ static void build_argv(struct demqd *d, const struct demqd_claim *c, const char 
         arg_real(a, "--checkpoint-min-wall", d->cfg.checkpoint_min_wall_s);
 }
 
-static int open_log(struct demqd *d, const char *dir, int n)
-{
-    char name[64], path[PATH_MAX];
-    if (demq_attempt_log_name(name, sizeof name, n) || demq_path_join(path, sizeof path, dir, name))
-        return too_long(d, "an attempt's log");
-    int fd = open(path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-    if (fd < 0) {
-        int err = errno;
-        snprintf(d->errmsg, sizeof d->errmsg, "cannot open '%.300s': %s", path, strerror(err));
-        return -err;
-    }
-    return fd;
-}
-
 static int spawn(struct demqd *d, struct demqd_worker *w, const struct demqd_claim *c,
                  const char *dir)
 {
@@ -323,7 +344,14 @@ static int spawn(struct demqd *d, struct demqd_worker *w, const struct demqd_cla
                                 .stdio = stdio};
     w->has_proc = 1;
     w->n_open++;
-    int rc = uv_spawn(d->loop, &w->proc, &opt);
+    int rc = uv_spawn(d->loop, &w->proc, &opt), err = DEMQ_FAULT_POINT("exec.spawn");
+    if (!rc && err) { /* as if it had failed: the process is stopped at once */
+        uv_process_kill(&w->proc, SIGKILL);
+        w->has_eof = 1;
+        snprintf(d->errmsg, sizeof d->errmsg, "cannot start '%s': %s (fault point)", a.argv[0],
+                 strerror(err));
+        return 0;
+    }
     if (rc) {
         snprintf(d->errmsg, sizeof d->errmsg, "cannot start '%s': %s", a.argv[0], uv_strerror(rc));
         return rc;
@@ -359,8 +387,8 @@ static void start_worker(struct demqd *d, const struct demqd_claim *c)
     d->workers = w;
     d->n_workers++;
     char dir[PATH_MAX];
-    int rc = make_dirs(d, c->key, dir, sizeof dir);
-    if (!rc && (rc = open_log(d, dir, c->attempt_n)) >= 0) {
+    int rc = make_dirs(d, c->key, c->attempt_n, dir, sizeof dir);
+    if (rc >= 0) {
         w->log_fd = rc;
         rc = spawn(d, w, c, dir);
     }

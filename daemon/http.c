@@ -3,16 +3,23 @@
  * knows no routes. Requests on one connection are answered in order (each is handled to the end
  * inside on_message_complete: the API never waits), keep-alive as the client asks.
  *
- * A connection owns its uv_pipe_t, an idle timer (restarted by every read; when it fires after
- * --idle-timeout the connection is closed) and its buffers, and is freed when both handles have
- * closed; a pending write holds its own buffer, freed in its callback (also when cancelled by
- * close). */
+ * A connection owns its uv_pipe_t, a timer and its buffers, and is freed when both handles have
+ * closed and no answer is owed on it any more (n_refs). Between requests the timer is the idle
+ * timeout (restarted by every read: --idle-timeout); from a request's first byte to its last it
+ * is the request timeout, which reads do not restart (a client that trickles its headers, a
+ * slowloris, gets 408 after --request-timeout). A pending write holds its own buffer, freed in
+ * its callback (also when cancelled by close). A route that answers later (DEMQD_API_LATER)
+ * holds a reference; the parser is paused meanwhile, and bytes of further requests that arrived
+ * are kept and parsed after the answer, so answers stay in order. Past MAX_CONNS connections a
+ * new one gets 503 and is closed. */
 #include <errno.h>
 #include <http_parser.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 #include <unistd.h>
 
 #include "demqd.h"
@@ -31,7 +38,12 @@ struct conn {
     char *body;
     size_t n_body, cap_body;
     int is_too_large, is_url_too_long, is_closing, has_last_response, is_eof;
+    int is_in_request, is_waiting; /* a request is being read / its answer is owed */
     int n_pending_writes;
+    int n_refs; /* answers owed (DEMQD_API_LATER) */
+    int should_keep_alive;
+    char *stash; /* bytes read while waiting */
+    size_t n_stash;
 };
 
 struct write_req {
@@ -43,14 +55,21 @@ struct write_req {
 
 static http_parser_settings settings;
 
-static void conn_closed(uv_handle_t *h)
+static void conn_free(struct conn *c)
 {
-    struct conn *c = h->data;
-    if (++c->n_handles_closed < 2)
+    if (c->n_handles_closed < 2 || c->n_refs)
         return;
     c->d->n_conns--;
     free(c->body);
+    free(c->stash);
     free(c);
+}
+
+static void conn_closed(uv_handle_t *h)
+{
+    struct conn *c = h->data;
+    c->n_handles_closed++;
+    conn_free(c);
 }
 
 static void conn_close(struct conn *c)
@@ -62,14 +81,27 @@ static void conn_close(struct conn *c)
     }
 }
 
+static void respond_error(struct conn *c, int status, const char *msg);
+
 static void on_idle(uv_timer_t *t)
 {
-    conn_close(t->data);
+    struct conn *c = t->data;
+    if (c->is_in_request && !c->is_waiting) /* a request that never completed */
+        respond_error(c, 408, "request not complete within the request timeout");
+    else if (!c->is_waiting)
+        conn_close(c);
 }
 
+static void timer_start(struct conn *c, double s)
+{
+    uv_timer_start(&c->idle, on_idle, (uint64_t)(s * 1000.0 + 0.5), 0);
+}
+
+/* between requests: idle timeout, restarted by every read */
 static void idle_restart(struct conn *c)
 {
-    uv_timer_start(&c->idle, on_idle, (uint64_t)(c->d->cfg.idle_timeout_s * 1000.0 + 0.5), 0);
+    if (!c->is_in_request && !c->is_waiting)
+        timer_start(c, c->d->cfg.idle_timeout_s);
 }
 
 static void on_written(uv_write_t *req, int status)
@@ -95,6 +127,8 @@ static const char *reason(int status)
         return "Not Found";
     case 405:
         return "Method Not Allowed";
+    case 408:
+        return "Request Timeout";
     case 409:
         return "Conflict";
     case 413:
@@ -161,6 +195,8 @@ static int on_message_begin(http_parser *p)
     struct conn *c = p->data;
     c->n_url = 0;
     c->n_body = 0;
+    c->is_in_request = 1;
+    timer_start(c, c->d->cfg.request_timeout_s); /* not restarted by reads */
     return 0;
 }
 
@@ -206,14 +242,55 @@ static int on_body(http_parser *p, const char *at, size_t len)
     return 0;
 }
 
+static void parse_more(struct conn *c, const char *data, size_t n);
+static void on_alloc(uv_handle_t *h, size_t suggested, uv_buf_t *buf);
+static void on_read(uv_stream_t *s, ssize_t nread, const uv_buf_t *buf);
+
+/* The answer of a DEMQD_API_LATER route: written in its turn, then the requests that arrived
+ * meanwhile are parsed. */
+static void answer_later(void *ctx, int status, char *body)
+{
+    struct conn *c = ctx;
+    c->is_waiting = 0;
+    c->n_refs--;
+    respond(c, status, body ? body : strdup("{}"), !c->should_keep_alive);
+    if (c->is_closing) {
+        conn_free(c);
+        return;
+    }
+    idle_restart(c);
+    http_parser_pause(&c->parser, 0);
+    char *stash = c->stash;
+    size_t n = c->n_stash;
+    c->stash = NULL;
+    c->n_stash = 0;
+    if (n)
+        parse_more(c, stash, n);
+    free(stash);
+    if (!c->is_closing && !c->has_last_response && !c->is_waiting)
+        uv_read_start((uv_stream_t *)&c->h, on_alloc, on_read);
+}
+
 static int on_message_complete(http_parser *p)
 {
     struct conn *c = p->data;
     c->url[c->n_url] = 0;
+    c->is_in_request = 0;
+    c->should_keep_alive = http_should_keep_alive(p);
     char *body = NULL;
+    struct demqd_later later = {answer_later, c};
     int status = demqd_api_handle(c->d, http_method_str(p->method), c->url, c->body ? c->body : "",
-                                  c->n_body, &body);
-    respond(c, status, body ? body : strdup("{}"), !http_should_keep_alive(p));
+                                  c->n_body, &body, &later);
+    if (status == DEMQD_API_LATER) {
+        c->is_waiting = 1;
+        c->n_refs++;
+        uv_timer_stop(&c->idle);
+        uv_read_stop((uv_stream_t *)&c->h);
+        http_parser_pause(p, 1); /* what follows in this buffer waits in the stash */
+        return 0;
+    }
+    respond(c, status, body ? body : strdup("{}"), !c->should_keep_alive);
+    idle_restart(c);
     return 0;
 }
 
@@ -224,32 +301,57 @@ static void on_alloc(uv_handle_t *h, size_t suggested, uv_buf_t *buf)
     buf->len = buf->base ? suggested : 0;
 }
 
+static int stash_rest(struct conn *c, const char *data, size_t n)
+{
+    char *s = realloc(c->stash, c->n_stash + n);
+    if (!s)
+        return -1;
+    memcpy(s + c->n_stash, data, n);
+    c->stash = s;
+    c->n_stash += n;
+    return 0;
+}
+
+static void parse_more(struct conn *c, const char *data, size_t n)
+{
+    size_t done = http_parser_execute(&c->parser, &settings, data, n);
+    enum http_errno e = HTTP_PARSER_ERRNO(&c->parser);
+    if (e == HPE_PAUSED) { /* an answer is owed: keep the rest for later */
+        if (done < n && stash_rest(c, data + done, n - done))
+            conn_close(c);
+        return;
+    }
+    if (c->is_too_large) {
+        char msg[128];
+        snprintf(msg, sizeof msg, "request body larger than %zu bytes", c->d->cfg.body_limit_bytes);
+        respond_error(c, 413, msg);
+    } else if (c->is_url_too_long) {
+        respond_error(c, 414, "request URL too long");
+    } else if (e != HPE_OK || done != n) {
+        char msg[256];
+        snprintf(msg, sizeof msg, "bad HTTP request: %s", http_errno_description(e));
+        respond_error(c, 400, msg);
+    }
+    if (c->is_too_large || c->is_url_too_long || e != HPE_OK)
+        uv_read_stop((uv_stream_t *)&c->h);
+}
+
 static void on_read(uv_stream_t *s, ssize_t nread, const uv_buf_t *buf)
 {
     struct conn *c = s->data;
     if (nread < 0) { /* EOF or error: close once the answers are written */
         c->is_eof = 1;
         uv_read_stop(s);
-        if (!c->n_pending_writes || nread != UV_EOF)
+        if ((!c->n_pending_writes && !c->is_waiting) || nread != UV_EOF)
             conn_close(c);
     } else if (nread > 0 && !c->is_closing) {
         idle_restart(c);
-        size_t done = http_parser_execute(&c->parser, &settings, buf->base, (size_t)nread);
-        enum http_errno e = HTTP_PARSER_ERRNO(&c->parser);
-        if (c->is_too_large) {
-            char msg[128];
-            snprintf(msg, sizeof msg, "request body larger than %zu bytes",
-                     c->d->cfg.body_limit_bytes);
-            respond_error(c, 413, msg);
-        } else if (c->is_url_too_long) {
-            respond_error(c, 414, "request URL too long");
-        } else if (e != HPE_OK || done != (size_t)nread) {
-            char msg[256];
-            snprintf(msg, sizeof msg, "bad HTTP request: %s", http_errno_description(e));
-            respond_error(c, 400, msg);
+        if (c->is_waiting) {
+            if (stash_rest(c, buf->base, (size_t)nread))
+                conn_close(c);
+        } else {
+            parse_more(c, buf->base, (size_t)nread);
         }
-        if (c->is_too_large || c->is_url_too_long || e != HPE_OK)
-            uv_read_stop(s);
     }
     free(buf->base);
 }
@@ -268,14 +370,86 @@ static void on_connection(uv_stream_t *server, int status)
     uv_timer_init(d->loop, &c->idle);
     c->idle.data = c;
     d->n_conns++;
-    if (uv_accept(server, (uv_stream_t *)&c->h) || d->n_conns > MAX_CONNS || d->is_stopping) {
+    if (uv_accept(server, (uv_stream_t *)&c->h)) {
         conn_close(c);
+        return;
+    }
+    if (d->n_conns > MAX_CONNS || d->is_stopping) {
+        respond_error(c, 503,
+                      d->is_stopping ? "the daemon is stopping"
+                                     : "too many connections: try again later");
         return;
     }
     http_parser_init(&c->parser, HTTP_REQUEST);
     c->parser.data = c;
     idle_restart(c);
     uv_read_start((uv_stream_t *)&c->h, on_alloc, on_read);
+}
+
+/* A socket left at our path is removed only if it is stale (nothing answers on it); a live
+ * one belongs to another daemon (with another state directory but the same --socket) and is
+ * never stolen; anything that is not a socket is not ours to remove. */
+static int claim_socket_path(struct demqd *d)
+{
+    const char *path = d->cfg.socket_path;
+    struct stat st;
+    if (lstat(path, &st)) {
+        if (errno == ENOENT)
+            return 0;
+        snprintf(d->errmsg, sizeof d->errmsg, "cannot stat '%s': %s", path, strerror(errno));
+        return -errno;
+    }
+    if (!S_ISSOCK(st.st_mode)) {
+        snprintf(d->errmsg, sizeof d->errmsg, "'%s' exists and is not a socket: not removing it",
+                 path);
+        return -EEXIST;
+    }
+    int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    struct sockaddr_un a = {.sun_family = AF_UNIX};
+    snprintf(a.sun_path, sizeof a.sun_path, "%s", path);
+    int rc = fd < 0 ? -errno : connect(fd, (struct sockaddr *)&a, sizeof a) ? -errno : 0;
+    if (fd >= 0)
+        close(fd);
+    if (rc == 0) {
+        snprintf(d->errmsg, sizeof d->errmsg,
+                 "another daemon answers on '%s': not taking its socket (use another --socket)",
+                 path);
+        return -EADDRINUSE;
+    }
+    if (rc != -ECONNREFUSED) {
+        snprintf(d->errmsg, sizeof d->errmsg, "cannot tell whether '%s' is in use: %s", path,
+                 strerror(-rc));
+        return rc;
+    }
+    if (unlink(path) && errno != ENOENT) { /* stale */
+        snprintf(d->errmsg, sizeof d->errmsg, "cannot remove the stale socket '%s': %s", path,
+                 strerror(errno));
+        return -errno;
+    }
+    return 0;
+}
+
+/* The listening socket, bound here rather than by uv_pipe_bind: libuv unlinks the path of a
+ * pipe it bound when the handle closes, and by then the path may be another daemon's. The
+ * socket is created owner-only (umask around bind) and then chmod'ed, so it is never
+ * reachable by others, even for a moment. Its descriptor, or -errno. */
+static int bind_socket(const char *path)
+{
+    int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (fd < 0)
+        return -errno;
+    struct sockaddr_un a = {.sun_family = AF_UNIX};
+    snprintf(a.sun_path, sizeof a.sun_path, "%s", path);
+    mode_t old = umask(0077);
+    int rc = bind(fd, (struct sockaddr *)&a, sizeof a) ? -errno : 0;
+    umask(old);
+    if (!rc && chmod(path, 0600))
+        rc = -errno;
+    if (rc) {
+        close(fd);
+        return rc;
+    }
+    return fd;
 }
 
 /* The socket is created owner-only (umask around bind) and then chmod'ed, so it is never
@@ -292,14 +466,20 @@ int demqd_http_start(struct demqd *d)
                  "socket path '%s' is longer than 107 bytes: use --socket", d->cfg.socket_path);
         return -ENAMETOOLONG;
     }
+    int rc = claim_socket_path(d);
+    if (rc)
+        return rc;
     uv_pipe_init(d->loop, &d->server, 0);
     d->server.data = d;
-    unlink(d->cfg.socket_path); /* we hold the state dir's lock: a socket there is stale */
-    mode_t old = umask(0077);
-    int rc = uv_pipe_bind(&d->server, d->cfg.socket_path);
-    umask(old);
-    if (!rc)
-        rc = chmod(d->cfg.socket_path, 0600) ? -errno : 0;
+    rc = bind_socket(d->cfg.socket_path);
+    if (rc >= 0)
+        rc = uv_pipe_open(&d->server, rc);
+    struct stat st;
+    if (!rc && lstat(d->cfg.socket_path, &st) == 0) {
+        d->socket_dev = st.st_dev;
+        d->socket_ino = st.st_ino;
+        d->socket_ctime = st.st_ctim;
+    }
     if (!rc)
         rc = uv_listen((uv_stream_t *)&d->server, 128, on_connection);
     if (rc)
@@ -308,9 +488,16 @@ int demqd_http_start(struct demqd *d)
     return rc;
 }
 
+/* Only our own socket is removed: the path may have been claimed since by another daemon.
+ * Inode numbers are reused at once, so the change time (set by the chmod after our bind) is
+ * compared too. */
 void demqd_http_stop(struct demqd *d)
 {
     if (!uv_is_closing((uv_handle_t *)&d->server))
         uv_close((uv_handle_t *)&d->server, NULL);
-    unlink(d->cfg.socket_path);
+    struct stat st;
+    if (d->socket_ino && lstat(d->cfg.socket_path, &st) == 0 && st.st_dev == d->socket_dev &&
+        st.st_ino == d->socket_ino && st.st_ctim.tv_sec == d->socket_ctime.tv_sec &&
+        st.st_ctim.tv_nsec == d->socket_ctime.tv_nsec)
+        unlink(d->cfg.socket_path);
 }

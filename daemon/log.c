@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "demqd.h"
+#include "fault.h"
 
 double demqd_now(void)
 {
@@ -21,6 +22,8 @@ double demqd_now(void)
 
 static int write_all(int fd, const char *s, size_t n)
 {
+    if (DEMQ_FAULT_POINT("log.write"))
+        return -1;
     while (n) {
         ssize_t w = write(fd, s, n);
         if (w < 0 && errno == EINTR)

@@ -6,12 +6,14 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <getopt.h>
+#include <limits.h>
 #include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/file.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <sysexits.h>
@@ -24,6 +26,7 @@ static const char usage[] =
     "usage: demqd [--state-dir DIR] [--workers N] [--socket PATH] [--engine PATH]\n"
     "             [--max-attempts N] [--retry-backoff SEC] [--grace SEC]\n"
     "             [--progress-interval SEC] [--checkpoint-min-wall SEC] [--idle-timeout SEC]\n"
+    "             [--request-timeout SEC]\n"
     "  --state-dir DIR         demq.db, demqd.sock, jobs/, demqd.log (default $DEMQ_STATE or\n"
     "                          ./demq-state)\n"
     "  --workers N             concurrent workers (default: the number of cores; 0 queues\n"
@@ -38,6 +41,7 @@ static const char usage[] =
     "  --checkpoint-min-wall SEC  the workers' least work between two cycle checkpoints\n"
     "                          (demq-engine run's option; default the engine's, 30)\n"
     "  --idle-timeout SEC      close an API connection idle this long (default 300)\n"
+    "  --request-timeout SEC   a request must arrive whole within this, else 408 (default 30)\n"
     "Signals: SIGTERM or SIGINT stop it (workers checkpoint first; a second one kills them);\n"
     "SIGHUP reopens DIR/demqd.log (after logrotate or mv).\n"
     "API: HTTP/1.1 + JSON on the socket, schema/api.md; e.g.\n"
@@ -76,6 +80,7 @@ static int parse_args(int argc, char **argv, struct demqd_config *c)
                                              {"progress-interval", required_argument, 0, 'p'},
                                              {"checkpoint-min-wall", required_argument, 0, 'C'},
                                              {"idle-timeout", required_argument, 0, 'I'},
+                                             {"request-timeout", required_argument, 0, 'R'},
                                              {"help", no_argument, 0, 'h'},
                                              {"version", no_argument, 0, 'V'},
                                              {0, 0, 0, 0}};
@@ -114,6 +119,9 @@ static int parse_args(int argc, char **argv, struct demqd_config *c)
             break;
         case 'I':
             rc = parse_num("--idle-timeout", optarg, 0.1, 86400, &c->idle_timeout_s);
+            break;
+        case 'R':
+            rc = parse_num("--request-timeout", optarg, 0.1, 3600, &c->request_timeout_s);
             break;
         case 'h':
             fputs(usage, stdout);
@@ -200,6 +208,102 @@ static int engine_version(const char *engine, char *out, size_t n_out)
     return 0;
 }
 
+/* Trust, as sshd's StrictModes: the state directory holds the queue, the socket a client
+ * believes and the job directories a worker writes into, so nobody but this user (and root)
+ * may be able to change it or any directory above it. A directory writable by group or others
+ * is refused, unless it is sticky (as /tmp: others cannot rename or remove what is ours), and
+ * the state directory itself must be ours and writable by us alone. */
+static int check_owner_mode(const char *path, const struct stat *st, int is_self)
+{
+    const uid_t me = geteuid();
+    if (is_self && st->st_uid != me)
+        return fail("'%s' is owned by uid %u, not by this user (%u): refusing to trust it", path,
+                    (unsigned)st->st_uid, (unsigned)me);
+    if (!is_self && st->st_uid != me && st->st_uid != 0)
+        return fail("'%s' is owned by uid %u (not by this user nor root): refusing to trust it",
+                    path, (unsigned)st->st_uid);
+    if ((st->st_mode & (S_IWGRP | S_IWOTH)) && (is_self || !(st->st_mode & S_ISVTX)))
+        return fail("'%s' is writable by group or others (mode %04o): refusing to trust it "
+                    "(chmod go-w '%s')",
+                    path, (unsigned)(st->st_mode & 07777), path);
+    return 0;
+}
+
+/* path (absolute, resolved) and every directory above it */
+static int check_trusted_dir(const char *path, int is_self)
+{
+    char buf[PATH_MAX];
+    if (snprintf(buf, sizeof buf, "%s", path) >= (int)sizeof buf)
+        return fail("'%s': path too long", path);
+    for (int self = is_self;; self = 0) {
+        struct stat st;
+        if (lstat(buf[0] ? buf : "/", &st))
+            return fail("cannot stat '%s': %s", buf[0] ? buf : "/", strerror(errno));
+        if (!S_ISDIR(st.st_mode))
+            return fail("'%s' is not a directory", buf);
+        if (check_owner_mode(buf[0] ? buf : "/", &st, self))
+            return -1;
+        char *slash = strrchr(buf, '/');
+        if (!slash || !buf[0])
+            return 0;
+        *slash = 0;
+    }
+}
+
+/* The directory the socket goes into (the state dir, or --socket's): trusted like the state
+ * dir's parents (a sticky /tmp is fine: nobody else can replace our socket there). */
+static int check_socket_dir(const char *socket_path)
+{
+    char dir[PATH_MAX];
+    if (snprintf(dir, sizeof dir, "%s", socket_path) >= (int)sizeof dir)
+        return fail("socket path '%s' is too long", socket_path);
+    char *slash = strrchr(dir, '/');
+    if (!slash)
+        snprintf(dir, sizeof dir, ".");
+    else
+        slash[slash == dir] = 0; /* "/x.sock": "/" */
+    char *abs = realpath(dir, NULL);
+    if (!abs)
+        return fail("socket directory '%s': %s", dir, strerror(errno));
+    int rc = check_trusted_dir(abs, 0);
+    free(abs);
+    return rc;
+}
+
+/* demq.db (and its -wal, -shm): if there, regular files of ours, not symlinks */
+static int check_db_file(const char *state_dir)
+{
+    static const char *const names[] = {"demq.db", "demq.db-wal", "demq.db-shm"};
+    for (int i = 0; i < 3; i++) {
+        char *p = join(state_dir, names[i]);
+        struct stat st;
+        int rc = 0;
+        if (!p)
+            rc = fail("out of memory");
+        else if (lstat(p, &st) == 0 && !S_ISREG(st.st_mode))
+            rc = fail("'%s' is not a regular file: refusing to trust it", p);
+        else if (lstat(p, &st) == 0)
+            rc = check_owner_mode(p, &st, 1);
+        free(p);
+        if (rc)
+            return rc;
+    }
+    return 0;
+}
+
+/* jobs/: a directory of ours, not a symlink, writable by us alone */
+static int check_jobs_dir(const char *jobs)
+{
+    int fd = open(jobs, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+    if (fd < 0)
+        return fail("'%s' is not a directory (or a symlink): %s", jobs, strerror(errno));
+    struct stat st;
+    int rc = fstat(fd, &st) ? fail("cannot stat '%s': %s", jobs, strerror(errno))
+                            : check_owner_mode(jobs, &st, 1);
+    close(fd);
+    return rc;
+}
+
 /* The state directory, made absolute, and its lock: flock on demqd.lock, held for the
  * daemon's life (released by the kernel when it dies, so a crash never leaves it stale). */
 static int open_state(struct demqd *d)
@@ -211,8 +315,10 @@ static int open_state(struct demqd *d)
     if (!abs)
         return fail("state dir '%s': %s", c->state_dir, strerror(errno));
     c->state_dir = abs;
+    if (check_trusted_dir(abs, 1))
+        return -1;
     char *lock = join(abs, "demqd.lock"), *jobs = join(abs, "jobs"), *log = join(abs, "demqd.log");
-    int fd = open(lock, O_RDWR | O_CREAT | O_CLOEXEC, 0600), rc = 0, err;
+    int fd = open(lock, O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0600), rc = 0, err;
     if (fd < 0)
         rc = fail("cannot open '%s': %s", lock, strerror(errno));
     else if (flock(fd, LOCK_EX | LOCK_NB)) {
@@ -229,10 +335,16 @@ static int open_state(struct demqd *d)
     }
     if (!rc && mkdir(jobs, 0755) && errno != EEXIST)
         rc = fail("cannot create '%s': %s", jobs, strerror(errno));
+    if (!rc)
+        rc = check_jobs_dir(jobs);
     if (!rc && (err = demqd_log_open(d, log)) < 0)
         rc = fail("cannot open '%s': %s", log, strerror(-err));
     if (!c->socket_path)
         c->socket_path = join(abs, "demqd.sock");
+    if (!rc)
+        rc = check_socket_dir(c->socket_path);
+    if (!rc)
+        rc = check_db_file(abs);
     free(lock);
     free(jobs);
     free(log);
@@ -288,6 +400,18 @@ static void on_hup(uv_signal_t *s, int signum)
     demqd_log(d, "SIGHUP: log reopened");
 }
 
+/* Room for MAX_CONNS API connections besides the workers' pipes and logs: the soft limit of
+ * open files (often 1024) is raised to the hard one. */
+static void raise_fd_limit(struct demqd *d)
+{
+    struct rlimit rl;
+    if (getrlimit(RLIMIT_NOFILE, &rl) == 0 && rl.rlim_cur < rl.rlim_max) {
+        rl.rlim_cur = rl.rlim_max > 65536 ? 65536 : rl.rlim_max;
+        if (setrlimit(RLIMIT_NOFILE, &rl))
+            demqd_log(d, "cannot raise the limit of open files: %s", strerror(errno));
+    }
+}
+
 static int start(struct demqd *d)
 {
     int rc = demqd_db_open(d, "demq.db");
@@ -331,7 +455,8 @@ int main(int argc, char **argv)
                                   .body_limit_bytes = 1 << 20,
                                   .progress_interval_s = 2,
                                   .checkpoint_min_wall_s = -1,
-                                  .idle_timeout_s = 300};
+                                  .idle_timeout_s = 300,
+                                  .request_timeout_s = 30};
     d.cfg.state_dir = getenv("DEMQ_STATE") ? getenv("DEMQ_STATE") : "demq-state";
     if (parse_args(argc, argv, &d.cfg))
         return EX_USAGE;
@@ -345,6 +470,7 @@ int main(int argc, char **argv)
     if (gethostname(d.host, sizeof d.host - 1))
         snprintf(d.host, sizeof d.host, "localhost");
     signal(SIGPIPE, SIG_IGN);
+    raise_fd_limit(&d);
     d.loop = uv_default_loop();
     d.started_at = demqd_now();
     if (start(&d)) {

@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# daemon_trust.sh - demqd against hostile surroundings and clients (issue 16): a state
+# directory (or a directory above it, jobs/, the database) that others could change is refused;
+# a job directory swapped for a file or a symlink fails its attempts instead of aborting the
+# daemon or writing elsewhere; a live socket is never taken over, a stale one is, and a daemon
+# removes only its own socket; a request trickled byte by byte gets 408 after
+# --request-timeout; connections past the limit get 503; a sweep of 10^5 jobs leaves the
+# daemon answering other requests while it is inserted.
+# usage: daemon_trust.sh DEMQD DEMQ_ENGINE PACKING
+set -uo pipefail
+. "$(dirname "$0")/lib.sh"
+. "$(dirname "$0")/daemon_lib.sh"
+abuse() { "$py" "$here/daemon_abuse.py" "$1" "$sock" "${@:2}"; }
+
+echo "== trust: state directories others could change are refused =="
+mkdir "$work/open" && chmod 0777 "$work/open"
+expect 69 "writable by group or others" -- "$demqd" --state-dir "$work/open" --workers 0
+mkdir "$work/theirs" && chown nobody "$work/theirs"
+expect 69 "owned by uid" -- "$demqd" --state-dir "$work/theirs" --workers 0
+mkdir "$work/pub" && chmod 0777 "$work/pub" && mkdir -m 0700 "$work/pub/s"
+expect 69 "'$work/pub' is writable by group or others" -- "$demqd" --state-dir "$work/pub/s" \
+  --workers 0
+chmod 1777 "$work/pub" # sticky, as /tmp: others cannot replace what is ours
+start_daemon_at() { "$demqd" --state-dir "$1" --workers 0 "${@:2}" 2>>"$work/demqd.err" & dpid=$!; }
+start_daemon_at "$work/pub/s" --socket "$work/pub.sock"
+sock=$work/pub.sock check dq up 30
+kill -TERM "$dpid" && wait "$dpid"
+dpid=
+chmod 0775 "$work/pub/s/jobs"
+expect 69 "jobs' is writable by group or others" -- "$demqd" --state-dir "$work/pub/s" --workers 0
+chmod 0755 "$work/pub/s/jobs"
+mkdir -m 0700 "$work/ln" && touch "$work/elsewhere.db" && ln -s "$work/elsewhere.db" "$work/ln/demq.db"
+expect 69 "demq.db' is not a regular file" -- "$demqd" --state-dir "$work/ln" --workers 0
+
+echo "== a job directory that is a file or a symlink: its attempts fail, the daemon stays up =="
+start_daemon --workers 0
+common='"n":256,"cycles":2,"inertial_number":0.01,"packing":"'"$packing"'"'
+k1=$(dq req POST /v1/jobs '{"mu":0.1,"gamma":0.05,"seed":1,'"$common"'}' | sed 's/^[0-9]* //' |
+     "$py" -c 'import json,sys; print(json.load(sys.stdin)["job"]["key"])')
+k2=$(dq req POST /v1/jobs '{"mu":0.2,"gamma":0.05,"seed":1,'"$common"'}' | sed 's/^[0-9]* //' |
+     "$py" -c 'import json,sys; print(json.load(sys.stdin)["job"]["key"])')
+stop_daemon
+echo "not a directory" >"$state/jobs/$k1"
+mkdir "$work/target" && ln -s "$work/target" "$state/jobs/$k2"
+start_daemon --workers 1 --max-attempts 2 --retry-backoff 0.1
+check dq wait "/v1/jobs/$k1" 'j["job"]["state"] == "failed"' 60
+check dq wait "/v1/jobs/$k2" 'j["job"]["state"] == "failed"' 60
+check [ "$(dq get "/v1/jobs/$k1" 'j["job"]["attempts"]')" = 2 ]
+check dq get "/v1/jobs/$k1" '"cannot create" in j["job"]["last_error"] or exit(1)'
+check dq get "/v1/jobs/$k2" '"symlink" in j["job"]["last_error"] or exit(1)'
+check [ -z "$(ls -A "$work/target")" ] # nothing was written where the link pointed
+check dq get /v1/status 'j["pid"]'     # still up
+# once the cause is gone, retry runs the job
+rm "$state/jobs/$k1"
+check dq req POST "/v1/jobs/$k1/retry"
+check dq wait "/v1/jobs/$k1" 'j["job"]["state"] == "succeeded"' 120
+stop_daemon
+
+echo "== a live socket is never taken; a stale one is; each daemon removes only its own =="
+xs=$work/x.sock
+start_daemon_at "$work/a" --socket "$xs"
+pa=$dpid
+sock=$xs check dq up 30
+expect 70 "another daemon answers on '$xs'" -- "$demqd" --state-dir "$work/b" --workers 0 --socket "$xs"
+sock=$xs check dq get /v1/status 'j["pid"] == '"$pa"' or exit(1)' # the first is still reachable
+kill -KILL "$pa" && wait "$pa" 2>/dev/null
+check [ -S "$xs" ] # left behind, stale
+start_daemon_at "$work/b" --socket "$xs"
+pb=$dpid
+sock=$xs check dq up 30
+sock=$xs check dq get /v1/status 'j["pid"] == '"$pb"' or exit(1)'
+# b's socket replaced under it by c's: b stopping must not remove c's
+rm "$xs"
+start_daemon_at "$work/c" --socket "$xs"
+pc=$dpid
+sock=$xs check dq up 30
+kill -TERM "$pb" && wait "$pb"
+sock=$xs check dq get /v1/status 'j["pid"] == '"$pc"' or exit(1)'
+kill -TERM "$pc" && wait "$pc"
+dpid=
+check [ ! -e "$xs" ]
+echo "not a socket" >"$xs"
+expect 70 "is not a socket" -- "$demqd" --state-dir "$work/b" --workers 0 --socket "$xs"
+check grep -q "not a socket" "$xs"
+
+echo "== slowloris, a connection flood, a sweep of 10^5 jobs =="
+start_daemon --workers 0 --request-timeout 2
+check abuse slowloris 2
+check abuse flood 1100
+check abuse sweep 100000
+stop_daemon
+summary
