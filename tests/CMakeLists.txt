@@ -85,3 +85,10 @@ add_test(NAME client
                  $<TARGET_FILE:demqd> $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
 set_tests_properties(client PROPERTIES LABELS integration FIXTURES_REQUIRED daemon_packing
                      TIMEOUT 300 PROCESSORS 2)
+
+# the Python reader (python/demq) through a real daemon and workers, with Debian's python3
+add_test(NAME python_reader
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/python_reader.sh $<TARGET_FILE:demq>
+                 $<TARGET_FILE:demqd> $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
+set_tests_properties(python_reader PROPERTIES LABELS integration FIXTURES_REQUIRED daemon_packing
+                     TIMEOUT 300 PROCESSORS 2)
