@@ -46,7 +46,8 @@ expect 0 "" -- "$demq" cancel 6
 expect 0 "" -- "$demq" daemon stop
 expect 0 "" -- "$demq" daemon start --workers 2
 expect 0 "" -- "$demq" watch --interval 0.2
-check grep -q "4/4 jobs finished\|4 of 4\|succeeded" out.txt
+expect 0 "" -- "$demq" ls --state succeeded --json
+check [ "$("$py" -c 'import json,sys; print(sorted(j["id"] for j in json.load(sys.stdin)["jobs"]))' <out.txt)" = "[1, 2, 3, 4]" ]
 
 echo "== analyses: sweep a (and its sweep.h5), job 4 alone, job 3 with only its CSV =="
 # demq analyze --sweep's default output STATE/analysis/NAME needs STATE/analysis to exist
