@@ -115,6 +115,10 @@ def check_jobs(project, ans):
         got = [j.id for j in project.find_jobs(**f)]
         check(got == want and want, "find_jobs(%s) %s, want %s" % (f, got, want))
         check([j.id for j in project.find_jobs(f)] == want, "find_jobs(dict %s)" % f)
+    # a number matches within a relative 1e-12: 0.3 - 0.2 is 0.09999999999999998
+    check([j.id for j in project.find_jobs(mu=0.3 - 0.2)] == [j.id for j in
+                                                               project.find_jobs(mu=0.1)],
+          "find_jobs(mu=0.3 - 0.2)")
     # sweeps: names, membership, the counts of demq daemon status
     summary = ans["status"]["summary"]
     check(project.sweeps() == sorted(summary["sweeps"]), "sweeps %s, daemon %s"
