@@ -184,14 +184,18 @@ def gamma_handles(colours, gammas):
 
 def figure_legends(fig, gamma_entries, key_entries):
     """Below the panels: a row with the colour of each Gamma, a row saying what lines, bands
-    and markers mean; then the layout, leaving them their room."""
-    height = fig.get_size_inches()[1]
-    rows = [h for h in (gamma_entries, key_entries) if h]
-    for i, handles in enumerate(rows):
-        fig.legend(handles=handles, loc="lower center", ncol=len(handles),
-                   bbox_to_anchor=(0.5, 0.24 * (len(rows) - 1 - i) / height),
-                   handlelength=2.2, columnspacing=1.4)
-    fig.tight_layout(rect=(0, (0.05 + 0.25 * len(rows)) / height, 1, 1))
+    and markers mean (each wrapped to the figure's width); then the layout, leaving them
+    their room."""
+    width, height = fig.get_size_inches()
+    y_in = 0.02
+    for handles in [h for h in (key_entries, gamma_entries) if h]:
+        per_entry_in = 0.9 if handles is gamma_entries else 2.0
+        ncol = max(1, min(len(handles), int(width // per_entry_in)))
+        nrows = -(-len(handles) // ncol)
+        fig.legend(handles=handles, loc="lower center", ncol=ncol,
+                   bbox_to_anchor=(0.5, y_in / height), handlelength=2.2, columnspacing=1.4)
+        y_in += 0.2 * nrows + 0.06
+    fig.tight_layout(rect=(0, (y_in + 0.02) / height, 1, 1))
 
 
 def short_log_axes(ax, x_ticks=None):
