@@ -228,15 +228,15 @@ def check_sweep_tables(project):
                 check(np.isnan(t["M"][rows]).all(), "sweep %s job %d: M NaN" % (name, j.id))
         check(len(project.cycles(sweep=name, state="held")) == 0, "held jobs have no cycles")
     # sweep.h5 where demq analyze --sweep puts it: phi_0 is each point's phi at t_w = 0
-    s = project.sweep_analysis("a")
+    s = project.sweep_analysis("fig2")
     for mu, g, phi0, n in zip(s.points["mu"], s.points["gamma"], s.points["phi_0"],
                               s.points["n_jobs"]):
-        jobs = project.find_jobs(sweep="a", mu=mu, gamma=g)
+        jobs = project.find_jobs(sweep="fig2", mu=mu, gamma=g)
         mean = np.mean([j.cycles()["phi"][0] for j in jobs])
-        check(n == len(jobs) and phi0 == mean, "sweep a point (%g, %g): phi_0 %r n %d, jobs %r %d"
-              % (mu, g, phi0, n, mean, len(jobs)))
-    check(len(s.state) == len(set(s.points["mu"])) and "gamma_opt" in s.state,
-          "sweep a state rows")
+        check(n == len(jobs) and phi0 == mean, "sweep fig2 point (%g, %g): phi_0 %r n %d, "
+              "jobs %r %d" % (mu, g, phi0, n, mean, len(jobs)))
+    check(len(s.points) == 2 and len(s.state) == 2 and "gamma_opt" in s.state,
+          "sweep fig2: %d points, %d state rows" % (len(s.points), len(s.state)))
     check(demq.read_sweep(os.path.dirname(s.path)).points.columns == s.points.columns,
           "read_sweep(dir)")
 
@@ -265,7 +265,7 @@ def check_frames_and_errors(project, state):
     check(raises(lambda: demq.open(state + "/nope"), "no state directory"), "open(nope)")
     check(raises(lambda: demq.open(os.path.dirname(state)), "not a demq state directory"),
           "open(not a state dir)")
-    check(raises(lambda: demq.open(state, sweep="nope"), "its sweeps: a, b"), "sweep nope")
+    check(raises(lambda: demq.open(state, sweep="nope"), "its sweeps: b, c, fig2"), "sweep nope")
     check(raises(lambda: project.find_jobs(colour=1), "cannot filter on 'colour'"), "colour")
     check(raises(lambda: project.find_jobs(state="bogus"), "no state 'bogus'"), "bad state")
     check(raises(lambda: project.job(999), "no job '999'"), "job 999")

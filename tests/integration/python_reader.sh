@@ -3,8 +3,9 @@
 # workers run tiny jobs (N = 256 on the shared packing, 2-3 cycles, I = 0.01) in three sweeps
 # and one alone, one job held and one cancelled; demq analyze analyses some; then
 # python_reader.py (Debian's python3: h5py, numpy) checks the reader against demq's --json
-# answers and the engine's files, once with the daemon running and once after it stopped,
-# and the state directory must be byte for byte the same after the reader has run.
+# answers and the engine's files, once with the daemon running and once after it stopped;
+# then the example of docs/python.md runs as written. The state directory must be byte for
+# byte the same after the reader has run.
 # usage: python_reader.sh DEMQ DEMQD DEMQ_ENGINE PACKING
 set -uo pipefail
 . "$(dirname "$0")/lib.sh"
@@ -36,7 +37,7 @@ snapshot() { (cd "$state" && find . -type f ! -name 'demqd.*' -print0 | sort -z 
 
 echo "== jobs: three sweeps (one job in two), one alone, one held, one cancelled =="
 expect 0 "" -- "$demq" daemon start --workers 0
-expect 0 "" -- "$demq" sweep --name a --mu 0.1,1 --gamma 0.05 --seeds 1 --cycles 2 $J
+expect 0 "" -- "$demq" sweep --name fig2 --mu 0.1,1 --gamma 0.05 --seeds 1 --cycles 2 $J
 expect 0 "" -- "$demq" sweep --name b --mu 0.1 --gamma 0.02,0.05 --seeds 1 --cycles 2 $J
 check grep -q "^sweep b: 2 jobs, 1 new, 1 already existed" out.txt
 expect 0 "" -- "$demq" submit --mu 0.5 --gamma 0.05 --seed 2 --cycles 3 --hires-cycles 1 $J
@@ -49,12 +50,12 @@ expect 0 "" -- "$demq" watch --interval 0.2
 expect 0 "" -- "$demq" ls --state succeeded --json
 check [ "$("$py" -c 'import json,sys; print(sorted(j["id"] for j in json.load(sys.stdin)["jobs"]))' <out.txt)" = "[1, 2, 3, 4]" ]
 
-echo "== analyses: sweep a (and its sweep.h5), job 4 alone, job 3 with only its CSV =="
+echo "== analyses: sweep fig2 (and its sweep.h5), job 4 alone, job 3 with only its CSV =="
 # demq analyze --sweep's default output STATE/analysis/NAME needs STATE/analysis to exist
 # (analyze-sweep makes only the last directory of --output)
 mkdir -p "$state/analysis"
-expect 0 "" -- "$demq" analyze --sweep a --no-plot
-check [ -s "$state/analysis/a/sweep.h5" ]
+expect 0 "" -- "$demq" analyze --sweep fig2 --no-plot
+check [ -s "$state/analysis/fig2/sweep.h5" ]
 expect 0 "" -- "$demq" analyze 4 --no-plot
 key3=$("$demq" show 3 --json | "$py" -c 'import json,sys; print(json.load(sys.stdin)["job"]["key"])')
 check "$engine" analyze --job-dir "$state/jobs/$key3" >/dev/null
@@ -77,6 +78,18 @@ rc=$?
 cat py2.txt
 check [ "$rc" -eq 0 ]
 check grep -q "^[1-9][0-9]* passed, 0 failed$" py2.txt
+
+echo "== the example of docs/python.md, as it stands, on ./demq-state =="
+mkdir ex && ln -s "$state" ex/demq-state
+awk '/^```python$/ {on = 1; next} /^```$/ {on = 0} on' "$here/../../docs/python.md" >ex/example.py
+check [ "$(wc -l <ex/example.py)" -gt 20 ]
+(cd ex && PYTHONDONTWRITEBYTECODE=1 PYTHONPATH="$here/../../python" "$py" example.py) >ex.txt 2>&1
+rc=$?
+cat ex.txt
+check [ "$rc" -eq 0 ]
+check grep -q "^\['b', 'c', 'fig2'\]$" ex.txt
+check grep -q "^mu 0.1 Gamma 0.05: phi_0 = 0.8[0-9]* over 1 seeds$" ex.txt
+check grep -q "xi =" ex.txt
 snapshot >after.txt
 check cmp -s before.txt after.txt
 check [ "$(wc -l <before.txt)" -gt 20 ]
