@@ -64,7 +64,8 @@ class Project:
         want = dict(filter or {}, **kw)
         for k in want:
             if k not in FILTERS:
-                raise DemqError("cannot filter on '%s'; the fields are %s" % (k, ", ".join(FILTERS)))
+                raise DemqError("cannot filter on '%s'; the fields are %s"
+                                % (k, ", ".join(FILTERS)))
         if "state" in want:
             want["state"] = _check_states(want["state"])
         return [Job(self, row) for row in self._rows()

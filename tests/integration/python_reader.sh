@@ -48,7 +48,8 @@ expect 0 "" -- "$demq" daemon stop
 expect 0 "" -- "$demq" daemon start --workers 2
 expect 0 "" -- "$demq" watch --interval 0.2
 expect 0 "" -- "$demq" ls --state succeeded --json
-check [ "$("$py" -c 'import json,sys; print(sorted(j["id"] for j in json.load(sys.stdin)["jobs"]))' <out.txt)" = "[1, 2, 3, 4]" ]
+ids() { "$py" -c 'import json,sys; print(sorted(j["id"] for j in json.load(sys.stdin)["jobs"]))'; }
+check [ "$(ids <out.txt)" = "[1, 2, 3, 4]" ]
 
 echo "== analyses: sweep fig2 (and its sweep.h5), job 4 alone, job 3 with only its CSV =="
 # demq analyze --sweep's default output STATE/analysis/NAME needs STATE/analysis to exist
@@ -57,7 +58,8 @@ mkdir -p "$state/analysis"
 expect 0 "" -- "$demq" analyze --sweep fig2 --no-plot
 check [ -s "$state/analysis/fig2/sweep.h5" ]
 expect 0 "" -- "$demq" analyze 4 --no-plot
-key3=$("$demq" show 3 --json | "$py" -c 'import json,sys; print(json.load(sys.stdin)["job"]["key"])')
+key3=$("$demq" show 3 --json |
+  "$py" -c 'import json,sys; print(json.load(sys.stdin)["job"]["key"])')
 check "$engine" analyze --job-dir "$state/jobs/$key3" >/dev/null
 check mv "$state/jobs/$key3/analysis.h5" "$work/moved-analysis.h5"
 
