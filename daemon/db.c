@@ -83,7 +83,7 @@ static void done(struct demqd *d, sqlite3_stmt *st)
             sqlite3_clear_bindings(st);
             return;
         }
-    done(d, st);
+    sqlite3_finalize(st);
 }
 
 /* sqlite3_step with a retry loop on top of the busy timeout (another process may hold a read
@@ -328,7 +328,7 @@ int demqd_db_submit(struct demqd *d, const struct demq_job_params *p, long long 
     if (!canonical)
         return -ENOMEM;
     demq_job_params_key(canonical, key);
-    long long id;
+    long long id = 0;
     int rc = find_job(d, key, &id, &old);
     *is_created = rc == -ENOENT;
     if (rc == -ENOENT)
@@ -649,7 +649,7 @@ static int requeue_failed(struct demqd *d, long long id)
 static int action(struct demqd *d, const char *key, enum demqd_action a, long long priority,
                   int *is_running)
 {
-    long long id;
+    long long id = 0;
     enum demqd_state state;
     char stop[16];
     int rc = job_state(d, key, &id, &state, stop);
