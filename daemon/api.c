@@ -164,8 +164,9 @@ static int submit_job(struct demqd *d, json_t *req, char **out, const struct dem
     if (is_created)
         demqd_exec_schedule(d);
     json_t *job = demqd_db_job(d, key, 0);
-    if (!job)
-        return db_error(d, out, -EIO);
+    if (!job) /* committed: say so, a client that submits again finds the same job */
+        return reply_error(out, 500, "the job was submitted (key %s) but cannot be read back: %s",
+                           key, d->errmsg);
     return reply_json(out, is_created ? 201 : 200,
                       json_pack("{s:b, s:o}", "created", is_created, "job", job));
 }

@@ -342,18 +342,14 @@ static int spawn(struct demqd *d, struct demqd_worker *w, const struct demqd_cla
                                 .cwd = dir,
                                 .stdio_count = 4,
                                 .stdio = stdio};
+    /* the fault point makes uv_spawn itself fail, as a missing or unexecutable program would */
+    if (DEMQ_FAULT_POINT("exec.spawn"))
+        opt.file = "/nonexistent/demqd-fault-point";
     w->has_proc = 1;
     w->n_open++;
-    int rc = uv_spawn(d->loop, &w->proc, &opt), err = DEMQ_FAULT_POINT("exec.spawn");
-    if (!rc && err) { /* as if it had failed: the process is stopped at once */
-        uv_process_kill(&w->proc, SIGKILL);
-        w->has_eof = 1;
-        snprintf(d->errmsg, sizeof d->errmsg, "cannot start '%s': %s (fault point)", a.argv[0],
-                 strerror(err));
-        return 0;
-    }
+    int rc = uv_spawn(d->loop, &w->proc, &opt);
     if (rc) {
-        snprintf(d->errmsg, sizeof d->errmsg, "cannot start '%s': %s", a.argv[0], uv_strerror(rc));
+        snprintf(d->errmsg, sizeof d->errmsg, "cannot start '%s': %s", opt.file, uv_strerror(rc));
         return rc;
     }
     rc = uv_read_start((uv_stream_t *)&w->progress, on_alloc, on_read);

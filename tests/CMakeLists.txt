@@ -77,6 +77,15 @@ foreach(t daemon_cli daemon_clients daemon_sweep daemon_kill_worker daemon_recov
   set_tests_properties(${t} PROPERTIES LABELS integration FIXTURES_REQUIRED daemon_packing
                        TIMEOUT 300)
 endforeach()
+# demqd through its failure points: only in a build that has them (DEMQ_FAULTS, the sanitizer
+# build of scripts/test)
+if(DEMQ_FAULTS)
+  add_test(NAME daemon_faults
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/daemon_faults.sh $<TARGET_FILE:demqd>
+                   $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
+  set_tests_properties(daemon_faults PROPERTIES LABELS fault FIXTURES_REQUIRED daemon_packing
+                       TIMEOUT 600)
+endif()
 # these run two workers each: under ctest -j they take both cores
 set_tests_properties(daemon_sweep daemon_kill_worker daemon_recovery PROPERTIES PROCESSORS 2)
 
