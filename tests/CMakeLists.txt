@@ -85,3 +85,9 @@ add_test(NAME client
                  $<TARGET_FILE:demqd> $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
 set_tests_properties(client PROPERTIES LABELS integration FIXTURES_REQUIRED daemon_packing
                      TIMEOUT 300 PROCESSORS 2)
+
+# scripts/slurm-local and the batch wrapper scripts/demq-slurm-job against a real one-node
+# Slurm cluster (its own /tmp directory and port; needs root and install-deps' slurm-wlm)
+add_test(NAME slurm_local
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/slurm_local.sh ${PROJECT_SOURCE_DIR}/scripts)
+set_tests_properties(slurm_local PROPERTIES LABELS integration TIMEOUT 600 PROCESSORS 2)
