@@ -96,7 +96,7 @@ for i in $(seq 12); do
 done
 eq "runs of 12 whose status 75 was lost in the SIGTERM race" "$lost" 0
 
-expect 64 "DEMQ_ATTEMPT must be" -- env DEMQ_ATTEMPT=../x "$wrapper" "$fake" "$work/w3"
+expect 64 "attempt tag must be" -- env DEMQ_ATTEMPT=../x "$wrapper" "$fake" "$work/w3"
 check test ! -e w3
 expect 64 "usage" -- "$wrapper" "$fake"
 
@@ -130,7 +130,9 @@ expect 64 "usage" -- "$sl" start
 
 # --- jobs through sbatch and the wrapper -----------------------------------------------------
 phase "jobs through sbatch"
-# submit NAME SBATCH_OPTION... -- ENGINE_ARG...: one attempt (tag 1) in job dir j-NAME
+# submit NAME SBATCH_OPTION... -- ENGINE_ARG...: one attempt (tag 1) in job dir j-NAME. The
+# tag is an argument: --export=ALL,DEMQ_ATTEMPT=1 would make slurmd load root's login
+# environment first (Slurm 22.05 sets SLURM_GET_USER_ENV=1 for it: 4 to 5 s more per job here)
 submit() {
     local name=$1 opts=()
     shift
@@ -138,11 +140,15 @@ submit() {
     shift
     mkdir -p "j-$name"
     sbatch --parsable --job-name="t-$name" --output="$work/j-$name/slurm.out" --open-mode=append \
-        --requeue --export=ALL,DEMQ_ATTEMPT=1 "${opts[@]}" "$wrapper" "$fake" "$work/j-$name" "$@" \
+        --requeue "${opts[@]}" "$wrapper" --attempt 1 "$fake" "$work/j-$name" "$@" \
         >"j-$name/id" 2>>sbatch.err || bad "sbatch of $name failed: $(cat sbatch.err)"
 }
-# sq NAME: "JobID State exit_code Reason RestartCnt" of job t-NAME, by name as demqd will poll
-sq() { squeue -h -t all --name="t-$1" -O JobID,State,exit_code,Reason,RestartCnt | tr -s ' ' | sed 's/ $//'; }
+# sq NAME: "JobID State exit_code Reason RestartCnt" of job t-NAME, polled by name with the
+# fields of schema/slurm.md ("|" after each: -O's default widths cut at 20 characters)
+sq() {
+    squeue -h -t all --name="t-$1" -O 'JobID:|,Name:|,State:|,exit_code:|,Reason:|,RestartCnt:|' |
+        awk -F'|' -v name="t-$1" '$2 == name { print $1, $3, $4, $5, $6 }'
+}
 ended() {
     case $(sq "$1" | cut -d' ' -f2) in
     COMPLETED | FAILED | CANCELLED | TIMEOUT | NODE_FAIL | PREEMPTED | BOOT_FAIL | OUT_OF_MEMORY) return 0 ;;
