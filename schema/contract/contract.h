@@ -23,6 +23,7 @@ enum demq_exit {
     DEMQ_EXIT_USAGE = 64,        /* EX_USAGE: bad command line */
     DEMQ_EXIT_DATAERR = 65,      /* EX_DATAERR: bad parameters or input data */
     DEMQ_EXIT_NOINPUT = 66,      /* EX_NOINPUT: an input file is missing */
+    DEMQ_EXIT_LOCKED = 69,       /* EX_UNAVAILABLE: run: another engine holds the job directory */
     DEMQ_EXIT_SOFTWARE = 70,     /* EX_SOFTWARE: internal error (commands other than run) */
     DEMQ_EXIT_CANTCREAT = 73,    /* EX_CANTCREAT: an output was not written */
     DEMQ_EXIT_CHECKPOINTED = 75, /* EX_TEMPFAIL: checkpointed on request: resume it */
@@ -34,6 +35,8 @@ enum demq_outcome {
     DEMQ_OUTCOME_CHECKPOINTED, /* exit 75: queue again, no failure counted */
     DEMQ_OUTCOME_REFUSED,      /* exit 64 or 65: the job itself is wrong, never retried */
     DEMQ_OUTCOME_CRASHED,      /* any other exit or a signal: retried with backoff */
+    DEMQ_OUTCOME_LOCKED,       /* exit 69: another engine runs the job; this one did nothing:
+                                * queue again after a backoff, no failure counted */
 };
 enum demq_outcome demq_exit_outcome(int exit_status, int term_signal);
 /* A few words for an exit status: "usage", "bad parameters", "checkpointed", ... */
@@ -182,6 +185,8 @@ json_t *demq_progress_json(const struct demq_progress *p, int has_shear);
 #define DEMQ_JOB_CHECKPOINTS "checkpoints"
 #define DEMQ_JOB_TRAJ "traj"
 #define DEMQ_JOB_ATTEMPTS "attempts"
+#define DEMQ_JOB_LOCK "lock" /* held (fcntl F_SETLK) by the one engine running the job */
+#define DEMQ_JOB_SLURM "slurm" /* the Slurm wrapper's run records (schema/slurm.md) */
 #define DEMQ_JOB_ANALYSIS "analysis.h5"
 #define DEMQ_JOB_ANALYSIS_CSV "analysis-cycles.csv"
 

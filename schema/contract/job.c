@@ -18,6 +18,8 @@ enum demq_outcome demq_exit_outcome(int exit_status, int term_signal)
     case DEMQ_EXIT_USAGE:
     case DEMQ_EXIT_DATAERR:
         return DEMQ_OUTCOME_REFUSED;
+    case DEMQ_EXIT_LOCKED:
+        return DEMQ_OUTCOME_LOCKED;
     default:
         return DEMQ_OUTCOME_CRASHED;
     }
@@ -36,6 +38,8 @@ const char *demq_exit_reason(int exit_status)
         return "bad parameters";
     case DEMQ_EXIT_NOINPUT:
         return "missing input";
+    case DEMQ_EXIT_LOCKED:
+        return "job directory in use by another engine";
     case DEMQ_EXIT_SOFTWARE:
         return "internal error";
     case DEMQ_EXIT_CANTCREAT:

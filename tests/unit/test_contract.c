@@ -282,6 +282,12 @@ static void test_job_files(void)
     CHECK_EQ_INT(demq_exit_outcome(65, 0), DEMQ_OUTCOME_REFUSED);
     CHECK_EQ_INT(demq_exit_outcome(1, 0), DEMQ_OUTCOME_CRASHED);
     CHECK_EQ_INT(demq_exit_outcome(0, 9), DEMQ_OUTCOME_CRASHED);
+    /* a second engine on a job directory: its own status, neither a crash nor a refusal */
+    CHECK_EQ_INT(DEMQ_EXIT_LOCKED, 69);
+    CHECK_EQ_INT(demq_exit_outcome(DEMQ_EXIT_LOCKED, 0), DEMQ_OUTCOME_LOCKED);
+    CHECK_EQ_INT(demq_exit_outcome(DEMQ_EXIT_LOCKED, 9), DEMQ_OUTCOME_CRASHED);
+    CHECK(!strcmp(demq_exit_reason(DEMQ_EXIT_LOCKED), "job directory in use by another engine"));
+    CHECK(strcmp(demq_exit_reason(DEMQ_EXIT_LOCKED), demq_exit_reason(DEMQ_EXIT_INTERNAL)));
     CHECK_EQ_INT(demq_checkpoint_name(name, sizeof name, 42), 0);
     CHECK(!strcmp(name, "ckpt-000000000042.h5"));
     CHECK_EQ_INT(demq_checkpoint_step(name, &step), 1);
