@@ -21,10 +21,10 @@ target_compile_definitions(demq-engine-lib PRIVATE ${HDF5_DEFINITIONS})
 target_link_libraries(demq-engine-lib PUBLIC ${HDF5_C_LIBRARIES} OpenMP::OpenMP_C m)
 
 add_executable(demq-engine main.c cmd_integrate.c cmd_bench.c cmd_jam.c cmd_run.c ckpt.c
-  cmd_analyze.c cmd_sweep.c)
+  cmd_analyze.c cmd_sweep.c joblock.c jobversion.c)
 target_compile_options(demq-engine PRIVATE ${DEMQ_ENGINE_FLAGS})
 target_compile_definitions(demq-engine PRIVATE
   DEMQ_BUILD_FLAGS="${DEMQ_ENGINE_FLAGS_STRING}")
 target_include_directories(demq-engine PRIVATE ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(demq-engine PRIVATE ${HDF5_DEFINITIONS})
-target_link_libraries(demq-engine PRIVATE demq-engine-lib PkgConfig::JANSSON ZLIB::ZLIB)
+target_link_libraries(demq-engine PRIVATE demq-engine-lib demq-contract PkgConfig::JANSSON ZLIB::ZLIB)

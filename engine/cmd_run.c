@@ -25,7 +25,10 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "contract.h"
 #include "dem.h"
+#include "joblock.h"
+#include "jobversion.h"
 #include "run.h"
 
 #define RUN_EXIT_INTERNAL 1
@@ -76,8 +79,10 @@ static const char run_usage[] =
     "never stopped. SIGTERM, SIGINT or SIGUSR1: checkpoint at the next step and exit 75.\n"
     "\n"
     "exit status: 0 finished (or already finished), 64 usage, 65 bad parameters or parameters\n"
-    "that conflict with the job's params.json, 66 --packing missing, 75 checkpointed (resume\n"
-    "me), 1 internal or I/O error (e.g. disk full: the previous checkpoint is intact).\n"
+    "that conflict with the job's params.json or a job of another engine version, 66\n"
+    "--packing missing, 69 another engine is running this job directory (its lock), 75\n"
+    "checkpointed (resume me), 1 internal or I/O error (e.g. disk full: the previous\n"
+    "checkpoint is intact).\n"
     "\n"
     "example: demq-engine run --job-dir runs/mu0.1-G0.05-s1 --mu 0.1 --gamma 0.05 --seed 1\n";
 
@@ -1142,6 +1147,36 @@ static int run_job(struct run *r)
     return rc;
 }
 
+/* Before anything in the job directory is written: this engine is the only one there
+ * (joblock.c: exit 69 otherwise), and the directory was started by this engine version
+ * (jobversion.c: 65). What was read before the lock is checked again under it: another engine
+ * may have created or finished the job meanwhile. -1: finished, nothing to do. */
+static int guard_job(struct run *r, struct dem_joblock *lock, int has_params)
+{
+    char msg[1200];
+    struct stat st;
+    int rc = dem_joblock_take(lock, r->dir, msg, sizeof msg);
+    if (rc) {
+        fprintf(stderr, "demq-engine run: %s\n", msg);
+        return rc == -EAGAIN ? DEMQ_EXIT_LOCKED : RUN_EXIT_INTERNAL;
+    }
+    if (stat(jpath(r, "result.json"), &st) == 0) {
+        fprintf(stderr, "demq-engine run: job '%s' is finished (result.json); nothing to do\n",
+                r->dir);
+        return -1;
+    }
+    if (!has_params && stat(jpath(r, "params.json"), &st) == 0) {
+        fprintf(stderr, "demq-engine run: job '%s' was started by another engine meanwhile\n",
+                r->dir);
+        return DEMQ_EXIT_LOCKED;
+    }
+    if (dem_jobversion_check(r->dir, DEM_VERSION, msg, sizeof msg)) {
+        fprintf(stderr, "demq-engine run: %s\n", msg);
+        return EX_DATAERR;
+    }
+    return 0;
+}
+
 int cmd_run(int argc, char **argv)
 {
     struct run_opts o;
@@ -1155,6 +1190,7 @@ int cmd_run(int argc, char **argv)
         return RUN_EXIT_INTERNAL;
     r->o = &o;
     snprintf(r->dir, sizeof r->dir, "%s", o.job_dir);
+    struct dem_joblock lock = {.fd = -1};
     struct stat st;
     const int has_params = stat(jpath(r, "params.json"), &st) == 0;
     const int finished = stat(jpath(r, "result.json"), &st) == 0;
@@ -1175,6 +1211,8 @@ int cmd_run(int argc, char **argv)
     } else if (!rc) {
         r->resumable = has_params;
         rc = make_dir(r->dir);
+        if (!rc)
+            rc = guard_job(r, &lock, has_params);
         r->params_json = rc ? NULL : params_json(&o.p);
         if (!rc && !r->params_json)
             rc = RUN_EXIT_INTERNAL;
@@ -1196,5 +1234,6 @@ int cmd_run(int argc, char **argv)
     free(r->prev_x);
     free(o.p.hires);
     free(r);
-    return rc;
+    dem_joblock_release(&lock);
+    return rc < 0 ? 0 : rc;
 }

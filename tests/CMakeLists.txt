@@ -89,6 +89,14 @@ endif()
 # these run two workers each: under ctest -j they take both cores
 set_tests_properties(daemon_sweep daemon_kill_worker daemon_recovery PROPERTIES PROCESSORS 2)
 
+# demq-engine run's guards of a job directory: the lock (one engine at a time), the version
+# rule, and the same bits when a resume changes the contact kernel
+add_test(NAME engine_guard
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/engine_guard.sh
+                 $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
+set_tests_properties(engine_guard PROPERTIES LABELS integration FIXTURES_REQUIRED daemon_packing
+                     TIMEOUT 300)
+
 # demq, the client, through a real daemon and real workers
 add_test(NAME client
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/client.sh $<TARGET_FILE:demq>
