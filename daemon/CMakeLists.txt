@@ -1,5 +1,5 @@
-# demqd: the job daemon (libuv loop, SQLite queue, HTTP/JSON API, local executor). It never
-# links the physics: workers are demq-engine processes.
+# demqd: the job daemon (libuv loop, SQLite queue, HTTP/JSON API, local and Slurm executors).
+# It never links the physics: workers are demq-engine processes.
 find_package(SQLite3 REQUIRED)
 pkg_check_modules(LIBUV REQUIRED IMPORTED_TARGET libuv)
 find_path(HTTP_PARSER_INCLUDE_DIR http_parser.h REQUIRED)
@@ -21,7 +21,11 @@ endforeach()
 string(APPEND DEMQD_MIGRATIONS_H "};\n")
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/migrations.h CONTENT "${DEMQD_MIGRATIONS_H}")
 
-add_executable(demqd main.c log.c db.c exec.c http.c api.c sweep.c)
+add_executable(demqd main.c log.c db.c recover.c exec.c slurm.c child.c jobdir.c args.c http.c api.c
+               sweep.c)
 target_include_directories(demqd PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${HTTP_PARSER_INCLUDE_DIR})
 target_link_libraries(demqd PRIVATE demq-contract SQLite::SQLite3 PkgConfig::LIBUV
                       ${HTTP_PARSER_LIBRARY} m)
+# The Slurm executor's batch wrapper, beside demqd (where demqd looks for it, as installed)
+configure_file(${PROJECT_SOURCE_DIR}/scripts/demq-slurm-job ${CMAKE_CURRENT_BINARY_DIR}/demq-slurm-job
+               COPYONLY)

@@ -162,7 +162,7 @@ static int submit_job(struct demqd *d, json_t *req, char **out, const struct dem
         return db_error(d, out, rc);
     }
     if (is_created)
-        demqd_exec_schedule(d);
+        d->ex->schedule(d);
     json_t *job = demqd_db_job(d, key, 0);
     if (!job) /* committed: say so, a client that submits again finds the same job */
         return reply_error(out, 500, "the job was submitted (key %s) but cannot be read back: %s",
@@ -295,6 +295,10 @@ static int list_param(struct demqd_filter *f, char *k, char *v, char *err, size_
         f->state = demqd_state_name[s];
     } else if (!strcmp(k, "sweep")) {
         f->sweep = v;
+    } else if (!strcmp(k, "executor")) {
+        if (strcmp(v, "local") && strcmp(v, "slurm"))
+            goto bad;
+        f->executor = v;
     } else if (!strcmp(k, "mu") || !strcmp(k, "gamma")) {
         if (parse_number(v, &x))
             goto bad;
@@ -333,20 +337,27 @@ static int list_jobs(struct demqd *d, char *query, char **out)
         if (list_param(&f, kv, eq + 1, err, sizeof err))
             return reply_error(out, 400, "%s", err);
     }
-    json_t *r = demqd_db_list(d, &f);
+    json_t *r = demqd_db_list(d, &f), *job;
+    size_t i;
+    json_array_foreach(json_object_get(r, "jobs"), i, job)
+    {
+        d->ex->annotate_job(d, job);
+    }
     return r ? reply_json(out, 200, r) : db_error(d, out, -EIO);
 }
 
 static int status(struct demqd *d, char **out)
 {
-    return reply_json(out, 200,
-                      json_pack("{s:s, s:I, s:s, s:s, s:s, s:s, s:s, s:i, s:i, s:f, s:b}",
-                                "version", DEMQD_VERSION, "pid", (json_int_t)getpid(), "host",
-                                d->host, "state_dir", d->cfg.state_dir, "socket",
-                                d->cfg.socket_path, "engine", d->cfg.engine, "engine_version",
-                                d->engine_version, "workers", d->cfg.workers, "running",
-                                d->n_workers, "uptime_s", demqd_now() - d->started_at,
-                                "is_stopping", d->is_stopping));
+    json_t *o = json_pack(
+        "{s:s, s:I, s:s, s:s, s:s, s:s, s:s, s:i, s:i, s:f, s:b, s:s, s:s}", "version",
+        DEMQD_VERSION, "pid", (json_int_t)getpid(), "host", d->host, "state_dir", d->cfg.state_dir,
+        "socket", d->cfg.socket_path, "engine", d->cfg.engine, "engine_version", d->engine_version,
+        "workers", d->slurm ? d->cfg.slurm_max_jobs : d->cfg.workers, "running",
+        d->ex->n_running(d), "uptime_s", demqd_now() - d->started_at, "is_stopping", d->is_stopping,
+        "executor", d->ex->name, "jobs_root", d->jobs_dir);
+    if (o)
+        d->ex->status(d, o);
+    return reply_json(out, 200, o);
 }
 
 static int job_action(struct demqd *d, const char *key, const char *verb, const char *body,
@@ -390,9 +401,9 @@ static int job_action(struct demqd *d, const char *key, const char *verb, const 
     if (rc)
         return db_error(d, out, rc);
     if (is_running && (a == DEMQD_CANCEL || a == DEMQD_HOLD))
-        demqd_exec_stop(d, key);
+        d->ex->stop_job(d, key);
     if (a == DEMQD_RELEASE || a == DEMQD_RETRY || a == DEMQD_PRIORITY)
-        demqd_exec_schedule(d);
+        d->ex->schedule(d);
     json_t *job = demqd_db_job(d, key, 0);
     return job ? reply_json(out, 200, json_pack("{s:o}", "job", job)) : db_error(d, out, -EIO);
 }
@@ -458,6 +469,8 @@ static int get_jobs(struct demqd *d, struct request *r, char **out)
 static int get_job(struct demqd *d, struct request *r, char **out)
 {
     json_t *job = demqd_db_job(d, r->seg[1], 1);
+    if (job)
+        d->ex->annotate_job(d, job);
     return job ? reply_json(out, 200, json_pack("{s:o}", "job", job))
                : reply_error(out, 404, "%s", d->errmsg);
 }

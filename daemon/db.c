@@ -345,10 +345,15 @@ int demqd_db_submit(struct demqd *d, const struct demq_job_params *p, long long 
     return rc;
 }
 
+/* A job's columns, and its last attempt's Slurm columns (NULL for a local one or none) */
 #define JOB_COLS                                                                                   \
-    "id, key, state, engine_version, mu, gamma, seed, n, pressure, inertial_number, cycles, "      \
-    "strain, hires_cycles, packing, priority, attempts, failures, next_eligible, last_error, "     \
-    "progress, created_at, updated_at, stop_requested"
+    "j.id, j.key, j.state, j.engine_version, j.mu, j.gamma, j.seed, j.n, j.pressure, "             \
+    "j.inertial_number, j.cycles, j.strain, j.hires_cycles, j.packing, j.priority, j.attempts, "   \
+    "j.failures, j.next_eligible, j.last_error, j.progress, j.created_at, j.updated_at, "          \
+    "j.stop_requested, j.executor, a.slurm_job_id, a.slurm_job_name, a.slurm_node, "               \
+    "a.slurm_state, a.slurm_reason, a.slurm_restarts"
+#define JOB_FROM " FROM jobs j LEFT JOIN attempts a ON a.job_id = j.id AND a.n = j.attempts"
+#define N_JOB_COLS 24 /* the job's own, before the attempt's */
 
 static json_t *col_json(sqlite3_stmt *st, int i)
 {
@@ -364,33 +369,48 @@ static json_t *col_json(sqlite3_stmt *st, int i)
     }
 }
 
-static json_t *job_row(sqlite3_stmt *st)
+/* {"job_id", "job_name", "node", "state", "reason", "restarts"} of the last attempt in Slurm,
+ * or null (schema/api.md) */
+static json_t *slurm_of(sqlite3_stmt *st, int col)
 {
-    static const char *const names[] = {"id",
-                                        "key",
-                                        "state",
-                                        "engine_version",
-                                        "mu",
-                                        "gamma",
-                                        "seed",
-                                        "n",
-                                        "pressure",
-                                        "inertial_number",
-                                        "cycles",
-                                        "strain",
-                                        "hires_cycles",
-                                        "packing",
-                                        "priority",
-                                        "attempts",
-                                        "failures",
-                                        "next_eligible",
-                                        "last_error",
-                                        "progress",
-                                        "created_at",
-                                        "updated_at",
-                                        "stop_requested"};
+    static const char *const names[] = {"job_id", "job_name", "node",
+                                        "state",  "reason",   "restarts"};
+    if (sqlite3_column_type(st, col + 1) == SQLITE_NULL)
+        return json_null();
     json_t *o = json_object();
-    for (int i = 0; o && i < (int)(sizeof names / sizeof names[0]); i++) {
+    for (int i = 0; o && i < 6; i++)
+        json_object_set_new(o, names[i], col_json(st, col + i));
+    return o;
+}
+
+static json_t *job_row(struct demqd *d, sqlite3_stmt *st)
+{
+    static const char *const names[N_JOB_COLS] = {"id",
+                                                  "key",
+                                                  "state",
+                                                  "engine_version",
+                                                  "mu",
+                                                  "gamma",
+                                                  "seed",
+                                                  "n",
+                                                  "pressure",
+                                                  "inertial_number",
+                                                  "cycles",
+                                                  "strain",
+                                                  "hires_cycles",
+                                                  "packing",
+                                                  "priority",
+                                                  "attempts",
+                                                  "failures",
+                                                  "next_eligible",
+                                                  "last_error",
+                                                  "progress",
+                                                  "created_at",
+                                                  "updated_at",
+                                                  "stop_requested",
+                                                  "executor"};
+    json_t *o = json_object();
+    for (int i = 0; o && i < N_JOB_COLS; i++) {
         json_t *v = col_json(st, i);
         if (!strcmp(names[i], "progress") && json_is_string(v)) {
             json_t *pj = json_loads(json_string_value(v), 0, NULL);
@@ -399,25 +419,34 @@ static json_t *job_row(sqlite3_stmt *st)
         }
         json_object_set_new(o, names[i], v);
     }
+    char dir[4096];
+    if (o &&
+        !demq_path_join(dir, sizeof dir, d->jobs_dir, (const char *)sqlite3_column_text(st, 1)))
+        json_object_set_new(o, "dir", json_string(dir));
+    if (o)
+        json_object_set_new(o, "slurm", slurm_of(st, N_JOB_COLS));
     return o;
 }
 
 static json_t *job_attempts(struct demqd *d, long long job_id)
 {
-    sqlite3_stmt *st = prep(d, "SELECT n, started_at, ended_at, pid, host, resumed_from_step, "
-                               "exit_status, term_signal, outcome FROM attempts WHERE job_id = ? "
-                               "ORDER BY n");
+    sqlite3_stmt *st =
+        prep(d, "SELECT n, started_at, ended_at, pid, host, resumed_from_step, exit_status, "
+                "term_signal, outcome, executor, slurm_job_id, slurm_job_name, slurm_node, "
+                "slurm_state, slurm_reason, slurm_restarts FROM attempts WHERE job_id = ? "
+                "ORDER BY n");
     if (!st)
         return NULL;
-    static const char *const names[] = {"n",           "started_at",  "ended_at",
-                                        "pid",         "host",        "resumed_from_step",
-                                        "exit_status", "term_signal", "outcome"};
+    static const char *const names[] = {
+        "n",           "started_at",  "ended_at", "pid",     "host", "resumed_from_step",
+        "exit_status", "term_signal", "outcome",  "executor"};
     sqlite3_bind_int64(st, 1, job_id);
     json_t *a = json_array();
     while (a && step(st) == SQLITE_ROW) {
         json_t *o = json_object();
-        for (int i = 0; i < 9; i++)
+        for (int i = 0; i < 10; i++)
             json_object_set_new(o, names[i], col_json(st, i));
+        json_object_set_new(o, "slurm", slurm_of(st, 10));
         json_array_append_new(a, o);
     }
     done(d, st);
@@ -440,14 +469,14 @@ static json_t *job_sweeps(struct demqd *d, long long job_id)
 
 json_t *demqd_db_job(struct demqd *d, const char *key, int with_attempts)
 {
-    sqlite3_stmt *st = prep(d, "SELECT " JOB_COLS " FROM jobs WHERE key = ?");
+    sqlite3_stmt *st = prep(d, "SELECT " JOB_COLS JOB_FROM " WHERE j.key = ?");
     if (!st)
         return NULL;
     sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);
     json_t *o = NULL;
     int rc = step(st);
     if (rc == SQLITE_ROW)
-        o = job_row(st);
+        o = job_row(d, st);
     else if (rc == SQLITE_DONE)
         snprintf(d->errmsg, sizeof d->errmsg, "no job '%s'", key);
     else
@@ -463,17 +492,19 @@ json_t *demqd_db_job(struct demqd *d, const char *key, int with_attempts)
 
 json_t *demqd_db_list(struct demqd *d, const struct demqd_filter *f)
 {
-    char sql[1024] = "SELECT " JOB_COLS " FROM jobs WHERE id > ?1";
+    char sql[2048] = "SELECT " JOB_COLS JOB_FROM " WHERE j.id > ?1";
     if (f->state)
-        strcat(sql, " AND state = ?2");
+        strcat(sql, " AND j.state = ?2");
     if (f->sweep)
-        strcat(sql, " AND id IN (SELECT j.job_id FROM sweep_jobs j JOIN sweeps s ON s.id = "
-                    "j.sweep_id WHERE s.name = ?3)");
+        strcat(sql, " AND j.id IN (SELECT sj.job_id FROM sweep_jobs sj JOIN sweeps s ON s.id = "
+                    "sj.sweep_id WHERE s.name = ?3)");
     if (f->has_mu)
-        strcat(sql, " AND mu = ?4");
+        strcat(sql, " AND j.mu = ?4");
     if (f->has_gamma)
-        strcat(sql, " AND gamma = ?5");
-    strcat(sql, " ORDER BY id LIMIT ?6");
+        strcat(sql, " AND j.gamma = ?5");
+    if (f->executor)
+        strcat(sql, " AND j.executor = ?7");
+    strcat(sql, " ORDER BY j.id LIMIT ?6");
     sqlite3_stmt *st = prep_once(d, sql);
     if (!st)
         return NULL;
@@ -487,11 +518,13 @@ json_t *demqd_db_list(struct demqd *d, const struct demqd_filter *f)
     if (f->has_gamma)
         sqlite3_bind_double(st, 5, f->gamma);
     sqlite3_bind_int(st, 6, f->limit + 1);
+    if (f->executor)
+        sqlite3_bind_text(st, 7, f->executor, -1, SQLITE_STATIC);
     json_t *jobs = json_array();
     int rc, n = 0;
     long long last = 0;
     while ((rc = step(st)) == SQLITE_ROW && n < f->limit) {
-        json_t *o = job_row(st);
+        json_t *o = job_row(d, st);
         last = sqlite3_column_int64(st, 0);
         json_array_append_new(jobs, o);
         n++;
@@ -724,6 +757,38 @@ void demqd_claim_release(struct demqd_claim *c)
     demq_job_params_release(&c->p);
 }
 
+/* The attempt's row, with its executor and (Slurm) its job name, in the claim's transaction:
+ * the name is in the database before sbatch runs (schema/slurm.md). */
+static int insert_attempt(struct demqd *d, struct demqd_claim *c, double now,
+                          long long resumed_from_step)
+{
+    c->job_name[0] = 0;
+    if (c->name_prefix && snprintf(c->job_name, sizeof c->job_name, "%s%s-%d", c->name_prefix,
+                                   c->key, c->attempt_n) >= (int)sizeof c->job_name) {
+        snprintf(d->errmsg, sizeof d->errmsg, "claim: the job name is too long");
+        return -ENAMETOOLONG;
+    }
+    sqlite3_stmt *st = prep(d, "INSERT INTO attempts (job_id, n, started_at, host, "
+                               "resumed_from_step, executor, slurm_job_name) VALUES "
+                               "(?, ?, ?, ?, ?, ?, ?)");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_int64(st, 1, c->job_id);
+    sqlite3_bind_int(st, 2, c->attempt_n);
+    sqlite3_bind_double(st, 3, now);
+    sqlite3_bind_text(st, 4, d->host, -1, SQLITE_STATIC);
+    if (resumed_from_step >= 0)
+        sqlite3_bind_int64(st, 5, resumed_from_step);
+    else
+        sqlite3_bind_null(st, 5);
+    sqlite3_bind_text(st, 6, c->executor, -1, SQLITE_STATIC);
+    bind_text_or_null(st, 7, c->job_name);
+    int rc = run(d, st);
+    if (!rc)
+        c->attempt_id = sqlite3_last_insert_rowid(d->db);
+    return rc;
+}
+
 static int claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_step)
 {
     sqlite3_stmt *st = prep(d, "SELECT id, key, engine_version, mu, gamma, seed, n, pressure, "
@@ -748,30 +813,17 @@ static int claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_
     if (rc)
         return rc;
     double now = demqd_now();
-    st = prep(d, "UPDATE jobs SET state = 'running', attempts = ?, updated_at = ? WHERE id = ?");
+    st = prep(d, "UPDATE jobs SET state = 'running', attempts = ?, executor = ?, updated_at = ? "
+                 "WHERE id = ?");
     if (!st)
         return -EIO;
     sqlite3_bind_int(st, 1, c->attempt_n);
-    sqlite3_bind_double(st, 2, now);
-    sqlite3_bind_int64(st, 3, c->job_id);
-    if ((rc = run(d, st)))
-        return rc;
-    st = prep(d, "INSERT INTO attempts (job_id, n, started_at, host, resumed_from_step) VALUES "
-                 "(?, ?, ?, ?, ?)");
-    if (!st)
-        return -EIO;
-    sqlite3_bind_int64(st, 1, c->job_id);
-    sqlite3_bind_int(st, 2, c->attempt_n);
+    sqlite3_bind_text(st, 2, c->executor, -1, SQLITE_STATIC);
     sqlite3_bind_double(st, 3, now);
-    sqlite3_bind_text(st, 4, d->host, -1, SQLITE_STATIC);
-    if (resumed_from_step >= 0)
-        sqlite3_bind_int64(st, 5, resumed_from_step);
-    else
-        sqlite3_bind_null(st, 5);
+    sqlite3_bind_int64(st, 4, c->job_id);
     if ((rc = run(d, st)))
         return rc;
-    c->attempt_id = sqlite3_last_insert_rowid(d->db);
-    return 0;
+    return insert_attempt(d, c, now, resumed_from_step);
 }
 
 /* The next eligible queued job becomes running with a new attempt row; -ENOENT if none. On
@@ -825,10 +877,47 @@ struct ending {
     char error[640];
 };
 
+/* A crash (any other exit, a signal, no status): failures + 1 and a backoff of 2^(failures-1)
+ * times --retry-backoff, failed at --max-attempts; unless we stopped it ourselves. */
+static void crashed(struct demqd *d, const char *stop, enum demqd_state stopped, int failures,
+                    const struct demqd_end *x, struct ending *e)
+{
+    e->outcome = x->hint ? x->hint : "crashed";
+    if (x->term_signal)
+        snprintf(e->error, sizeof e->error, "worker killed by signal %d", x->term_signal);
+    else if (x->exit_status >= 0)
+        snprintf(e->error, sizeof e->error, "worker exited %d", x->exit_status);
+    else
+        snprintf(e->error, sizeof e->error, "worker not started: %s", d->errmsg);
+    if (stop[0] || d->is_stopping) { /* we killed it: not the job's fault */
+        e->state = stopped;
+        return;
+    }
+    e->failures = failures + 1;
+    e->state = e->failures >= d->cfg.max_attempts ? DEMQD_FAILED : DEMQD_QUEUED;
+    e->next_eligible = demqd_now() + d->cfg.backoff_s * pow(2.0, e->failures - 1);
+}
+
+/* The ends that say nothing about the job itself, named by a hint: lost in a daemon crash (or
+ * never confirmed by Slurm), refused by sbatch, cancelled by us before it recorded an end. No
+ * failure is counted. 1 if the hint was one of them. */
+static int not_the_jobs_fault(enum demqd_state stopped, const struct demqd_end *x, struct ending *e)
+{
+    if (!x->hint || (strcmp(x->hint, "lost") && strcmp(x->hint, "submit-error") &&
+                     strcmp(x->hint, "cancelled")))
+        return 0;
+    e->state = stopped;
+    e->outcome = x->hint;
+    if (!strcmp(x->hint, "submit-error"))
+        e->next_eligible = x->retry_at;
+    return 1;
+}
+
 /* Where an attempt's end takes the job (the diagram at the top): the contract says what an
- * exit status means (demq_exit_outcome); a stop that was asked for lands where it was asked. */
-static void decide(struct demqd *d, const char *stop, int failures, int exit_status,
-                   int term_signal, const char *hint, struct ending *e)
+ * exit status means (demq_exit_outcome); a stop that was asked for lands where it was asked
+ * (succeeded stays succeeded). x->error, if given, replaces the message made here. */
+static void decide(struct demqd *d, const char *stop, int failures, const struct demqd_end *x,
+                   struct ending *e)
 {
     const enum demqd_state stopped = !strcmp(stop, "cancel") ? DEMQD_CANCELLED
                                      : !strcmp(stop, "hold") ? DEMQD_HELD
@@ -836,8 +925,9 @@ static void decide(struct demqd *d, const char *stop, int failures, int exit_sta
     e->failures = failures;
     e->next_eligible = 0;
     e->error[0] = 0;
-    const enum demq_outcome o =
-        exit_status < 0 ? DEMQ_OUTCOME_CRASHED : demq_exit_outcome(exit_status, term_signal);
+    const enum demq_outcome o = x->exit_status < 0
+                                    ? DEMQ_OUTCOME_CRASHED
+                                    : demq_exit_outcome(x->exit_status, x->term_signal);
     if (o == DEMQ_OUTCOME_SUCCEEDED) {
         e->state = DEMQD_SUCCEEDED;
         e->outcome = "succeeded";
@@ -845,33 +935,62 @@ static void decide(struct demqd *d, const char *stop, int failures, int exit_sta
         e->state = stopped;
         e->outcome = "checkpointed";
     } else if (o == DEMQ_OUTCOME_REFUSED) {
-        e->state = DEMQD_FAILED;
+        e->state = stop[0] ? stopped : DEMQD_FAILED;
         e->outcome = "failed";
         snprintf(e->error, sizeof e->error, "engine exited %d (%s): see the attempt's log",
-                 exit_status, demq_exit_reason(exit_status));
-    } else if (hint && !strcmp(hint, "lost")) {
+                 x->exit_status, demq_exit_reason(x->exit_status));
+    } else if (o == DEMQ_OUTCOME_LOCKED) { /* another engine runs it: ask again later */
         e->state = stopped;
-        e->outcome = "lost";
-    } else {
-        e->outcome = hint ? hint : "crashed";
-        if (term_signal)
-            snprintf(e->error, sizeof e->error, "worker killed by signal %d", term_signal);
-        else if (exit_status >= 0)
-            snprintf(e->error, sizeof e->error, "worker exited %d", exit_status);
-        else
-            snprintf(e->error, sizeof e->error, "worker not started: %s", d->errmsg);
-        if (stop[0] || d->is_stopping) { /* we killed it: not the job's fault */
-            e->state = stopped;
-            return;
-        }
-        e->failures = failures + 1;
-        e->state = e->failures >= d->cfg.max_attempts ? DEMQD_FAILED : DEMQD_QUEUED;
-        e->next_eligible = demqd_now() + d->cfg.backoff_s * pow(2.0, e->failures - 1);
+        e->outcome = "locked";
+        e->next_eligible = demqd_now() + (d->cfg.backoff_s > 1 ? d->cfg.backoff_s : 1);
+        snprintf(e->error, sizeof e->error, "engine exited %d (%s): see the attempt's log",
+                 x->exit_status, demq_exit_reason(x->exit_status));
+    } else if (!not_the_jobs_fault(stopped, x, e)) {
+        crashed(d, stop, stopped, failures, x, e);
     }
+    if (x->error && x->error[0])
+        snprintf(e->error, sizeof e->error, "%s", x->error);
 }
 
-static int finish(struct demqd *d, long long job_id, long long attempt_id, int exit_status,
-                  int term_signal, const char *hint)
+static int update_attempt(struct demqd *d, long long attempt_id, const struct demqd_end *x,
+                          const char *outcome)
+{
+    sqlite3_stmt *st = prep(d, "UPDATE attempts SET ended_at = ?, exit_status = ?, term_signal "
+                               "= ?, outcome = ? WHERE id = ? AND ended_at IS NULL");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_double(st, 1, demqd_now());
+    if (x->exit_status >= 0 && !x->term_signal)
+        sqlite3_bind_int(st, 2, x->exit_status);
+    else
+        sqlite3_bind_null(st, 2);
+    if (x->term_signal)
+        sqlite3_bind_int(st, 3, x->term_signal);
+    else
+        sqlite3_bind_null(st, 3);
+    sqlite3_bind_text(st, 4, outcome, -1, SQLITE_STATIC);
+    sqlite3_bind_int64(st, 5, attempt_id);
+    return run(d, st);
+}
+
+static int update_job(struct demqd *d, long long job_id, const struct ending *e)
+{
+    sqlite3_stmt *st =
+        prep(d, "UPDATE jobs SET state = ?, stop_requested = NULL, failures = ?, next_eligible "
+                "= ?, last_error = coalesce(?, last_error), updated_at = ? WHERE id = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_text(st, 1, demqd_state_name[e->state], -1, SQLITE_STATIC);
+    sqlite3_bind_int(st, 2, e->failures);
+    sqlite3_bind_double(st, 3, e->next_eligible);
+    bind_text_or_null(st, 4, e->error);
+    sqlite3_bind_double(st, 5, demqd_now());
+    sqlite3_bind_int64(st, 6, job_id);
+    return run(d, st);
+}
+
+int demqd_db_end_in(struct demqd *d, long long job_id, long long attempt_id,
+                    const struct demqd_end *x)
 {
     sqlite3_stmt *st = prep(d, "SELECT coalesce(stop_requested, ''), failures FROM jobs WHERE "
                                "id = ?");
@@ -889,49 +1008,30 @@ static int finish(struct demqd *d, long long job_id, long long attempt_id, int e
     if (rc)
         return rc;
     struct ending e;
-    decide(d, stop, failures, exit_status, term_signal, hint, &e);
-    st = prep(d, "UPDATE attempts SET ended_at = ?, exit_status = ?, term_signal = ?, outcome = "
-                 "? WHERE id = ? AND ended_at IS NULL");
-    if (!st)
-        return -EIO;
-    sqlite3_bind_double(st, 1, demqd_now());
-    if (exit_status >= 0 && !term_signal)
-        sqlite3_bind_int(st, 2, exit_status);
-    else
-        sqlite3_bind_null(st, 2);
-    if (term_signal)
-        sqlite3_bind_int(st, 3, term_signal);
-    else
-        sqlite3_bind_null(st, 3);
-    sqlite3_bind_text(st, 4, e.outcome, -1, SQLITE_STATIC);
-    sqlite3_bind_int64(st, 5, attempt_id);
-    if ((rc = run(d, st)))
-        return rc;
-    st = prep(d, "UPDATE jobs SET state = ?, stop_requested = NULL, failures = ?, next_eligible "
-                 "= ?, last_error = coalesce(?, last_error), updated_at = ? WHERE id = ?");
-    if (!st)
-        return -EIO;
-    sqlite3_bind_text(st, 1, demqd_state_name[e.state], -1, SQLITE_STATIC);
-    sqlite3_bind_int(st, 2, e.failures);
-    sqlite3_bind_double(st, 3, e.next_eligible);
-    bind_text_or_null(st, 4, e.error);
-    sqlite3_bind_double(st, 5, demqd_now());
-    sqlite3_bind_int64(st, 6, job_id);
-    return run(d, st);
+    decide(d, stop, failures, x, &e);
+    rc = update_attempt(d, attempt_id, x, e.outcome);
+    return rc ? rc : update_job(d, job_id, &e);
+}
+
+int demqd_db_end(struct demqd *d, long long job_id, long long attempt_id, const struct demqd_end *x)
+{
+    int rc = demqd_db_begin(d);
+    if (!rc)
+        rc = demqd_db_end_in(d, job_id, attempt_id, x);
+    if (!rc)
+        rc = demqd_db_commit(d);
+    if (rc)
+        demqd_db_rollback(d);
+    return rc;
 }
 
 /* exit_status -1: no exit status (not started, or lost); hint names such outcomes. */
 int demqd_db_finish(struct demqd *d, long long job_id, long long attempt_id, int exit_status,
                     int term_signal, const char *hint)
 {
-    int rc = demqd_db_begin(d);
-    if (!rc)
-        rc = finish(d, job_id, attempt_id, exit_status, term_signal, hint);
-    if (!rc)
-        rc = demqd_db_commit(d);
-    if (rc)
-        demqd_db_rollback(d);
-    return rc;
+    const struct demqd_end x = {
+        .exit_status = exit_status, .term_signal = term_signal, .hint = hint};
+    return demqd_db_end(d, job_id, attempt_id, &x);
 }
 
 /* The earliest next_eligible of the queued jobs that have been in backoff (it may already be
@@ -959,7 +1059,8 @@ int demqd_db_recover(struct demqd *d,
 {
     sqlite3_stmt *st = prep(d, "SELECT j.id, j.key, a.id, a.pid, a.host FROM jobs j LEFT JOIN "
                                "attempts a ON a.job_id = j.id AND a.ended_at IS NULL WHERE "
-                               "j.state = 'running' ORDER BY j.id");
+                               "j.state = 'running' AND coalesce(a.executor, 'local') = "
+                               "'local' ORDER BY j.id");
     if (!st)
         return -EIO;
     struct open_attempt *a = NULL;
@@ -993,4 +1094,125 @@ int demqd_db_recover(struct demqd *d,
     }
     free(a);
     return rc ? rc : n;
+}
+
+/* ---- what executors other than the local one keep per attempt ---------------------------- */
+
+int demqd_db_open_attempts(struct demqd *d, const char *executor,
+                           void (*each)(void *arg, const struct demqd_open_attempt *a), void *arg)
+{
+    sqlite3_stmt *st = prep(d, "SELECT j.id, j.key, a.id, a.n, coalesce(a.slurm_job_name, ''), "
+                               "coalesce(a.slurm_job_id, 0), coalesce(a.slurm_state, ''), "
+                               "coalesce(j.stop_requested, '') FROM attempts a JOIN jobs j ON "
+                               "j.id = a.job_id WHERE a.ended_at IS NULL AND a.executor = ? "
+                               "ORDER BY a.id");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_text(st, 1, executor, -1, SQLITE_STATIC);
+    int rc, n = 0;
+    while ((rc = step(st)) == SQLITE_ROW) {
+        struct demqd_open_attempt a = {.job_id = sqlite3_column_int64(st, 0),
+                                       .attempt_id = sqlite3_column_int64(st, 2),
+                                       .attempt_n = sqlite3_column_int(st, 3),
+                                       .slurm_job_id = sqlite3_column_int64(st, 5)};
+        snprintf(a.key, sizeof a.key, "%s", sqlite3_column_text(st, 1));
+        snprintf(a.job_name, sizeof a.job_name, "%s", sqlite3_column_text(st, 4));
+        snprintf(a.slurm_state, sizeof a.slurm_state, "%s", sqlite3_column_text(st, 6));
+        snprintf(a.stop, sizeof a.stop, "%s", sqlite3_column_text(st, 7));
+        each(arg, &a);
+        n++;
+    }
+    rc = rc == SQLITE_DONE ? n : db_fail(d, "open attempts");
+    done(d, st);
+    return rc;
+}
+
+int demqd_db_slurm_submitted(struct demqd *d, long long attempt_id, long long slurm_job_id,
+                             long long resumed_from_step)
+{
+    sqlite3_stmt *st = prep(d, "UPDATE attempts SET slurm_job_id = ?, slurm_state = "
+                               "coalesce(slurm_state, 'SUBMITTED'), resumed_from_step = ? WHERE "
+                               "id = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_int64(st, 1, slurm_job_id);
+    if (resumed_from_step >= 0)
+        sqlite3_bind_int64(st, 2, resumed_from_step);
+    else
+        sqlite3_bind_null(st, 2);
+    sqlite3_bind_int64(st, 3, attempt_id);
+    return run(d, st);
+}
+
+/* Inside the caller's transaction (one per poll). */
+int demqd_db_slurm_seen(struct demqd *d, long long attempt_id, const struct demqd_slurm_seen *s)
+{
+    sqlite3_stmt *st = prep(d, "UPDATE attempts SET slurm_job_id = coalesce(?, slurm_job_id), "
+                               "slurm_state = ?, slurm_reason = ?, slurm_node = coalesce(?, "
+                               "slurm_node), slurm_restarts = ? WHERE id = ?");
+    if (!st)
+        return -EIO;
+    if (s->slurm_job_id > 0)
+        sqlite3_bind_int64(st, 1, s->slurm_job_id);
+    else
+        sqlite3_bind_null(st, 1);
+    bind_text_or_null(st, 2, s->state);
+    bind_text_or_null(st, 3, s->reason);
+    bind_text_or_null(st, 4, s->node);
+    if (s->restarts >= 0)
+        sqlite3_bind_int(st, 5, s->restarts);
+    else
+        sqlite3_bind_null(st, 5);
+    sqlite3_bind_int64(st, 6, attempt_id);
+    return run(d, st);
+}
+
+/* ---- settings: what a state directory keeps across daemons -------------------------------- */
+
+int demqd_db_setting(struct demqd *d, const char *name, char *value, size_t n_value)
+{
+    sqlite3_stmt *st = prep(d, "SELECT value FROM settings WHERE name = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_text(st, 1, name, -1, SQLITE_STATIC);
+    int rc = step(st);
+    if (rc == SQLITE_ROW)
+        rc = snprintf(value, n_value, "%s", sqlite3_column_text(st, 0)) < (int)n_value
+                 ? 0
+                 : -ENAMETOOLONG;
+    else
+        rc = rc == SQLITE_DONE ? -ENOENT : db_fail(d, "setting");
+    done(d, st);
+    return rc;
+}
+
+int demqd_db_set_setting(struct demqd *d, const char *name, const char *value)
+{
+    int rc = demqd_db_begin(d);
+    sqlite3_stmt *st = rc ? NULL
+                          : prep(d, "INSERT OR REPLACE INTO settings (name, value) "
+                                    "VALUES (?, ?)");
+    if (st) {
+        sqlite3_bind_text(st, 1, name, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 2, value, -1, SQLITE_STATIC);
+        rc = run(d, st);
+    } else if (!rc) {
+        rc = -EIO;
+    }
+    if (!rc)
+        rc = demqd_db_commit(d);
+    if (rc)
+        demqd_db_rollback(d);
+    return rc;
+}
+
+/* 1 if the queue has any job (a state directory that was used), 0 if none, or -errno */
+int demqd_db_has_jobs(struct demqd *d)
+{
+    sqlite3_stmt *st = prep(d, "SELECT EXISTS (SELECT 1 FROM jobs)");
+    if (!st)
+        return -EIO;
+    int rc = step(st) == SQLITE_ROW ? sqlite3_column_int(st, 0) : db_fail(d, "jobs");
+    done(d, st);
+    return rc;
 }

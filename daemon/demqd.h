@@ -1,6 +1,10 @@
 /* demqd.h - the daemon's shared state: one struct demqd owns the loop's handles, the database,
- * the workers and the configuration. Components: db.c (queue), exec.c (workers), http.c
- * (connections), api.c (routes), main.c (start, stop, recovery). */
+ * the executor and the configuration. Components: db.c (queue), an executor (exec.c: local
+ * workers; slurm.c: Slurm jobs, through child.c) chosen by main.c and reached only through
+ * struct demqd_executor, jobdir.c and args.c (what both executors need of a job directory and
+ * an engine's command line), http.c (connections), api.c (routes), sweep.c (large sweeps),
+ * log.c, main.c (start, stop, recovery). No file calls into one that calls back into it:
+ * upward calls are callbacks (on_drained, the executor's operations). */
 #ifndef DEMQD_H
 #define DEMQD_H
 
@@ -17,6 +21,8 @@
 
 struct demqd_worker;
 struct demqd_later;
+struct demqd_slurm;
+struct demqd_executor;
 
 struct demqd_config {
     char *state_dir;
@@ -32,6 +38,17 @@ struct demqd_config {
     double checkpoint_min_wall_s; /* passed to workers; < 0: the engine's default */
     double idle_timeout_s;        /* an API connection with nothing to read this long is closed */
     double request_timeout_s;     /* a request must arrive whole within this (else 408) */
+    const char *executor;         /* "local" (default) or "slurm" */
+    char *jobs_root;              /* --jobs-root, or NULL: as recorded, else STATE/jobs */
+    /* the Slurm executor (schema/slurm.md) */
+    const char *slurm_partition, *slurm_account, *slurm_qos, *slurm_time;
+    double slurm_time_s;      /* --slurm-time in seconds, 0 if not given */
+    int slurm_max_jobs;       /* demq attempts in Slurm at once */
+    char **slurm_sbatch_args; /* --slurm-sbatch-arg, in order */
+    int n_slurm_sbatch_args;
+    char *slurm_wrapper;       /* demq-slurm-job */
+    double slurm_poll_s;       /* one squeue per this */
+    double slurm_exit_grace_s; /* ended or gone without a record: decided after this */
 };
 
 /* log.c: the daemon's log */
@@ -53,7 +70,10 @@ struct demqd {
     char host[256];
     double started_at;
     struct demqd_log log;
-    /* exec.c calls this when stopping and the last worker is gone (set by main.c) */
+    char jobs_dir[4096]; /* absolute: where the job directories are (--jobs-root) */
+    const struct demqd_executor *ex;
+    struct demqd_slurm *slurm; /* slurm.c's state, NULL with the local executor */
+    /* the executor calls this when stopping and the last thing it waited for is gone */
     void (*on_drained)(struct demqd *d);
     uv_pipe_t server;
     dev_t socket_dev; /* the socket we bound (demqd_http_stop removes only that one) */
@@ -89,14 +109,17 @@ extern const char *const demqd_state_name[DEMQD_N_STATES];
 int demqd_state_parse(const char *name);
 
 struct demqd_claim {
+    const char *executor;    /* in: the attempt's executor ("local", "slurm") */
+    const char *name_prefix; /* in: the attempt gets the job name PREFIX KEY-N, or NULL */
     long long job_id, attempt_id;
     int attempt_n;
     char key[DEMQ_KEY_LEN + 1];
+    char job_name[64];        /* "demq-KEY-N" with name_prefix "demq-", else "" */
     struct demq_job_params p; /* owned: demqd_claim_release() */
 };
 enum demqd_action { DEMQD_CANCEL, DEMQD_HOLD, DEMQD_RELEASE, DEMQD_RETRY, DEMQD_PRIORITY };
 struct demqd_filter {
-    const char *state, *sweep;
+    const char *state, *sweep, *executor;
     int has_mu, has_gamma;
     double mu, gamma;
     long long after;
@@ -123,7 +146,22 @@ int demqd_db_attempt_started(struct demqd *d, long long attempt_id, long long pi
                              long long resumed_from_step);
 int demqd_db_progress(struct demqd *d, long long job_id, const char *json_line);
 int demqd_db_finish(struct demqd *d, long long job_id, long long attempt_id, int exit_status,
-                    int term_signal, const char *outcome_hint);
+                    int term_signal, const char *hint);
+/* How an attempt ended, for demqd_db_end: the engine's exit status (-1: none known) or the
+ * signal that killed it; hint names the ends without a status ("lost", "spawn-error",
+ * "submit-error": refused by sbatch, retried at retry_at without a failure; "cancelled": ended
+ * by the daemon's own scancel); error, if not NULL, is the job's last_error instead of the one
+ * made from the status. */
+struct demqd_end {
+    int exit_status, term_signal;
+    const char *hint, *error;
+    double retry_at;
+};
+int demqd_db_end(struct demqd *d, long long job_id, long long attempt_id,
+                 const struct demqd_end *e);
+/* the same inside the caller's transaction (the Slurm poll records many ends in one) */
+int demqd_db_end_in(struct demqd *d, long long job_id, long long attempt_id,
+                    const struct demqd_end *e);
 double demqd_db_next_eligible(struct demqd *d);
 /* Every job the database says is running: stop_old(..., phase) is called for each open
  * attempt with phase 0 (signal a live worker of a previous daemon) and then phase 1 (wait for
@@ -133,15 +171,90 @@ int demqd_db_recover(struct demqd *d,
                      void (*stop_old)(struct demqd *d, long long pid, const char *host,
                                       const char *key, int phase));
 
-/* exec.c: the local executor */
-void demqd_exec_schedule(struct demqd *d);
-void demqd_exec_stop(struct demqd *d, const char *key); /* SIGTERM, SIGKILL after grace */
-void demqd_exec_stop_all(struct demqd *d);
-void demqd_exec_kill_all(struct demqd *d);         /* SIGKILL, no grace */
+/* An attempt the database has open (ended_at NULL) for one executor. */
+struct demqd_open_attempt {
+    long long job_id, attempt_id, slurm_job_id; /* slurm_job_id 0: not known */
+    int attempt_n;
+    char key[DEMQ_KEY_LEN + 1];
+    char job_name[64], slurm_state[32];
+    char stop[16]; /* the job's stop_requested, or "" */
+};
+/* each(arg, a) for every open attempt of the executor: their number, or -errno */
+int demqd_db_open_attempts(struct demqd *d, const char *executor,
+                           void (*each)(void *arg, const struct demqd_open_attempt *a), void *arg);
+/* What one squeue poll said of a Slurm attempt (NULL / -1 / 0: not known). */
+struct demqd_slurm_seen {
+    long long slurm_job_id;
+    const char *state, *reason, *node;
+    int restarts;
+};
+/* sbatch answered: the Slurm job's id, and the newest checkpoint on disk then (-1: none) */
+int demqd_db_slurm_submitted(struct demqd *d, long long attempt_id, long long slurm_job_id,
+                             long long resumed_from_step);
+int demqd_db_slurm_seen(struct demqd *d, long long attempt_id, const struct demqd_slurm_seen *s);
+/* settings (name -> text) the state directory keeps: 0, -ENOENT if not set, or -errno */
+int demqd_db_setting(struct demqd *d, const char *name, char *value, size_t n_value);
+int demqd_db_set_setting(struct demqd *d, const char *name, const char *value);
+int demqd_db_has_jobs(struct demqd *d); /* 1 if there is any job, 0, or -errno */
+
+/* The executor: how attempts run. The rest of the daemon knows it only through these
+ * operations (main.c picks one; api.c and sweep.c call schedule and stop_job). */
+struct demqd_executor {
+    const char *name; /* "local", "slurm": what the attempts' executor column says */
+    /* Before the loop serves: take over what a previous daemon left running (the local one
+     * stops and requeues old workers; Slurm's adopts its jobs) and set up handles. 0 or
+     * -errno with d->errmsg. */
+    int (*adopt)(struct demqd *d);
+    /* Start queued jobs while there is room (after a submit, an end, a release...). */
+    void (*schedule)(struct demqd *d);
+    /* Cancel or hold of a running job (stop_requested is committed): ask it to checkpoint
+     * and end; its end lands where db.c says. */
+    void (*stop_job)(struct demqd *d, const char *key);
+    /* The daemon stops (is_forced: a second signal): end or leave what runs, close handles,
+     * then call d->on_drained (possibly from within). */
+    void (*drain)(struct demqd *d, int is_forced);
+    int (*n_running)(struct demqd *d);
+    /* The executor's fields of /v1/status, and what it knows of a job that the database does
+     * not (Slurm: the controller unreachable since when); both may add nothing. */
+    void (*status)(struct demqd *d, json_t *status);
+    void (*annotate_job)(struct demqd *d, json_t *job);
+};
+extern const struct demqd_executor demqd_local_executor; /* exec.c */
+extern const struct demqd_executor demqd_slurm_executor; /* slurm.c */
+
+/* exec.c: the local executor's other entry point */
 int demqd_exec_worker_main(int argc, char **argv); /* demqd --exec-worker PPID -- ARGV */
-/* recovery: stop a worker left by a previous daemon (SIGTERM, SIGKILL after grace) */
-void demqd_exec_stop_old(struct demqd *d, long long pid, const char *host, const char *key,
-                         int phase);
+
+/* jobdir.c: job directories under d->jobs_dir, made and opened without following a symlink
+ * (a job directory swapped for a link elsewhere fails its attempt). */
+/* JOBS/KEY/ and JOBS/KEY/attempts/ made (0755) if missing, and if log_attempt_n > 0 that
+ * attempt's log opened for appending: its descriptor (else 0), or -errno with d->errmsg. dir
+ * gets the job directory's path. */
+int demqd_jobdir_make(struct demqd *d, const char *key, int log_attempt_n, char *dir, size_t n_dir);
+/* JOBS/KEY/NAME (NAME: a file, or DIR/FILE) opened read-only: a descriptor or -errno */
+int demqd_jobdir_open(struct demqd *d, const char *key, const char *name);
+/* The step of the newest checkpoint on disk, -1 if none */
+long long demqd_jobdir_newest_checkpoint(const char *job_dir);
+
+/* args.c: a command line being built (execv's argv and the text it points into) */
+#define DEMQD_ARGS_MAX 160
+struct demqd_args {
+    char *argv[DEMQD_ARGS_MAX + 1];
+    int n, is_full;
+    size_t n_text;
+    char text[16384];
+};
+void demqd_args_init(struct demqd_args *a);
+void demqd_arg(struct demqd_args *a, const char *s); /* s must outlive a */
+void demqd_argf(struct demqd_args *a, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* What follows `ENGINE run --job-dir DIR` for every executor: the job's whole parameter set,
+ * then the options every attempt gets (--progress-interval, --checkpoint-min-wall) */
+void demqd_args_job(struct demqd *d, struct demqd_args *a, const struct demqd_claim *c);
+
+/* recover.c: jobs a previous daemon left running on this machine (local workers; Slurm's are
+ * the Slurm executor's): live old workers are stopped (they checkpoint), every such job is
+ * requeued. The number requeued, or -errno with d->errmsg. */
+int demqd_recover_local(struct demqd *d);
 
 /* sweep.c: a sweep's points inserted in chunks between other requests */
 struct demqd_grid {

@@ -1,6 +1,6 @@
-/* exec.c - the local executor: up to --workers `demq-engine run` processes, their progress
- * pipes, logs and exits. It asks db.c what to run and tells it how each attempt ended; it does
- * not decide job states.
+/* exec.c - the local executor (struct demqd_executor): up to --workers `demq-engine run`
+ * processes, their progress pipes, logs and exits. It asks db.c what to run and tells it how
+ * each attempt ended; it does not decide job states, and knows no other executor.
  *
  * Handle lifetimes. A struct demqd_worker owns three handles: the process, the progress pipe
  * (the child's fd 3) and the kill timer. All three are initialised before uv_spawn, so every
@@ -92,6 +92,8 @@ static void unlink_worker(struct demqd *d, struct demqd_worker *w)
         }
 }
 
+static void local_schedule(struct demqd *d);
+
 static void complete(struct demqd_worker *w, const char *hint)
 {
     struct demqd *d = w->d;
@@ -113,7 +115,7 @@ static void complete(struct demqd_worker *w, const char *hint)
         if (d->n_workers == 0)
             d->on_drained(d);
     } else {
-        demqd_exec_schedule(d);
+        local_schedule(d);
     }
 }
 
@@ -181,156 +183,26 @@ static void on_read(uv_stream_t *s, ssize_t nread, const uv_buf_t *buf)
     }
 }
 
-/* The step of the newest checkpoint on disk (ckpt-<step>.h5), -1 if none. */
-static long long newest_checkpoint(const char *job_dir)
-{
-    char path[PATH_MAX];
-    DIR *dir =
-        demq_path_join(path, sizeof path, job_dir, DEMQ_JOB_CHECKPOINTS) ? NULL : opendir(path);
-    long long best = -1;
-    struct dirent *e;
-    while (dir && (e = readdir(dir))) {
-        uint64_t step;
-        if (demq_checkpoint_step(e->d_name, &step) && (long long)step > best)
-            best = (long long)step;
-    }
-    if (dir)
-        closedir(dir);
-    return best;
-}
-
-static int too_long(struct demqd *d, const char *what)
-{
-    snprintf(d->errmsg, sizeof d->errmsg, "the path of %s is too long", what);
-    return -ENAMETOOLONG;
-}
-
-/* openat(at, name) as a directory that is not a symlink, made first if missing (0755) */
-static int open_subdir(struct demqd *d, int at, const char *name, const char *path)
-{
-    int err = DEMQ_FAULT_POINT("exec.mkdir");
-    if (!err && mkdirat(at, name, 0755) && errno != EEXIST)
-        err = errno;
-    int fd = err ? -1 : openat(at, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
-    if (fd < 0) {
-        err = err ? err : errno;
-        snprintf(d->errmsg, sizeof d->errmsg, "cannot create '%.300s'%s: %s", path,
-                 err == ELOOP || err == ENOTDIR ? " (not a directory, or a symlink)" : "",
-                 strerror(err));
-        return -err;
-    }
-    return fd;
-}
-
-/* jobs/KEY/ and jobs/KEY/attempts/, made and opened from the state directory down without
- * following a symlink anywhere (a job directory swapped for a link elsewhere is refused), and
- * the attempt's log opened in it: the log's descriptor, or -errno. dir gets the job
- * directory's path (for the worker's --job-dir). */
-static int make_dirs(struct demqd *d, const char *key, int attempt_n, char *dir, size_t n_dir)
-{
-    char jobs[PATH_MAX], name[64];
-    if (demq_path_join(jobs, sizeof jobs, d->cfg.state_dir, "jobs") ||
-        demq_path_join(dir, n_dir, jobs, key) ||
-        demq_attempt_log_name(name, sizeof name, attempt_n))
-        return too_long(d, "a job directory");
-    int jfd = open_subdir(d, AT_FDCWD, "jobs", jobs); /* the daemon runs in the state dir */
-    int kfd = jfd < 0 ? jfd : open_subdir(d, jfd, key, dir);
-    int afd = kfd < 0 ? kfd : open_subdir(d, kfd, DEMQ_JOB_ATTEMPTS, dir);
-    int fd = afd;
-    if (afd >= 0) {
-        fd = openat(afd, strchr(name, '/') + 1,
-                    O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0644);
-        if (fd < 0) {
-            fd = -errno;
-            snprintf(d->errmsg, sizeof d->errmsg, "cannot open '%.300s/%s': %s", dir, name,
-                     strerror(errno));
-        }
-    }
-    if (afd >= 0)
-        close(afd);
-    if (kfd >= 0)
-        close(kfd);
-    if (jfd >= 0)
-        close(jfd);
-    return fd;
-}
-
-#define N_ARGS 40
-struct argv_buf {
-    char *argv[N_ARGS];
-    int n;
-    char store[N_ARGS][64];
-};
-
-static void arg(struct argv_buf *a, const char *s)
-{
-    if (a->n < N_ARGS - 1)
-        a->argv[a->n++] = (char *)s;
-    a->argv[a->n] = NULL;
-}
-
-static void arg_real(struct argv_buf *a, const char *opt, double x)
-{
-    arg(a, opt);
-    snprintf(a->store[a->n], 64, "%.17g", x);
-    arg(a, a->store[a->n]);
-}
-
-static void arg_uint(struct argv_buf *a, const char *opt, unsigned long long u)
-{
-    arg(a, opt);
-    snprintf(a->store[a->n], 64, "%llu", u);
-    arg(a, a->store[a->n]);
-}
-
-/* The whole parameter set goes on every attempt's command line: the engine checks it against
- * params.json when it resumes (65 on a conflict), so a job directory can never silently run
- * different parameters. Reals are printed with 17 digits: the engine reads the same doubles. */
-static void build_argv(struct demqd *d, const struct demqd_claim *c, const char *dir, char *ppid,
-                       struct argv_buf *a)
-{
-    a->n = 0;
-    arg(a, d->cfg.self_exe);
-    arg(a, "--exec-worker");
-    arg(a, ppid);
-    arg(a, "--");
-    arg(a, d->cfg.engine);
-    arg(a, "run");
-    arg(a, "--job-dir");
-    arg(a, dir);
-    arg_real(a, "--mu", c->p.mu);
-    arg_real(a, "--gamma", c->p.gamma);
-    arg_uint(a, "--seed", c->p.seed);
-    arg_uint(a, "--n", c->p.n);
-    arg_real(a, "--pressure", c->p.pressure);
-    arg_real(a, "--inertial-number", c->p.inertial_number);
-    if (c->p.cycles)
-        arg_uint(a, "--cycles", c->p.cycles);
-    else
-        arg_real(a, "--strain", c->p.strain);
-    if (c->p.hires_text) {
-        arg(a, "--hires-cycles");
-        arg(a, c->p.hires_text);
-    }
-    if (c->p.packing) {
-        arg(a, "--packing");
-        arg(a, c->p.packing);
-    }
-    arg(a, "--progress-fd");
-    snprintf(a->store[a->n], 64, "%d", DEMQ_PROGRESS_FD);
-    arg(a, a->store[a->n]);
-    arg_real(a, "--progress-interval", d->cfg.progress_interval_s);
-    if (d->cfg.checkpoint_min_wall_s >= 0)
-        arg_real(a, "--checkpoint-min-wall", d->cfg.checkpoint_min_wall_s);
-}
-
 static int spawn(struct demqd *d, struct demqd_worker *w, const struct demqd_claim *c,
                  const char *dir)
 {
-    char ppid[32];
-    snprintf(ppid, sizeof ppid, "%ld", (long)getpid());
-    struct argv_buf a;
-    build_argv(d, c, dir, ppid, &a);
+    struct demqd_args a;
+    demqd_args_init(&a);
+    demqd_arg(&a, d->cfg.self_exe);
+    demqd_arg(&a, "--exec-worker");
+    demqd_argf(&a, "%ld", (long)getpid());
+    demqd_arg(&a, "--");
+    demqd_arg(&a, d->cfg.engine);
+    demqd_arg(&a, "run");
+    demqd_arg(&a, "--job-dir");
+    demqd_arg(&a, dir);
+    demqd_args_job(d, &a, c);
+    demqd_arg(&a, "--progress-fd");
+    demqd_argf(&a, "%d", DEMQ_PROGRESS_FD);
+    if (a.is_full) {
+        snprintf(d->errmsg, sizeof d->errmsg, "the engine's command line is too long");
+        return -E2BIG;
+    }
     uv_stdio_container_t stdio[4] = {
         {.flags = UV_IGNORE},
         {.flags = UV_INHERIT_FD, .data.fd = w->log_fd},
@@ -383,7 +255,7 @@ static void start_worker(struct demqd *d, const struct demqd_claim *c)
     d->workers = w;
     d->n_workers++;
     char dir[PATH_MAX];
-    int rc = make_dirs(d, c->key, c->attempt_n, dir, sizeof dir);
+    int rc = demqd_jobdir_make(d, c->key, c->attempt_n, dir, sizeof dir);
     if (rc >= 0) {
         w->log_fd = rc;
         rc = spawn(d, w, c, dir);
@@ -395,7 +267,7 @@ static void start_worker(struct demqd *d, const struct demqd_claim *c)
         complete(w, "spawn-error");
         return;
     }
-    long long from = newest_checkpoint(dir);
+    long long from = demqd_jobdir_newest_checkpoint(dir);
     if (demqd_db_attempt_started(d, c->attempt_id, w->proc.pid, from))
         demqd_log(d, "job %s: cannot record pid: %s", c->key, d->errmsg);
     demqd_log(d, "job %s attempt %d started: pid %d%s", c->key, c->attempt_n, w->proc.pid,
@@ -404,15 +276,15 @@ static void start_worker(struct demqd *d, const struct demqd_claim *c)
 
 static void on_sched_timer(uv_timer_t *t)
 {
-    demqd_exec_schedule(t->data);
+    local_schedule(t->data);
 }
 
-void demqd_exec_schedule(struct demqd *d)
+static void local_schedule(struct demqd *d)
 {
     if (d->is_stopping)
         return;
     while (d->n_workers < d->cfg.workers) {
-        struct demqd_claim c;
+        struct demqd_claim c = {.executor = "local"};
         int rc = demqd_db_claim(d, &c, -1);
         if (rc == -ENOENT)
             break;
@@ -453,100 +325,75 @@ static void stop_worker(struct demqd_worker *w)
     uv_timer_start(&w->kill_timer, on_kill_timer, (uint64_t)(w->d->cfg.grace_s * 1000.0), 0);
 }
 
-void demqd_exec_stop(struct demqd *d, const char *key)
+static void local_stop_job(struct demqd *d, const char *key)
 {
     for (struct demqd_worker *w = d->workers; w; w = w->next)
         if (!strcmp(w->key, key))
             stop_worker(w);
 }
 
-void demqd_exec_stop_all(struct demqd *d)
+/* The daemon stops: every worker checkpoints (SIGTERM, exit 75: its job returns to queued);
+ * forced (a second signal), they are killed at once. on_drained when the last one is gone. */
+static void local_drain(struct demqd *d, int is_forced)
 {
+    uv_timer_stop(&d->sched_timer);
+    if (d->n_workers == 0) {
+        d->on_drained(d);
+        return;
+    }
     for (struct demqd_worker *w = d->workers; w; w = w->next)
-        stop_worker(w);
-}
-
-void demqd_exec_kill_all(struct demqd *d)
-{
-    for (struct demqd_worker *w = d->workers; w; w = w->next)
-        if (!w->has_exited)
+        if (is_forced && !w->has_exited)
             uv_process_kill(&w->proc, SIGKILL);
+        else if (!is_forced)
+            stop_worker(w);
 }
 
-/* /proc/PID/NAME into buf (NUL-terminated); its length, or -1 if it cannot be read. */
-static long read_proc(long long pid, const char *name, char *buf, size_t cap)
+static int local_n_running(struct demqd *d)
 {
-    char path[64];
-    snprintf(path, sizeof path, "/proc/%lld/%s", pid, name);
-    FILE *f = fopen(path, "re");
-    if (!f)
-        return -1;
-    size_t n = fread(buf, 1, cap - 1, f);
-    fclose(f);
-    buf[n] = 0;
-    return (long)n;
+    return d->n_workers;
 }
 
-/* Alive and not a zombie, read from /proc/PID/stat. */
-static int is_alive(long long pid)
+static void count_open(void *arg, const struct demqd_open_attempt *a)
 {
-    char buf[512];
-    if (read_proc(pid, "stat", buf, sizeof buf) < 0)
-        return 0;
-    char *paren = strrchr(buf, ')');
-    return paren && paren[1] == ' ' && paren[2] != 'Z' && paren[2] != 'X';
+    (void)a;
+    ++*(int *)arg;
 }
 
-/* Is PID a worker of job KEY (its command line names the job directory)? Guards against a pid
- * reused by an unrelated process since the previous daemon died. */
-static int is_our_worker(long long pid, const char *key)
+/* Attempts that run in Slurm cannot be followed by this executor: refuse to start rather than
+ * lose track of them (or run a second engine beside them). Local workers of a previous daemon
+ * were stopped and their jobs requeued before (recover.c). */
+static int local_adopt(struct demqd *d)
 {
-    char buf[8192];
-    const long r = read_proc(pid, "cmdline", buf, sizeof buf);
-    if (r < 0)
-        return 0;
-    const size_t n = (size_t)r;
-    int has_run = 0, has_key = 0;
-    for (size_t i = 0; i < n; i += strlen(buf + i) + 1) {
-        has_run |= !strcmp(buf + i, "run");
-        size_t len = strlen(buf + i);
-        has_key |= len > DEMQ_KEY_LEN && !strcmp(buf + i + len - DEMQ_KEY_LEN, key);
+    int n_slurm = 0, rc = demqd_db_open_attempts(d, "slurm", count_open, &n_slurm);
+    if (rc < 0)
+        return rc;
+    if (n_slurm > 0) {
+        snprintf(d->errmsg, sizeof d->errmsg,
+                 "%d job(s) have attempts in Slurm that a previous daemon submitted: start "
+                 "demqd with --executor slurm to adopt them",
+                 n_slurm);
+        return -EBUSY;
     }
-    return has_run && has_key;
+    return 0;
 }
 
-static int wait_gone(long long pid, double timeout_s)
+static void local_status(struct demqd *d, json_t *status)
 {
-    struct timespec ts = {0, 50 * 1000 * 1000};
-    for (int i = 0; i < (int)(timeout_s / 0.05); i++) {
-        if (!is_alive(pid))
-            return 1;
-        nanosleep(&ts, NULL);
-    }
-    return !is_alive(pid);
+    (void)d;
+    (void)status;
 }
 
-/* A worker of a previous daemon that is still running is stopped, not adopted: it is not our
- * child, so we could neither wait for its exit status nor read its progress pipe. SIGTERM makes
- * it checkpoint at its next step and exit 75, so stopping it loses no work; the job is then
- * requeued and resumes from that checkpoint under this daemon. Phase 0 signals, phase 1 waits
- * (SIGKILL after the grace period). Runs before the loop starts. */
-void demqd_exec_stop_old(struct demqd *d, long long pid, const char *host, const char *key,
-                         int phase)
+static void local_annotate_job(struct demqd *d, json_t *job)
 {
-    if (strcmp(host, d->host)) {
-        if (phase == 0)
-            demqd_log(d, "recovery: job %s ran on host '%s', not here: not signalled", key, host);
-        return;
-    }
-    if (!is_alive(pid) || !is_our_worker(pid, key))
-        return;
-    if (phase == 0) {
-        demqd_log(d, "recovery: worker pid %lld of job %s is still running: SIGTERM", pid, key);
-        kill((pid_t)pid, SIGTERM);
-    } else if (!wait_gone(pid, d->cfg.grace_s)) {
-        demqd_log(d, "recovery: pid %lld did not stop: SIGKILL", pid);
-        kill((pid_t)pid, SIGKILL);
-        wait_gone(pid, 5.0);
-    }
+    (void)d;
+    (void)job;
 }
+
+const struct demqd_executor demqd_local_executor = {.name = "local",
+                                                    .adopt = local_adopt,
+                                                    .schedule = local_schedule,
+                                                    .stop_job = local_stop_job,
+                                                    .drain = local_drain,
+                                                    .n_running = local_n_running,
+                                                    .status = local_status,
+                                                    .annotate_job = local_annotate_job};

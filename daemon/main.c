@@ -1,7 +1,8 @@
-/* main.c - demqd's command line, start and stop: the state directory and its lock, the log,
- * the engine, recovery of jobs a previous daemon left running, signals, the loop. It holds no
- * queue logic (db.c) and starts no workers itself (exec.c). Also the `--exec-worker` mode that
- * every worker goes through (exec.c). */
+/* main.c - demqd's command line, start and stop: the state directory and its lock, the jobs
+ * root, the log, the engine, the executor (local or Slurm: main.c picks it, and hands it what a
+ * previous daemon left running), signals, the loop. It holds no queue logic (db.c) and starts
+ * no workers itself (exec.c, slurm.c). Also the `--exec-worker` mode that every local worker
+ * goes through (exec.c). */
 #define _XOPEN_SOURCE 700 /* realpath */
 #include <errno.h>
 #include <fcntl.h>
@@ -26,9 +27,16 @@ static const char usage[] =
     "usage: demqd [--state-dir DIR] [--workers N] [--socket PATH] [--engine PATH]\n"
     "             [--max-attempts N] [--retry-backoff SEC] [--grace SEC]\n"
     "             [--progress-interval SEC] [--checkpoint-min-wall SEC] [--idle-timeout SEC]\n"
-    "             [--request-timeout SEC]\n"
+    "             [--request-timeout SEC] [--jobs-root DIR] [--executor local|slurm]\n"
+    "             [--slurm-partition P] [--slurm-account A] [--slurm-qos Q] [--slurm-time T]\n"
+    "             [--slurm-max-jobs K] [--slurm-sbatch-arg ARG]... [--slurm-poll SEC]\n"
+    "             [--slurm-exit-grace SEC] [--slurm-wrapper PATH]\n"
     "  --state-dir DIR         demq.db, demqd.sock, jobs/, demqd.log (default $DEMQ_STATE or\n"
-    "                          ./demq-state)\n"
+    "                          ./demq-state): on a local disk, never on NFS\n"
+    "  --jobs-root DIR         the job directories (default DIR/jobs), e.g. on the filesystem\n"
+    "                          a cluster's nodes share; recorded at the first start, fixed after\n"
+    "  --executor local|slurm  local: workers on this machine (default); slurm: one sbatch per\n"
+    "                          attempt (schema/slurm.md)\n"
     "  --workers N             concurrent workers (default: the number of cores; 0 queues\n"
     "                          jobs and runs none)\n"
     "  --socket PATH           the API's Unix socket (default DIR/demqd.sock)\n"
@@ -42,6 +50,18 @@ static const char usage[] =
     "                          (demq-engine run's option; default the engine's, 30)\n"
     "  --idle-timeout SEC      close an API connection idle this long (default 300)\n"
     "  --request-timeout SEC   a request must arrive whole within this, else 408 (default 30)\n"
+    "Slurm (--executor slurm; squeue, sbatch and scancel from PATH, SLURM_CONF as usual):\n"
+    "  --slurm-partition P, --slurm-account A, --slurm-qos Q  sbatch's --partition ...\n"
+    "  --slurm-time T          the wall limit of one Slurm job (sbatch --time: 24:00:00, 1-0,\n"
+    "                          90); a job that reaches it checkpoints (USR1) and goes on in\n"
+    "                          the next one\n"
+    "  --slurm-max-jobs K      demq jobs in Slurm at once (default 100)\n"
+    "  --slurm-sbatch-arg ARG  passed to sbatch as it is (repeatable)\n"
+    "  --slurm-poll SEC        one squeue for all of them per SEC (default 10)\n"
+    "  --slurm-exit-grace SEC  a job ended or gone with no exit record is decided after this\n"
+    "                          (default 60: the record may lag on NFS)\n"
+    "  --slurm-wrapper PATH    the batch script (default demq-slurm-job beside demqd, or\n"
+    "                          $DEMQ_SLURM_WRAPPER)\n"
     "Signals: SIGTERM or SIGINT stop it (workers checkpoint first; a second one kills them);\n"
     "SIGHUP reopens DIR/demqd.log (after logrotate or mv).\n"
     "API: HTTP/1.1 + JSON on the socket, schema/api.md; e.g.\n"
@@ -68,22 +88,142 @@ static int parse_num(const char *opt, const char *s, double lo, double hi, doubl
     return 0;
 }
 
+/* Slurm's time formats (sbatch --time): M, M:S, H:M:S, D-H, D-H:M, D-H:M:S; 0 for
+ * UNLIMITED or INFINITE. -1 if it is none of them. */
+static double slurm_seconds(const char *s)
+{
+    if (!strcmp(s, "UNLIMITED") || !strcmp(s, "INFINITE"))
+        return 0;
+    long v[4] = {0, 0, 0, 0}, days = 0;
+    int n = 0;
+    const char *p = s;
+    if (strchr(s, '-')) {
+        char *end;
+        days = strtol(s, &end, 10);
+        if (end == s || *end != '-' || days < 0)
+            return -1;
+        p = end + 1;
+    }
+    for (;;) {
+        char *end;
+        if (n == 3 || *p < '0' || *p > '9')
+            return -1;
+        v[n++] = strtol(p, &end, 10);
+        if (!*end)
+            break;
+        if (*end != ':')
+            return -1;
+        p = end + 1;
+    }
+    if (strchr(s, '-')) /* D-H, D-H:M, D-H:M:S */
+        return 86400.0 * days + 3600.0 * v[0] + 60.0 * v[1] + v[2];
+    if (n == 1)
+        return 60.0 * v[0];
+    if (n == 2)
+        return 60.0 * v[0] + v[1];
+    return 3600.0 * v[0] + 60.0 * v[1] + v[2];
+}
+
+static int add_sbatch_arg(struct demqd_config *c, char *arg)
+{
+    char **a = realloc(c->slurm_sbatch_args, (size_t)(c->n_slurm_sbatch_args + 1) * sizeof *a);
+    if (!a)
+        return fail("out of memory");
+    c->slurm_sbatch_args = a;
+    a[c->n_slurm_sbatch_args++] = arg;
+    return 0;
+}
+
+enum {
+    OPT_JOBS_ROOT = 256,
+    OPT_EXECUTOR,
+    OPT_PARTITION,
+    OPT_ACCOUNT,
+    OPT_QOS,
+    OPT_TIME,
+    OPT_MAX_JOBS,
+    OPT_SBATCH_ARG,
+    OPT_POLL,
+    OPT_EXIT_GRACE,
+    OPT_WRAPPER
+};
+
+/* The options of the jobs root and the Slurm executor (1: not one of them) */
+static int parse_slurm_arg(int ch, struct demqd_config *c)
+{
+    double x;
+    switch (ch) {
+    case OPT_JOBS_ROOT:
+        c->jobs_root = optarg;
+        return 0;
+    case OPT_EXECUTOR:
+        if (strcmp(optarg, "local") && strcmp(optarg, "slurm"))
+            return fail("--executor must be local or slurm, got '%s'", optarg);
+        c->executor = optarg;
+        return 0;
+    case OPT_PARTITION:
+        c->slurm_partition = optarg;
+        return 0;
+    case OPT_ACCOUNT:
+        c->slurm_account = optarg;
+        return 0;
+    case OPT_QOS:
+        c->slurm_qos = optarg;
+        return 0;
+    case OPT_TIME:
+        c->slurm_time = optarg;
+        c->slurm_time_s = slurm_seconds(optarg);
+        return c->slurm_time_s < 0
+                   ? fail("--slurm-time must be Slurm's M, M:S, H:M:S, D-H, D-H:M or D-H:M:S, "
+                          "got '%s'",
+                          optarg)
+                   : 0;
+    case OPT_MAX_JOBS:
+        if (parse_num("--slurm-max-jobs", optarg, 1, 100000, &x))
+            return -1;
+        c->slurm_max_jobs = (int)x;
+        return 0;
+    case OPT_SBATCH_ARG:
+        return add_sbatch_arg(c, optarg);
+    case OPT_POLL:
+        return parse_num("--slurm-poll", optarg, 0.1, 3600, &c->slurm_poll_s);
+    case OPT_EXIT_GRACE:
+        return parse_num("--slurm-exit-grace", optarg, 0, 86400, &c->slurm_exit_grace_s);
+    case OPT_WRAPPER:
+        c->slurm_wrapper = optarg;
+        return 0;
+    }
+    return 1;
+}
+
 static int parse_args(int argc, char **argv, struct demqd_config *c)
 {
-    static const struct option longopts[] = {{"state-dir", required_argument, 0, 'd'},
-                                             {"workers", required_argument, 0, 'w'},
-                                             {"socket", required_argument, 0, 's'},
-                                             {"engine", required_argument, 0, 'e'},
-                                             {"max-attempts", required_argument, 0, 'm'},
-                                             {"retry-backoff", required_argument, 0, 'b'},
-                                             {"grace", required_argument, 0, 'g'},
-                                             {"progress-interval", required_argument, 0, 'p'},
-                                             {"checkpoint-min-wall", required_argument, 0, 'C'},
-                                             {"idle-timeout", required_argument, 0, 'I'},
-                                             {"request-timeout", required_argument, 0, 'R'},
-                                             {"help", no_argument, 0, 'h'},
-                                             {"version", no_argument, 0, 'V'},
-                                             {0, 0, 0, 0}};
+    static const struct option longopts[] = {
+        {"state-dir", required_argument, 0, 'd'},
+        {"workers", required_argument, 0, 'w'},
+        {"socket", required_argument, 0, 's'},
+        {"engine", required_argument, 0, 'e'},
+        {"max-attempts", required_argument, 0, 'm'},
+        {"retry-backoff", required_argument, 0, 'b'},
+        {"grace", required_argument, 0, 'g'},
+        {"progress-interval", required_argument, 0, 'p'},
+        {"checkpoint-min-wall", required_argument, 0, 'C'},
+        {"idle-timeout", required_argument, 0, 'I'},
+        {"request-timeout", required_argument, 0, 'R'},
+        {"jobs-root", required_argument, 0, OPT_JOBS_ROOT},
+        {"executor", required_argument, 0, OPT_EXECUTOR},
+        {"slurm-partition", required_argument, 0, OPT_PARTITION},
+        {"slurm-account", required_argument, 0, OPT_ACCOUNT},
+        {"slurm-qos", required_argument, 0, OPT_QOS},
+        {"slurm-time", required_argument, 0, OPT_TIME},
+        {"slurm-max-jobs", required_argument, 0, OPT_MAX_JOBS},
+        {"slurm-sbatch-arg", required_argument, 0, OPT_SBATCH_ARG},
+        {"slurm-poll", required_argument, 0, OPT_POLL},
+        {"slurm-exit-grace", required_argument, 0, OPT_EXIT_GRACE},
+        {"slurm-wrapper", required_argument, 0, OPT_WRAPPER},
+        {"help", no_argument, 0, 'h'},
+        {"version", no_argument, 0, 'V'},
+        {0, 0, 0, 0}};
     double x;
     int ch, rc = 0;
     while (!rc && (ch = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
@@ -130,12 +270,18 @@ static int parse_args(int argc, char **argv, struct demqd_config *c)
             printf("demqd %s\n", DEMQD_VERSION);
             exit(0);
         default:
-            fputs(usage, stderr);
-            return -1;
+            if ((rc = parse_slurm_arg(ch, c)) > 0) {
+                fputs(usage, stderr);
+                return -1;
+            }
         }
     }
     if (!rc && optind < argc)
         rc = fail("unexpected argument '%s' (see --help)", argv[optind]);
+    if (!rc && strcmp(c->executor, "slurm") &&
+        (c->slurm_partition || c->slurm_account || c->slurm_qos || c->slurm_time ||
+         c->slurm_max_jobs || c->n_slurm_sbatch_args || c->slurm_wrapper))
+        rc = fail("the --slurm-* options need --executor slurm");
     return rc;
 }
 
@@ -177,6 +323,27 @@ static int find_engine(struct demqd_config *c)
         free(abs);
     }
     return fail("no demq-engine beside '%s' nor in ../engine/: use --engine or $DEMQ_ENGINE", self);
+}
+
+/* The Slurm batch wrapper: --slurm-wrapper, $DEMQ_SLURM_WRAPPER, or demq-slurm-job beside
+ * demqd (installed there; the build copies it there too). sbatch copies the script when it
+ * submits, so only this host needs it. */
+static int find_wrapper(struct demqd_config *c)
+{
+    char *p = c->slurm_wrapper ? c->slurm_wrapper : getenv("DEMQ_SLURM_WRAPPER");
+    char self[4096];
+    snprintf(self, sizeof self, "%s", c->self_exe);
+    *strrchr(self, '/') = 0;
+    char *beside = p ? NULL : join(self, "demq-slurm-job");
+    char *abs = realpath(p ? p : beside ? beside : "", NULL);
+    free(beside);
+    if (!abs || access(abs, X_OK)) {
+        free(abs);
+        return fail("the Slurm batch wrapper '%s' is not an executable file (--slurm-wrapper)",
+                    p ? p : "demq-slurm-job beside demqd");
+    }
+    c->slurm_wrapper = abs;
+    return 0;
 }
 
 /* "demq-engine 0.1.0 (...)" from `ENGINE --version`, before the loop starts. */
@@ -304,6 +471,18 @@ static int check_jobs_dir(const char *jobs)
     return rc;
 }
 
+/* --jobs-root made absolute against the directory demqd was started in (it runs in the state
+ * directory); resolved and checked in start(), once the database says what was recorded. */
+static int absolute_jobs_root(struct demqd_config *c)
+{
+    char cwd[PATH_MAX];
+    if (!c->jobs_root || c->jobs_root[0] == '/')
+        return 0;
+    if (!getcwd(cwd, sizeof cwd) || !(c->jobs_root = join(cwd, c->jobs_root)))
+        return fail("cannot resolve --jobs-root '%s'", c->jobs_root);
+    return 0;
+}
+
 /* The state directory, made absolute, and its lock: flock on demqd.lock, held for the
  * daemon's life (released by the kernel when it dies, so a crash never leaves it stale). */
 static int open_state(struct demqd *d)
@@ -372,17 +551,14 @@ static void on_signal(uv_signal_t *s, int signum)
     struct demqd *d = s->data;
     if (d->is_stopping) { /* a second signal: no more waiting for checkpoints */
         demqd_log(d, "signal %d again: SIGKILL to %d worker(s)", signum, d->n_workers);
-        demqd_exec_kill_all(d);
+        d->ex->drain(d, 1);
         return;
     }
     demqd_log(d, "signal %d: stopping %d worker(s)", signum, d->n_workers);
     d->is_stopping = 1;
     demqd_http_stop(d);
     uv_timer_stop(&d->sched_timer);
-    if (d->n_workers == 0)
-        on_drained(d);
-    else
-        demqd_exec_stop_all(d);
+    d->ex->drain(d, 0);
 }
 
 /* SIGHUP: the log file is opened again by name, so that a rotated (moved) log is continued in a
@@ -412,20 +588,74 @@ static void raise_fd_limit(struct demqd *d)
     }
 }
 
+/* The jobs root a state directory was first used with (its setting "jobs_root": "jobs" for
+ * STATE/jobs, or an absolute path), or NULL for a new state directory: 0 or -1. */
+static int recorded_jobs_root(struct demqd *d, char *rec, size_t n_rec, int *has)
+{
+    int rc = demqd_db_setting(d, "jobs_root", rec, n_rec);
+    *has = rc == 0;
+    if (rc == -ENOENT) {
+        rc = demqd_db_has_jobs(d); /* used before there were settings: STATE/jobs */
+        if (rc > 0)
+            snprintf(rec, n_rec, "jobs");
+        else if (rc == 0)
+            rec[0] = 0;
+    }
+    return rc < 0 ? fail("%s", d->errmsg) : 0;
+}
+
+/* Where the job directories are: --jobs-root, else what the state directory recorded, else
+ * STATE/jobs. A state directory keeps one jobs root for good (its jobs' directories are
+ * there): another one is refused, and a recorded one that is missing (a filesystem not
+ * mounted) is never made again. Trusted as the state directory is (the rules above). */
+static int setup_jobs_root(struct demqd *d)
+{
+    const char *opt = d->cfg.jobs_root, *state = d->cfg.state_dir;
+    char rec[4096], *jobs = join(state, "jobs"), *abs = NULL;
+    int has_setting = 0,
+        rc = jobs ? recorded_jobs_root(d, rec, sizeof rec, &has_setting) : fail("out of memory");
+    if (!rc && opt && !rec[0] && mkdir(opt, 0755) && errno != EEXIST) /* the first start */
+        rc = fail("cannot create --jobs-root '%s': %s", opt, strerror(errno));
+    if (!rc && opt && !(abs = realpath(opt, NULL)))
+        rc = fail("--jobs-root '%s': %s", opt, strerror(errno));
+    if (!rc && !opt && rec[0] && strcmp(rec, "jobs") && !(abs = realpath(rec, NULL)))
+        rc = fail("the jobs root '%s' of state dir '%s': %s (not mounted?)", rec, state,
+                  strerror(errno));
+    if (abs && !strcmp(abs, jobs)) { /* the default, named */
+        free(abs);
+        abs = NULL;
+    }
+    const char *val = abs ? abs : "jobs", *was = strcmp(rec, "jobs") ? rec : jobs;
+    if (!rc && abs && !strcmp(abs, state))
+        rc = fail("--jobs-root cannot be the state directory itself");
+    if (!rc && rec[0] && strcmp(rec, val))
+        rc = fail("state dir '%s' keeps its job directories in '%s': start it with --jobs-root "
+                  "'%s' (job directories cannot move)",
+                  state, was, was);
+    if (!rc && abs && (check_trusted_dir(abs, 1) || check_jobs_dir(abs)))
+        rc = -1;
+    if (!rc && !has_setting && demqd_db_set_setting(d, "jobs_root", val))
+        rc = fail("%s", d->errmsg);
+    if (!rc)
+        snprintf(d->jobs_dir, sizeof d->jobs_dir, "%s", abs ? abs : jobs);
+    free(abs);
+    free(jobs);
+    return rc;
+}
+
 static int start(struct demqd *d)
 {
     int rc = demqd_db_open(d, "demq.db");
     if (rc)
         return fail("%s", d->errmsg);
-    rc = demqd_db_recover(d, demqd_exec_stop_old);
-    if (rc < 0)
-        return fail("recovery: %s", d->errmsg);
-    if (rc > 0)
-        demqd_log(d, "recovery: %d job(s) were running under a previous daemon: requeued", rc);
-    if (demqd_http_start(d))
-        return fail("%s", d->errmsg);
+    if (setup_jobs_root(d))
+        return -1;
     uv_timer_init(d->loop, &d->sched_timer);
     d->sched_timer.data = d;
+    if (demqd_recover_local(d) < 0 || d->ex->adopt(d))
+        return fail("recovery: %s", d->errmsg);
+    if (demqd_http_start(d))
+        return fail("%s", d->errmsg);
     uv_signal_init(d->loop, &d->sigterm);
     uv_signal_init(d->loop, &d->sigint);
     d->sigterm.data = d->sigint.data = d;
@@ -434,9 +664,11 @@ static int start(struct demqd *d)
     uv_signal_init(d->loop, &d->sighup);
     d->sighup.data = d;
     uv_signal_start(&d->sighup, on_hup, SIGHUP);
-    demqd_log(d, "listening on '%s', %d worker(s), engine '%s' %s", d->cfg.socket_path,
-              d->cfg.workers, d->cfg.engine, d->engine_version);
-    demqd_exec_schedule(d);
+    demqd_log(d, "listening on '%s', executor %s, %d %s, engine '%s' %s, jobs in '%s'",
+              d->cfg.socket_path, d->ex->name, d->slurm ? d->cfg.slurm_max_jobs : d->cfg.workers,
+              d->slurm ? "job(s) in Slurm at most" : "worker(s)", d->cfg.engine, d->engine_version,
+              d->jobs_dir);
+    d->ex->schedule(d);
     return 0;
 }
 
@@ -456,11 +688,18 @@ int main(int argc, char **argv)
                                   .progress_interval_s = 2,
                                   .checkpoint_min_wall_s = -1,
                                   .idle_timeout_s = 300,
-                                  .request_timeout_s = 30};
+                                  .request_timeout_s = 30,
+                                  .executor = "local",
+                                  .slurm_poll_s = 10,
+                                  .slurm_exit_grace_s = 60};
     d.cfg.state_dir = getenv("DEMQ_STATE") ? getenv("DEMQ_STATE") : "demq-state";
-    if (parse_args(argc, argv, &d.cfg))
+    if (parse_args(argc, argv, &d.cfg) || absolute_jobs_root(&d.cfg))
         return EX_USAGE;
-    if (find_engine(&d.cfg) ||
+    const int is_slurm = !strcmp(d.cfg.executor, "slurm");
+    d.ex = is_slurm ? &demqd_slurm_executor : &demqd_local_executor;
+    if (!d.cfg.slurm_max_jobs)
+        d.cfg.slurm_max_jobs = 100;
+    if (find_engine(&d.cfg) || (is_slurm && find_wrapper(&d.cfg)) ||
         engine_version(d.cfg.engine, d.engine_version, sizeof d.engine_version))
         return EX_CONFIG;
     if (open_state(&d))

@@ -142,7 +142,7 @@ static void on_idle(uv_idle_t *h)
         answer(s, 500, error_body(d->errmsg, s->next, n_points(s)));
     } else if (s->next == n_points(s)) {
         if (s->n_created)
-            demqd_exec_schedule(d);
+            d->ex->schedule(d);
         json_t *o = json_pack("{s:s, s:I, s:i, s:O}", "sweep", s->g->name, "jobs",
                               (json_int_t)json_array_size(s->keys), "created", s->n_created, "keys",
                               s->keys);

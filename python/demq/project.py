@@ -39,6 +39,7 @@ class Project:
         if not os.path.isdir(self.path):
             raise DemqError("no state directory '%s'" % path)
         names = self.sweeps()  # also checks that the queue can be read
+        self.jobs_root = queue.read_jobs_root(self.db, self.path)  # demqd --jobs-root
         if sweep is not None and sweep not in names:
             raise DemqError("no sweep '%s' in '%s'; its sweeps: %s"
                             % (sweep, path, ", ".join(names) or "(none)"))
@@ -176,7 +177,7 @@ class Job:
         self.sweeps = row["sweeps"]
         self.progress = row["progress"]
         self.last_error = row["last_error"]
-        self.path = os.path.join(project.path, "jobs", self.key)
+        self.path = os.path.join(project.jobs_root, self.key)
 
     def __repr__(self):
         return "<demq.Job %d %s: mu %g, Gamma %g, seed %d, n %d, %s>" % (

@@ -14,8 +14,9 @@ import os
 import sqlite3
 import urllib.parse
 
-# the schema versions (PRAGMA user_version) whose columns this reader knows
-KNOWN_USER_VERSION = 1
+# the schema versions (PRAGMA user_version) whose columns this reader knows: 1, and 2 (the
+# executors: each attempt's, and what Slurm said of it; the settings table)
+KNOWN_USER_VERSION = 2
 
 JOB_COLUMNS = ("id", "key", "state", "engine_version", "mu", "gamma", "seed", "n", "pressure",
                "inertial_number", "cycles", "strain", "hires_cycles", "packing", "priority",
@@ -23,6 +24,10 @@ JOB_COLUMNS = ("id", "key", "state", "engine_version", "mu", "gamma", "seed", "n
                "created_at", "updated_at", "stop_requested")
 ATTEMPT_COLUMNS = ("n", "started_at", "ended_at", "pid", "host", "resumed_from_step",
                    "exit_status", "term_signal", "outcome")
+# version 2: the API's "slurm" object of an attempt (and of a job: its last attempt's)
+SLURM_COLUMNS = ("slurm_job_id", "slurm_job_name", "slurm_node", "slurm_state", "slurm_reason",
+                 "slurm_restarts")
+SLURM_FIELDS = ("job_id", "job_name", "node", "state", "reason", "restarts")
 
 
 class DemqError(Exception):
@@ -46,6 +51,15 @@ def _connect(db):
     return con
 
 
+def _version(con):
+    return con.execute("PRAGMA user_version").fetchone()[0]
+
+
+def _slurm(values):
+    """The API's "slurm" object from the SLURM_COLUMNS values, or None (not in Slurm)"""
+    return dict(zip(SLURM_FIELDS, values)) if values[1] is not None else None
+
+
 def _query(db, sql, params=()):
     con = _connect(db)
     try:
@@ -61,7 +75,13 @@ def read_jobs(db):
     (schema/api.md), progress parsed, and 'sweeps' (names, sorted)."""
     con = _connect(db)
     try:
-        rows = con.execute("SELECT %s FROM jobs ORDER BY id" % ", ".join(JOB_COLUMNS)).fetchall()
+        v2 = _version(con) >= 2
+        cols = ["j." + c for c in JOB_COLUMNS]
+        if v2:  # the executor, and the last attempt's Slurm columns
+            cols += ["j.executor"] + ["a." + c for c in SLURM_COLUMNS]
+        rows = con.execute("SELECT %s FROM jobs j %s ORDER BY j.id" % (
+            ", ".join(cols), "LEFT JOIN attempts a ON a.job_id = j.id AND a.n = j.attempts"
+            if v2 else "")).fetchall()
         member = con.execute("SELECT sj.job_id, s.name FROM sweep_jobs sj "
                              "JOIN sweeps s ON s.id = sj.sweep_id ORDER BY s.name").fetchall()
     except sqlite3.Error as e:
@@ -72,8 +92,12 @@ def read_jobs(db):
     for job_id, name in member:
         sweeps.setdefault(job_id, []).append(name)
     jobs = []
+    n = len(JOB_COLUMNS)
     for row in rows:
         j = dict(zip(JOB_COLUMNS, row))
+        if len(row) > n:
+            j["executor"] = row[n]
+            j["slurm"] = _slurm(row[n + 1:])
         j["progress"] = _json_or_none(j["progress"])
         j["sweeps"] = sweeps.get(j["id"], [])
         jobs.append(j)
@@ -88,9 +112,42 @@ def read_sweeps(db):
 
 def read_attempts(db, job_id):
     """The attempts of one job, in order: dicts with the API's attempts_list fields."""
-    rows = _query(db, "SELECT %s FROM attempts WHERE job_id = ? ORDER BY n"
-                  % ", ".join(ATTEMPT_COLUMNS), (job_id,))
-    return [dict(zip(ATTEMPT_COLUMNS, r)) for r in rows]
+    con = _connect(db)
+    try:
+        v2 = _version(con) >= 2
+        cols = ATTEMPT_COLUMNS + (("executor",) + SLURM_COLUMNS if v2 else ())
+        rows = con.execute("SELECT %s FROM attempts WHERE job_id = ? ORDER BY n"
+                           % ", ".join(cols), (job_id,)).fetchall()
+    except sqlite3.Error as e:
+        raise DemqError("cannot read '%s': %s" % (db, e)) from None
+    finally:
+        con.close()
+    n = len(ATTEMPT_COLUMNS)
+    out = []
+    for r in rows:
+        a = dict(zip(ATTEMPT_COLUMNS, r))
+        if len(r) > n:
+            a["executor"] = r[n]
+            a["slurm"] = _slurm(r[n + 1:])
+        out.append(a)
+    return out
+
+
+def read_jobs_root(db, state_dir):
+    """Where the job directories are: the settings' jobs_root (demqd --jobs-root), else
+    STATE/jobs."""
+    con = _connect(db)
+    try:
+        row = None
+        if _version(con) >= 2:
+            row = con.execute("SELECT value FROM settings WHERE name = 'jobs_root'").fetchone()
+    except sqlite3.Error as e:
+        raise DemqError("cannot read '%s': %s" % (db, e)) from None
+    finally:
+        con.close()
+    if row is None or row[0] == "jobs":
+        return os.path.join(state_dir, "jobs")
+    return row[0]
 
 
 def _json_or_none(text):

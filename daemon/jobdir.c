@@ -1,0 +1,127 @@
+/* jobdir.c - job directories under the jobs root (d->jobs_dir: STATE/jobs, or --jobs-root on a
+ * shared filesystem), for every executor: made and opened from the root down with openat and
+ * O_NOFOLLOW, so that a job directory swapped for a file or a symlink elsewhere fails its
+ * attempt instead of being written through (daemon_trust.sh). It starts nothing and decides
+ * nothing; the root itself was checked at start (main.c's trust rules). */
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "demqd.h"
+#include "fault.h"
+
+static int too_long(struct demqd *d, const char *what)
+{
+    snprintf(d->errmsg, sizeof d->errmsg, "the path of %s is too long", what);
+    return -ENAMETOOLONG;
+}
+
+static int cannot_open(struct demqd *d, const char *path, int err)
+{
+    snprintf(d->errmsg, sizeof d->errmsg, "cannot create '%.300s'%s: %s", path,
+             err == ELOOP || err == ENOTDIR ? " (not a directory, or a symlink)" : "",
+             strerror(err));
+    return -err;
+}
+
+/* openat(at, name) as a directory that is not a symlink, made first if missing (0755) */
+static int open_subdir(struct demqd *d, int at, const char *name, const char *path)
+{
+    int err = DEMQ_FAULT_POINT("exec.mkdir");
+    if (!err && mkdirat(at, name, 0755) && errno != EEXIST)
+        err = errno;
+    int fd = err ? -1 : openat(at, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+    return fd >= 0 ? fd : cannot_open(d, path, err ? err : errno);
+}
+
+/* the jobs root, opened by its path (not a symlink: it was checked at start, and a swap since
+ * is refused), and JOBS/KEY in it */
+static int open_job(struct demqd *d, const char *key, int is_made, char *dir, size_t n_dir)
+{
+    if (demq_path_join(dir, n_dir, d->jobs_dir, key))
+        return too_long(d, "a job directory");
+    int rfd = open(d->jobs_dir, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+    if (rfd < 0)
+        return cannot_open(d, d->jobs_dir, errno);
+    int kfd = is_made ? open_subdir(d, rfd, key, dir)
+                      : openat(rfd, key, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+    if (kfd < 0 && !is_made)
+        kfd = -errno;
+    close(rfd);
+    return kfd;
+}
+
+static int open_log(struct demqd *d, int afd, const char *dir, int attempt_n)
+{
+    char name[64];
+    if (demq_attempt_log_name(name, sizeof name, attempt_n))
+        return too_long(d, "an attempt's log");
+    int fd = openat(afd, strchr(name, '/') + 1,
+                    O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0644);
+    if (fd < 0) {
+        fd = -errno;
+        snprintf(d->errmsg, sizeof d->errmsg, "cannot open '%.300s/%s': %s", dir, name,
+                 strerror(errno));
+    }
+    return fd;
+}
+
+int demqd_jobdir_make(struct demqd *d, const char *key, int log_attempt_n, char *dir, size_t n_dir)
+{
+    int kfd = open_job(d, key, 1, dir, n_dir);
+    if (kfd < 0)
+        return kfd;
+    int afd = open_subdir(d, kfd, DEMQ_JOB_ATTEMPTS, dir);
+    close(kfd);
+    if (afd < 0)
+        return afd;
+    int fd = log_attempt_n > 0 ? open_log(d, afd, dir, log_attempt_n) : 0;
+    close(afd);
+    return fd;
+}
+
+/* openat(fd, name, flags) and close(fd): the new descriptor or -errno */
+static int open_in(int fd, const char *name, int flags)
+{
+    int nfd = openat(fd, name, flags | O_NOFOLLOW | O_CLOEXEC), err = errno;
+    close(fd);
+    return nfd >= 0 ? nfd : -err;
+}
+
+int demqd_jobdir_open(struct demqd *d, const char *key, const char *name)
+{
+    char dir[PATH_MAX], sub[256];
+    int fd = open_job(d, key, 0, dir, sizeof dir);
+    const char *slash = strchr(name, '/');
+    if (fd >= 0 && slash) {
+        if (snprintf(sub, sizeof sub, "%.*s", (int)(slash - name), name) >= (int)sizeof sub) {
+            close(fd);
+            return -ENAMETOOLONG;
+        }
+        fd = open_in(fd, sub, O_RDONLY | O_DIRECTORY);
+        name = slash + 1;
+    }
+    return fd < 0 ? fd : open_in(fd, name, O_RDONLY);
+}
+
+long long demqd_jobdir_newest_checkpoint(const char *job_dir)
+{
+    char path[PATH_MAX];
+    DIR *dir =
+        demq_path_join(path, sizeof path, job_dir, DEMQ_JOB_CHECKPOINTS) ? NULL : opendir(path);
+    long long best = -1;
+    struct dirent *e;
+    while (dir && (e = readdir(dir))) {
+        uint64_t step;
+        if (demq_checkpoint_step(e->d_name, &step) && (long long)step > best)
+            best = (long long)step;
+    }
+    if (dir)
+        closedir(dir);
+    return best;
+}
