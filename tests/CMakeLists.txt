@@ -116,3 +116,16 @@ set_tests_properties(python_reader PROPERTIES LABELS integration FIXTURES_REQUIR
 add_test(NAME slurm_local
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/slurm_local.sh ${PROJECT_SOURCE_DIR}/scripts)
 set_tests_properties(slurm_local PROPERTIES LABELS integration TIMEOUT 600 PROCESSORS 2)
+
+# demqd --executor slurm against a real one-node cluster each (scripts/slurm-local in its own
+# /tmp directory and port, stopped in the test's trap; root and install-deps' slurm-wlm): the
+# issue 15 "Done when" items, small fast jobs on the daemon tests' packing
+foreach(t slurm_sweep slurm_requeue slurm_restart slurm_scale slurm_timelimit)
+  add_test(NAME ${t}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/${t}.sh $<TARGET_FILE:demqd>
+                   $<TARGET_FILE:demq-engine> ${DEMQD_PACKING} ${PROJECT_SOURCE_DIR}/scripts)
+  set_tests_properties(${t} PROPERTIES LABELS integration FIXTURES_REQUIRED daemon_packing
+                       TIMEOUT 1800 PROCESSORS 2)
+endforeach()
+# minutes of 1-minute Slurm jobs
+set_tests_properties(slurm_timelimit PROPERTIES LABELS "integration;slow")
