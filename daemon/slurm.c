@@ -10,12 +10,12 @@
  * after a backoff, or when a job's backoff ends). sbatch, squeue and scancel run as children
  * (child.c: each owns its process and pipe handles and frees itself after its one callback);
  * S->children lists the running ones, so that draining waits for them and a second signal
- * kills them. At most one sbatch and one squeue run at a time. A callback never holds a
- * pointer to an attempt across the loop: sbatch's and scancel's carry the attempt's database
- * id and look it up again (an attempt may have ended meanwhile). Attempts (struct sl_attempt)
- * live in S->a from their claim (or their adoption after a restart) until their end is
- * committed; a poll in flight only marks the attempts it asked about (poll_gen), so attempts
- * come and go freely while it runs.
+ * kills them. At most one sbatch, one squeue and one scancel run at a time. A callback never holds
+ * a pointer to an attempt across the loop: sbatch's and scancel's carry the attempt's database id
+ * and look it up again (an attempt may have ended meanwhile). Attempts (struct sl_attempt) live in
+ * S->a from their claim (or their adoption after a restart) until their end is committed; a poll in
+ * flight only marks the attempts it asked about (poll_gen), so attempts come and go freely while it
+ * runs.
  *
  * The daemon stopping leaves the Slurm jobs running: they outlive demqd, and the next one
  * adopts them from the database (their names, ids, stop requests) and reconciles them with
@@ -66,7 +66,7 @@ struct demqd_slurm {
     uv_timer_t poll_timer, submit_timer;
     struct sl_attempt **a; /* the attempts in Slurm (claimed, submitted, adopted) */
     int n_a, cap_a;
-    struct demqd_child *children, *squeue, *sbatch;
+    struct demqd_child *children, *squeue, *sbatch, *scancel;
     /* the poll in flight: its calls (NAMES_PER_CALL names each), their output so far */
     unsigned poll_gen;
     char **calls;
@@ -139,7 +139,7 @@ static int by_name_cmp(const void *x, const void *y)
 
 /* ---- children: what each call carries back --------------------------------------------- */
 
-struct sl_call {
+struct sl_call { /* what sbatch's call carries back */
     struct demqd_slurm *S;
     long long attempt_id;
 };
@@ -197,45 +197,88 @@ static int start_child(struct demqd_slurm *S, struct demqd_args *args, double ti
 
 /* ---- scancel: cancel and hold ----------------------------------------------------------- */
 
+#define SCANCEL_IDS_MAX 150 /* Slurm job ids per scancel call */
+
+/* what a scancel call carries back: the attempts it was for */
+struct sl_cancel {
+    struct demqd_slurm *S;
+    int n;
+    long long attempt_id[SCANCEL_IDS_MAX];
+};
+
+static void run_scancel(struct demqd_slurm *S);
+
 static void scancel_done(struct demqd_child *c)
 {
-    struct sl_call *k = c->data;
+    struct sl_cancel *k = c->data;
     struct demqd_slurm *S = k->S;
-    struct sl_attempt *a = by_attempt_id(S, k->attempt_id);
-    if (c->status != 0 && a) {
+    S->scancel = NULL;
+    if (c->status != 0) { /* e.g. one of them ended meanwhile: the others are sent again */
         char why[512];
         why_failed(c, "scancel", why, sizeof why);
-        demqd_log(S->d, "job %s attempt %d: %s: sent again at the next poll", a->key, a->n, why);
-        a->is_stop_sent = 0;
+        demqd_log(S->d, "%s: sent again at the next poll to those still in Slurm", why);
+        for (int i = 0; i < k->n; i++) {
+            struct sl_attempt *a = by_attempt_id(S, k->attempt_id[i]);
+            if (a)
+                a->is_stop_sent = 0;
+        }
     }
     free(k);
+    run_scancel(S);
     maybe_drained(S);
 }
 
-/* scancel by id, or by name when the id is not known (adopted from a daemon that died before
- * sbatch answered); the engine gets SIGTERM, checkpoints and exits 75 */
-static void send_scancel(struct demqd_slurm *S, struct sl_attempt *a)
+static int wants_scancel(const struct demqd_slurm *S, const struct sl_attempt *a)
 {
-    if (!a->is_stopping || a->is_stop_sent || a->is_submitting || S->is_draining)
+    return a->is_stopping && !a->is_stop_sent && !a->is_submitting && !S->is_draining;
+}
+
+/* The ids of the attempts to stop (up to SCANCEL_IDS_MAX), or else one by name (its id not
+ * known: adopted from a daemon that died before sbatch answered); 0 if there is none. */
+static int scancel_args(struct demqd_slurm *S, struct demqd_args *args, struct sl_cancel *k)
+{
+    demqd_args_init(args);
+    demqd_arg(args, "scancel");
+    for (int i = 0; i < S->n_a && k->n < SCANCEL_IDS_MAX; i++)
+        if (wants_scancel(S, S->a[i]) && S->a[i]->slurm_id > 0) {
+            demqd_argf(args, "%lld", S->a[i]->slurm_id);
+            k->attempt_id[k->n++] = S->a[i]->attempt_id;
+        }
+    for (int i = 0; i < S->n_a && k->n == 0; i++)
+        if (wants_scancel(S, S->a[i])) {
+            demqd_argf(args, "--name=%s", S->a[i]->name);
+            k->attempt_id[k->n++] = S->a[i]->attempt_id;
+        }
+    return k->n;
+}
+
+/* One scancel at a time for every stop asked for meanwhile (a cancel of a whole sweep is a
+ * few calls, not one process per job); the engines get SIGTERM, checkpoint and exit 75. */
+static void run_scancel(struct demqd_slurm *S)
+{
+    if (S->scancel || S->is_draining)
         return;
     struct demqd_args args;
-    demqd_args_init(&args);
-    demqd_arg(&args, "scancel");
-    if (a->slurm_id > 0)
-        demqd_argf(&args, "%lld", a->slurm_id);
-    else
-        demqd_argf(&args, "--name=%s", a->name);
-    struct sl_call *k = malloc(sizeof *k);
+    struct sl_cancel *k = calloc(1, sizeof *k);
     if (!k)
         return;
-    *k = (struct sl_call){S, a->attempt_id};
-    if (start_child(S, &args, SCANCEL_TIMEOUT_S, scancel_done, k, NULL)) {
-        demqd_log(S->d, "job %s: %s", a->key, S->d->errmsg);
+    k->S = S;
+    if (!scancel_args(S, &args, k) ||
+        start_child(S, &args, SCANCEL_TIMEOUT_S, scancel_done, k, &S->scancel)) {
+        if (k->n)
+            demqd_log(S->d, "%s", S->d->errmsg);
         free(k);
         return;
     }
-    a->is_stop_sent = 1;
-    demqd_log(S->d, "job %s attempt %d: scancel %s", a->key, a->n, args.argv[1]);
+    for (int i = 0; i < k->n; i++)
+        by_attempt_id(S, k->attempt_id[i])->is_stop_sent = 1;
+    demqd_log(S->d, "scancel of %d attempt(s): %s%s", k->n, args.argv[1], k->n > 1 ? " ..." : "");
+}
+
+static void send_scancel(struct demqd_slurm *S, struct sl_attempt *a)
+{
+    if (wants_scancel(S, a))
+        run_scancel(S);
 }
 
 static void slurm_stop_job(struct demqd *d, const char *key)
