@@ -18,7 +18,7 @@ start_daemon --slurm-max-jobs 4
 
 phase "demqd SIGKILLed mid-sweep, started again: its Slurm jobs adopted"
 expect 0 "" -- dq req POST /v1/sweeps '{"name":"rk","mu":[0.1,0.5,0.9],"gamma":[0.05],
-  "seeds":[1,2],"cycles":30,'"$common"'}'
+  "seeds":[1,2],"cycles":100,'"$common"'}'
 two_running() {
   dq get '/v1/jobs?state=running' 'len([x for x in j["jobs"] if (x["slurm"] or {}).get("state") == "RUNNING" and (x["progress"] or {}).get("cycle", 0) >= 2]) == 2 or exit(1)' >/dev/null
 }
@@ -35,14 +35,22 @@ check wait_for 120 finished_alone
 start_daemon --slurm-max-jobs 4
 check grep -q "recovery: 4 attempt(s) in Slurm from a previous daemon: adopted" "$work/demqd.err"
 # the lock: while an adopted engine runs, a second one on its directory is refused
+adopted=$(db "SELECT j.key FROM jobs j JOIN attempts a ON a.job_id = j.id AND a.ended_at IS NULL")
+one_runs() {
+  local k
+  for k in $adopted; do grep -q '"state": "running"' "$state/jobs/$k/slurm/attempt-1.json" 2>/dev/null && return 0; done
+  return 1
+}
+check wait_for 60 one_runs
 probed=0
-for k in $(db "SELECT j.key FROM jobs j JOIN attempts a ON a.job_id = j.id AND a.ended_at IS NULL"); do
+for k in $adopted; do
   grep -q '"state": "running"' "$state/jobs/$k/slurm/attempt-1.json" 2>/dev/null || continue
-  "$engine" run --job-dir "$state/jobs/$k" >probe.out 2>probe.err
+  # (harmless if the lock is free after all: it resumes and checkpoints at once, exit 75)
+  "$engine" run --job-dir "$state/jobs/$k" --exit-after-steps 1 >probe.out 2>probe.err
   st=$?
   if [ "$st" = 69 ] && grep -q "in use by another demq-engine" probe.err; then
     probed=$((probed + 1))
-  elif [ "$st" != 0 ] || [ ! -e "$state/jobs/$k/result.json" ]; then # 0: it just finished
+  elif [ "$st" != 0 ] && [ "$st" != 75 ]; then # 0: it had just finished; 75: between runs
     bad "a second engine on adopted job $k: exit $st: $(cat probe.err)"
   fi
 done
@@ -58,7 +66,7 @@ eq "attempts made before the kill, kept" \
 for k in $(dq get '/v1/jobs?sweep=rk' '[x["key"] for x in j["jobs"]]'); do
   eq "runs of job $k" "$(grep -c ': starting' "$state/jobs/$k/attempts/1.log")" 1
   check grep -q '"restart_count": 0,.*"status": 0' "$state/jobs/$k/slurm/attempt-1.json"
-  check same_as_alone "$k" 30
+  check same_as_alone "$k" 100
 done
 check [ -z "$(grep -l 'in use by another' "$state"/jobs/*/attempts/*.log)" ]
 
