@@ -21,7 +21,11 @@ endforeach()
 string(APPEND DEMQD_MIGRATIONS_H "};\n")
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/migrations.h CONTENT "${DEMQD_MIGRATIONS_H}")
 
-add_executable(demqd main.c log.c db.c exec.c http.c api.c sweep.c)
-target_include_directories(demqd PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${HTTP_PARSER_INCLUDE_DIR})
-target_link_libraries(demqd PRIVATE demq-contract SQLite::SQLite3 PkgConfig::LIBUV
+# everything but main.c, also linked by the fuzz target of the HTTP server (tests/fuzz)
+add_library(demqd-lib STATIC log.c db.c exec.c http.c api.c sweep.c)
+target_include_directories(demqd-lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                           PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${HTTP_PARSER_INCLUDE_DIR})
+target_link_libraries(demqd-lib PUBLIC demq-contract SQLite::SQLite3 PkgConfig::LIBUV
                       ${HTTP_PARSER_LIBRARY} m)
+add_executable(demqd main.c)
+target_link_libraries(demqd PRIVATE demqd-lib)

@@ -108,3 +108,11 @@ set_tests_properties(python_reader PROPERTIES LABELS integration FIXTURES_REQUIR
 add_test(NAME slurm_local
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/slurm_local.sh ${PROJECT_SOURCE_DIR}/scripts)
 set_tests_properties(slurm_local PROPERTIES LABELS integration TIMEOUT 600 PROCESSORS 2)
+
+# libFuzzer targets (a clang build with DEMQ_FUZZ; scripts/fuzz runs them against their seed
+# corpora in tests/fuzz/corpus/)
+if(DEMQ_FUZZ)
+  add_executable(fuzz_http fuzz/fuzz_http.c)
+  target_link_libraries(fuzz_http PRIVATE demqd-lib)
+  target_link_options(fuzz_http PRIVATE -fsanitize=fuzzer)
+endif()
