@@ -1,7 +1,6 @@
 # The test programs: unit/ (one program per module, label unit) and integration/ (processes,
 # files, LAMMPS; label integration). Each program prints "N passed, N failed" last.
-set(DEMQ_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
-    "The shared/ folder beside the repository (LAMMPS kit, paper, docs)")
+# Everything they read is here (data/) or made by a fixture.
 
 function(demq_unit_test name)
   add_executable(${name} unit/${name}.c)
@@ -35,20 +34,37 @@ endif()
 find_program(PYTHON3 python3 REQUIRED)
 add_test(NAME cli_engine
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_engine.sh $<TARGET_FILE:demq-engine>)
-foreach(mu 0.1 1)
-  add_test(NAME lammps_crosscheck_mu${mu}
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/lammps_crosscheck.sh
-                   $<TARGET_FILE:demq-engine> ${DEMQ_SHARED_DIR} ${mu})
+# The LAMMPS cross-check on two packings of the project's own, at four friction values:
+# data/lammps/jam5000.data (carried: `jam --mu 0.1 --seed 1 --n 5000`, minutes to make, see
+# data/lammps/README.md) and a 1000-disk one jammed at mu = 0.5 from seed 2 (fixture
+# lammps_packing, about 30 s once).
+set(DEMQ_PACKING_jam5000 ${CMAKE_CURRENT_SOURCE_DIR}/data/lammps/jam5000.data)
+set(DEMQ_PACKING_jam1000 ${CMAKE_CURRENT_BINARY_DIR}/jam1000-mu0.5-s2.data)
+add_test(NAME lammps_packing
+         COMMAND $<TARGET_FILE:demq-engine> jam --mu 0.5 --seed 2 --n 1000
+                 --output ${CMAKE_CURRENT_BINARY_DIR}/jam1000-mu0.5-s2.h5
+                 --write-data ${DEMQ_PACKING_jam1000})
+set_tests_properties(lammps_packing PROPERTIES FIXTURES_SETUP lammps_packing LABELS integration)
+set(DEMQ_CROSSCHECKS)
+foreach(mu 0.02 0.1 0.5 1)
+  foreach(p jam5000 jam1000)
+    add_test(NAME lammps_crosscheck_${p}_mu${mu}
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/lammps_crosscheck.sh
+                     $<TARGET_FILE:demq-engine> ${DEMQ_PACKING_${p}} ${mu})
+    list(APPEND DEMQ_CROSSCHECKS lammps_crosscheck_${p}_mu${mu})
+  endforeach()
+  set_tests_properties(lammps_crosscheck_jam1000_mu${mu}
+                       PROPERTIES FIXTURES_REQUIRED lammps_packing)
 endforeach()
 add_test(NAME shear_run
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/shear_run.sh $<TARGET_FILE:demq-engine>)
 add_test(NAME restart
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/restart.sh $<TARGET_FILE:demq-engine>
-                 ${DEMQ_SHARED_DIR})
+                 ${DEMQ_PACKING_jam5000})
 add_test(NAME analyze_run
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/analyze_run.sh $<TARGET_FILE:demq-engine>)
-set_tests_properties(cli_engine lammps_crosscheck_mu0.1 lammps_crosscheck_mu1 shear_run restart
-                     analyze_run PROPERTIES LABELS integration)
+set_tests_properties(cli_engine ${DEMQ_CROSSCHECKS} shear_run restart analyze_run
+                     PROPERTIES LABELS integration)
 
 # J4 jams the eight friction values of the paper: minutes, so release build only (label slow)
 add_executable(test_jam_mu unit/test_jam_mu.c)

@@ -5,10 +5,10 @@
 # checkpoint compared; R3 truncated / byte-flipped checkpoints fall back, none valid starts
 # over; a full disk (a real tmpfs) during a checkpoint; SIGTERM mid-cycle at N = 5000; the same
 # files with --threads 2, and when a run is resumed with another thread count.
-# usage: restart.sh DEMQ_ENGINE SHARED_DIR
+# usage: restart.sh DEMQ_ENGINE PACKING_5000 (a 5000-disk packing, tests/data/lammps/jam5000.data)
 set -uo pipefail
 engine=$(readlink -f "$1")
-shared=$(readlink -f "$2")
+big_packing=$(readlink -f "$2")
 here=$(cd "$(dirname "$0")" && pwd)
 py=/usr/bin/python3 # Debian's, with h5py and numpy
 work=$(mktemp -d /tmp/dqr.XXXXXX)
@@ -60,8 +60,8 @@ check [ "$(basename "$(newest ref)")" = "$(basename "$(newest killed)")" ]
 check same "$(newest ref)" "$(newest killed)"
 
 echo "== threads: the same files with 2 threads, and across a resume with another count =="
-# N = 5000 (the kit's packing): a thread needs 2500 disks, so two run
-rt=(--packing "$shared/bench/lammps/dense5000.data" --mu 0.1 --gamma 0.05 --seed 1
+# N = 5000: a thread needs 2500 disks, so two run
+rt=(--packing "$big_packing" --mu 0.1 --gamma 0.05 --seed 1
     --inertial-number 1e-2 --cycles 2 --hires-cycles 1 --segment-frames 1 --checkpoint-min-wall 0)
 expect 0 "" -- "$engine" run --job-dir t1 "${rt[@]}"
 expect 0 "" -- "$engine" run --job-dir t2 "${rt[@]}" --threads 2
@@ -134,8 +134,8 @@ else
   bad "cannot mount a tmpfs (the test runs as root in CI)"
 fi
 
-echo "== SIGTERM mid-cycle at N = 5000 (the LAMMPS kit's packing) =="
-big=(--packing "$shared/bench/lammps/dense5000.data" --mu 0.1 --gamma 0.05 --seed 1
+echo "== SIGTERM mid-cycle at N = 5000 =="
+big=(--packing "$big_packing" --mu 0.1 --gamma 0.05 --seed 1
      --inertial-number 1e-2 --cycles 1)
 expect 75 "" -- "$engine" run --job-dir bigref "${big[@]}" --exit-after-steps 4000
 "$engine" run --job-dir big "${big[@]}" --exit-after-steps 4000 >big.out 2>big.err &
