@@ -21,7 +21,7 @@
 static const char analyze_usage[] =
     "usage: demq-engine analyze --job-dir DIR [options]\n"
     "\n"
-    "Analyses the trajectory of one cyclic-shear job (MODEL.md section 6; docs/analysis.md):\n"
+    "Analyses the trajectory of one cyclic-shear job (definitions in docs/analysis.md):\n"
     "reads DIR/traj/strobe-*.h5 in order, one frame at a time (files ending in .tmp are\n"
     "unfinished writes of a running job and are ignored), and each DIR/traj/hires-c*.h5, and\n"
     "writes DIR/analysis.h5 (schema/analysis.md) and DIR/analysis-cycles.csv (one row per\n"

@@ -19,7 +19,7 @@ static const char bench_usage[] =
     "neighbors_per_particle, neighbor_builds, build (compiler and flags), the cost split of a\n"
     "further steps/4 timed phase by phase, engine_bytes_per_particle and max_rss_kb.\n"
     "\n"
-    "  --input FILE       a packing (.h5) or LAMMPS data file (e.g. dense5000.data)\n"
+    "  --input FILE       a packing (.h5, e.g. from 'jam') or a LAMMPS data file\n"
     "  --n N              else: a generated dense packing of N disks (default 5000)\n"
     "  --phi PHI          its packing fraction (default 0.845)\n"
     "  --seed S           its seed (default 1)\n"
@@ -33,7 +33,7 @@ static const char bench_usage[] =
     "  --threads T        threads (default 1; at most one per 2500 disks; the same bits for\n"
     "                     any T)\n"
     "\n"
-    "example: taskset -c 0 demq-engine bench --input dense5000.data --steps 20000\n";
+    "example: taskset -c 0 demq-engine bench --input tests/data/lammps/jam5000.data\n";
 
 struct bench_opts {
     const char *input, *write_data;

@@ -26,8 +26,8 @@ static const char integrate_usage[] =
     "  --mu MU        friction coefficient (>= 0)\n"
     "  --skin S       neighbour-list skin (default 0.3; results do not depend on it)\n"
     "\n"
-    "example: demq-engine integrate --input dense5000.data --output final.data --steps 1000 "
-    "--mu 0.1\n";
+    "example: demq-engine integrate --input tests/data/lammps/jam5000.data --output final.data "
+    "--steps 1000 --mu 0.1\n";
 
 struct integrate_opts {
     const char *input, *output;

@@ -35,7 +35,7 @@
 static const char run_usage[] =
     "usage: demq-engine run --job-dir DIR --mu MU --gamma G --seed S [options]\n"
     "\n"
-    "Runs one quasi-static cyclic-shear job at constant pressure (MODEL.md section 5): jams N\n"
+    "Runs one quasi-static cyclic-shear job at constant pressure (docs/shear.md): jams N\n"
     "disks from the seed (or reads --packing), makes the 4a boundary layers, and shears the\n"
     "cell gamma = 0 -> G -> 0 -> -G -> 0 per cycle at |gammadot| = I sqrt(P), the barostat\n"
     "holding the pressure of the mobile disks at P. Records one stroboscopic frame per cycle\n"
