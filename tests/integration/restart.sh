@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Checkpoints and exact restart of `demq-engine run` (VERIFICATION.md R1-R3, the checkpoint
+# Checkpoints and exact restart of `demq-engine run` (docs/verification.md R1-R3, the checkpoint
 # issue): R1 straight vs checkpoint + new process at the paper's parameters; R2 twenty
 # SIGKILLs (half inside file writes) against an uninterrupted run, trajectory and final
 # checkpoint compared; R3 truncated / byte-flipped checkpoints fall back, none valid starts
