@@ -185,7 +185,7 @@ json_t *demq_progress_json(const struct demq_progress *p, int has_shear);
 #define DEMQ_JOB_CHECKPOINTS "checkpoints"
 #define DEMQ_JOB_TRAJ "traj"
 #define DEMQ_JOB_ATTEMPTS "attempts"
-#define DEMQ_JOB_LOCK "lock" /* held (fcntl F_SETLK) by the one engine running the job */
+#define DEMQ_JOB_LOCK "lock"   /* held (fcntl F_SETLK) by the one engine running the job */
 #define DEMQ_JOB_SLURM "slurm" /* the Slurm wrapper's run records (schema/slurm.md) */
 #define DEMQ_JOB_ANALYSIS "analysis.h5"
 #define DEMQ_JOB_ANALYSIS_CSV "analysis-cycles.csv"
