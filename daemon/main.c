@@ -616,8 +616,10 @@ static int setup_jobs_root(struct demqd *d)
         rc = jobs ? recorded_jobs_root(d, rec, sizeof rec, &has_setting) : fail("out of memory");
     if (!rc && opt && !rec[0] && mkdir(opt, 0755) && errno != EEXIST) /* the first start */
         rc = fail("cannot create --jobs-root '%s': %s", opt, strerror(errno));
-    if (!rc && opt && !(abs = realpath(opt, NULL)))
+    if (!rc && opt && !(abs = realpath(opt, NULL)) && !rec[0])
         rc = fail("--jobs-root '%s': %s", opt, strerror(errno));
+    if (!rc && opt && !abs && !(abs = strdup(opt))) /* missing: compared with the recorded */
+        rc = fail("out of memory");
     if (!rc && !opt && rec[0] && strcmp(rec, "jobs") && !(abs = realpath(rec, NULL)))
         rc = fail("the jobs root '%s' of state dir '%s': %s (not mounted?)", rec, state,
                   strerror(errno));
@@ -643,19 +645,20 @@ static int setup_jobs_root(struct demqd *d)
     return rc;
 }
 
+/* 0, or the exit status: EX_UNAVAILABLE for a jobs root that cannot be trusted (as for the
+ * state directory), EX_SOFTWARE otherwise */
 static int start(struct demqd *d)
 {
-    int rc = demqd_db_open(d, "demq.db");
-    if (rc)
-        return fail("%s", d->errmsg);
+    if (demqd_db_open(d, "demq.db"))
+        return fail("%s", d->errmsg), EX_SOFTWARE;
     if (setup_jobs_root(d))
-        return -1;
+        return EX_UNAVAILABLE;
     uv_timer_init(d->loop, &d->sched_timer);
     d->sched_timer.data = d;
     if (demqd_recover_local(d) < 0 || d->ex->adopt(d))
-        return fail("recovery: %s", d->errmsg);
+        return fail("recovery: %s", d->errmsg), EX_SOFTWARE;
     if (demqd_http_start(d))
-        return fail("%s", d->errmsg);
+        return fail("%s", d->errmsg), EX_SOFTWARE;
     uv_signal_init(d->loop, &d->sigterm);
     uv_signal_init(d->loop, &d->sigint);
     d->sigterm.data = d->sigint.data = d;
@@ -712,9 +715,10 @@ int main(int argc, char **argv)
     raise_fd_limit(&d);
     d.loop = uv_default_loop();
     d.started_at = demqd_now();
-    if (start(&d)) {
+    int rc = start(&d);
+    if (rc) {
         demqd_db_close(&d);
-        return EX_SOFTWARE;
+        return rc;
     }
     uv_run(d.loop, UV_RUN_DEFAULT);
     uv_loop_close(d.loop);

@@ -95,6 +95,7 @@ static struct sl_attempt *attempt_add(struct demqd_slurm *S, long long job_id, l
 {
     if (S->n_a == S->cap_a) {
         int cap = S->cap_a ? 2 * S->cap_a : 64;
+        /* NOLINTNEXTLINE(bugprone-sizeof-expression): an array of pointers */
         struct sl_attempt **b = realloc(S->a, (size_t)cap * sizeof *b);
         if (!b)
             return NULL;
@@ -750,6 +751,7 @@ static void parse_poll(struct demqd_slurm *S)
 {
     if (S->n_a == 0)
         return;
+    /* NOLINTNEXTLINE(bugprone-sizeof-expression): an array of pointers */
     qsort(S->a, (size_t)S->n_a, sizeof *S->a, by_name_cmp);
     char *save = NULL;
     for (char *line = strtok_r(S->poll_out, "\n", &save); line;
@@ -759,6 +761,7 @@ static void parse_poll(struct demqd_slurm *S)
             continue;
         struct sl_attempt key, *kp = &key, **hit;
         snprintf(key.name, sizeof key.name, "%s", l.name);
+        /* NOLINTNEXTLINE(bugprone-sizeof-expression): an array of pointers */
         hit = bsearch(&kp, S->a, (size_t)S->n_a, sizeof *S->a, by_name_cmp);
         if (hit && (*hit)->poll_gen == S->poll_gen && !(*hit)->is_submitting)
             seen(S->d, *hit, &l);

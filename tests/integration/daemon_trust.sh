@@ -83,6 +83,32 @@ echo "not a socket" >"$xs"
 expect 70 "is not a socket" -- "$demqd" --state-dir "$work/b" --workers 0 --socket "$xs"
 check grep -q "not a socket" "$xs"
 
+echo "== --jobs-root: trusted as the state directory is, fixed at the first start =="
+mkdir -m 0777 "$work/jr-open"
+expect 69 "jr-open' is writable by group or others" -- "$demqd" --state-dir "$work/jr1" --workers 0 \
+  --jobs-root "$work/jr-open"
+mkdir "$work/jr-theirs" && chown nobody "$work/jr-theirs"
+expect 69 "jr-theirs' is owned by uid" -- "$demqd" --state-dir "$work/jr2" --workers 0 \
+  --jobs-root "$work/jr-theirs"
+mkdir "$work/jr" # its parent: the "shared filesystem"; the jobs root itself is made
+jsock=$work/jr3/demqd.sock
+state=$work/jr3 sock=$jsock start_daemon --workers 1 --jobs-root "$work/jr/jobs"
+sock=$jsock check dq get /v1/status 'j["jobs_root"] == "'"$work/jr/jobs"'" or exit(1)'
+kj=$(sock=$jsock dq req POST /v1/jobs '{"mu":0.1,"gamma":0.05,"seed":3,'"$common"'}' | sed 's/^[0-9]* //' |
+     "$py" -c 'import json,sys; print(json.load(sys.stdin)["job"]["key"])')
+sock=$jsock check dq wait "/v1/jobs/$kj" 'j["job"]["state"] == "succeeded"' 120
+sock=$jsock check dq get "/v1/jobs/$kj" 'j["job"]["dir"] == "'"$work/jr/jobs/$kj"'" or exit(1)'
+check [ -f "$work/jr/jobs/$kj/result.json" ] && check [ ! -e "$work/jr3/jobs/$kj" ]
+kill -TERM "$dpid" && wait "$dpid"
+dpid=
+expect 69 "keeps its job directories in '$work/jr/jobs'" -- "$demqd" --state-dir "$work/jr3" \
+  --workers 0 --jobs-root "$work/jr-other"
+check [ ! -e "$work/jr-other" ]
+mv "$work/jr" "$work/jr-moved" # as a filesystem that is not mounted
+expect 69 "not mounted" -- "$demqd" --state-dir "$work/jr3" --workers 0
+check [ ! -e "$work/jr/jobs" ] # never made again
+mv "$work/jr-moved" "$work/jr"
+
 echo "== slowloris, a connection flood, a sweep of 10^5 jobs =="
 start_daemon --workers 0 --request-timeout 2
 check abuse slowloris 2
