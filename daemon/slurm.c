@@ -794,12 +794,24 @@ static void read_progress(struct demqd *d, struct sl_attempt *a)
     json_decref(o);
 }
 
+/* running in Slurm, or ending now: its progress file is read */
+static int has_progress(const struct sl_attempt *a)
+{
+    return a->is_ending ||
+           (a->is_listed && (!strcmp(a->state, "RUNNING") || !strcmp(a->state, "COMPLETING")));
+}
+
 /* Everything one poll learned, in one transaction: the attempts' Slurm state, progress, and
  * the ends. In memory, ended attempts go only once that is committed (else the next poll
  * finds the same again: the records and Slurm's state stay). */
 static int record_poll(struct demqd_slurm *S, struct sl_end *ends, int n_ends)
 {
     struct demqd *d = S->d;
+    int any = n_ends > 0;
+    for (int i = 0; !any && i < S->n_a; i++)
+        any = S->a[i]->is_dirty || has_progress(S->a[i]);
+    if (!any) /* e.g. 1000 jobs pending, unchanged: not even a transaction */
+        return 0;
     int rc = demqd_db_begin(d);
     for (int i = 0; !rc && i < S->n_a; i++) {
         struct sl_attempt *a = S->a[i];
@@ -808,8 +820,7 @@ static int record_poll(struct demqd_slurm *S, struct sl_end *ends, int n_ends)
                                                a->node[0] ? a->node : NULL, a->restarts};
             rc = demqd_db_slurm_seen(d, a->attempt_id, &s);
         }
-        if (!rc && (a->is_ending || (a->is_listed && (!strcmp(a->state, "RUNNING") ||
-                                                      !strcmp(a->state, "COMPLETING")))))
+        if (!rc && has_progress(a))
             read_progress(d, a);
     }
     for (int i = 0; !rc && i < n_ends; i++)
