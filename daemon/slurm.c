@@ -852,37 +852,66 @@ static void log_end(struct demqd *d, const struct sl_end *x)
                   x->e.error ? ": " : "", x->e.error ? x->e.error : "");
 }
 
+/* x appended to the ends found so far (which grow as needed: most polls find none) */
+static int add_end(struct sl_end **ends, int *n, int *cap, const struct sl_end *x)
+{
+    if (*n == *cap) {
+        int c = *cap ? 2 * *cap : 16;
+        struct sl_end *b = realloc(*ends, (size_t)c * sizeof *b);
+        if (!b)
+            return -ENOMEM;
+        *ends = b;
+        *cap = c;
+    }
+    struct sl_end *e = &(*ends)[(*n)++];
+    *e = *x;
+    if (x->e.error == x->error) /* it pointed into x */
+        e->e.error = e->error;
+    e->a->is_ending = 1;
+    return 0;
+}
+
+/* The ends found recorded, then the attempts forgotten (or, if that failed, kept for the
+ * next poll) */
+static void apply_ends(struct demqd_slurm *S, struct sl_end *ends, int n_ends)
+{
+    if (record_poll(S, ends, n_ends) == 0) {
+        for (int i = 0; i < n_ends; i++) {
+            log_end(S->d, &ends[i]);
+            attempt_remove(S, ends[i].a);
+        }
+        if (n_ends)
+            slurm_schedule(S->d);
+    } else {
+        for (int i = 0; i < n_ends; i++)
+            ends[i].a->is_ending = 0;
+    }
+}
+
 static void reconcile(struct demqd_slurm *S)
 {
-    struct demqd *d = S->d;
     for (int i = 0; i < S->n_a; i++)
         if (S->a[i]->poll_gen == S->poll_gen)
             S->a[i]->is_listed = 0;
     parse_poll(S);
-    struct sl_end *ends = calloc((size_t)S->n_a + 1, sizeof *ends);
-    int n_ends = 0;
-    for (int i = 0; ends && i < S->n_a; i++) {
+    struct sl_end x, *ends = NULL;
+    int n_ends = 0, cap = 0, rc = 0;
+    for (int i = 0; !rc && i < S->n_a; i++) {
         struct sl_attempt *a = S->a[i];
         if (a->poll_gen != S->poll_gen || a->is_submitting)
             continue;
-        if (judge(S, a, &ends[n_ends]))
-            ends[n_ends++].a->is_ending = 1;
+        if (judge(S, a, &x))
+            rc = add_end(&ends, &n_ends, &cap, &x);
         else if (a->is_listed)
             send_scancel(S, a); /* a stop not sent yet (adopted, or scancel failed) */
     }
-    if (ends && record_poll(S, ends, n_ends) == 0) {
-        for (int i = 0; i < n_ends; i++) {
-            log_end(d, &ends[i]);
-            attempt_remove(S, ends[i].a);
-        }
-    } else {
+    if (rc) { /* out of memory: the same is found again at the next poll */
         for (int i = 0; i < n_ends; i++)
             ends[i].a->is_ending = 0;
-        n_ends = 0;
+    } else {
+        apply_ends(S, ends, n_ends);
     }
     free(ends);
-    if (n_ends)
-        slurm_schedule(d);
 }
 
 static void poll_free(struct demqd_slurm *S)
@@ -986,7 +1015,7 @@ static int build_calls(struct demqd_slurm *S)
     S->n_calls = n_calls;
     S->poll_gen++;
     for (int c = 0, i = 0; c < n_calls; c++) {
-        size_t cap = 8 + (size_t)NAMES_PER_CALL * 64, len = 0;
+        size_t cap = 32 + (size_t)(n < NAMES_PER_CALL ? n : NAMES_PER_CALL) * 65, len = 0;
         char *arg = S->calls[c] = malloc(cap);
         if (!arg)
             return -ENOMEM;
