@@ -1,7 +1,7 @@
 /* sweep.c - the sweep level of the analysis (MODEL.md 6, state diagram): per job the final
  * packing fraction and whether it is stationary; per (mu, Gamma) point the seeds pooled; per
  * mu the characteristic amplitudes Gamma_opt, Gamma_nc, Gamma_C and Gamma_ela. The rules are
- * in dem.h and docs/analysis.md. It reads analysis.h5 files (analyze.c) and writes sweep.h5;
+ * in dem.h and docs/analysis.md. It reads analysis.h5 files (analysis.c) and writes sweep.h5;
  * it never reads a trajectory.
  */
 #include <math.h>
@@ -10,7 +10,7 @@
 #include <string.h>
 
 #include "dem.h"
-#include "h5util.h"
+#include "dem_h5.h"
 
 int dem_sweep_phi_final(size_t n, const double *phi, double *phi_f, double *drift)
 {

@@ -1,4 +1,4 @@
-/* analyze.c - the observables of MODEL.md section 6 from a stroboscopic trajectory, streamed
+/* analysis.c - the observables of MODEL.md section 6 from a stroboscopic trajectory, streamed
  * frame by frame (definitions and choices in docs/analysis.md, output in schema/analysis.md).
  *
  * Memory is bounded by what the definitions need, never by the length of the run: a ring of
@@ -20,7 +20,7 @@
 #include <string.h>
 
 #include "dem.h"
-#include "h5util.h"
+#include "dem_h5.h"
 
 #define AN_FORMAT "demq-analysis"
 #define AN_VERSION 1

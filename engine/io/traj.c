@@ -13,7 +13,7 @@
 #include <string.h>
 
 #include "dem.h"
-#include "h5util.h"
+#include "dem_h5.h"
 
 #define TRAJ_FORMAT "demq-trajectory"
 #define TRAJ_VERSION 1

@@ -26,7 +26,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
-#include "h5util.h"
+#include "dem_h5.h"
 #include "run.h"
 
 #define CKPT_FORMAT "demq-checkpoint"

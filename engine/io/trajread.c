@@ -13,7 +13,7 @@
 #include <string.h>
 
 #include "dem.h"
-#include "h5util.h"
+#include "dem_h5.h"
 
 const char *const dem_traj_param_names[DEM_TRAJ_N_PARAMS] = {
     "mu",         "gamma", "seed", "n",         "pressure", "inertial_number", "cycles",

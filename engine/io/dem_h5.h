@@ -1,4 +1,4 @@
-/* h5util.h - the few HDF5 operations the engine's file formats need, with the engine's error
+/* dem_h5.h - the few HDF5 operations the engine's file formats need, with the engine's error
  * convention (0 or a negative DEM_E* code, message into a caller's buffer). Private to the
  * library. Objects are created without modification times, so the same content always gives
  * the same bytes. */

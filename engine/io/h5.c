@@ -1,4 +1,4 @@
-/* h5util.c - thin, checked wrappers over the HDF5 C API for the engine's file formats: every
+/* h5.c - thin, checked wrappers over the HDF5 C API for the engine's file formats: every
  * herr_t is checked, the first failure is kept as a message naming the file and the object,
  * and the HDF5 error stack is never printed (the library does not write to stderr). */
 #include <errno.h>
@@ -10,7 +10,7 @@
 #include <unistd.h>
 
 #include "dem.h"
-#include "h5util.h"
+#include "dem_h5.h"
 
 static int h5u_fail(struct h5u *h, const char *fmt, ...)
 {

@@ -7,7 +7,7 @@
 #include <string.h>
 
 #include "dem.h"
-#include "h5util.h"
+#include "dem_h5.h"
 
 #define PACKING_FORMAT "demq-packing"
 #define PACKING_VERSION 1

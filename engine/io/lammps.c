@@ -1,4 +1,4 @@
-/* lammps_data.c - LAMMPS data files, atom_style sphere, in 2D: the header (atoms, atom types,
+/* lammps.c - LAMMPS data files, atom_style sphere, in 2D: the header (atoms, atom types,
  * box bounds), the Atoms section (id type diameter density x y z [ix iy iz]) and the optional
  * Velocities section (id vx vy vz wx wy wz). No library reads this format, hence a parser
  * here; it is strict: every malformed line is an error naming the file and the line.

@@ -1,5 +1,5 @@
 /* cmd_analyze.c - demq-engine analyze: the observables of MODEL.md section 6 for one job
- * directory (analyze.c), from the stroboscopic segments and high-resolution cycles under
+ * directory (analysis.c), from the stroboscopic segments and high-resolution cycles under
  * DIR/traj/, into DIR/analysis.h5 (schema/analysis.md) and DIR/analysis-cycles.csv. A job
  * that is still running is analysed as far as its complete segments go. The sweep level is
  * cmd_sweep.c. Prints one JSON object.
