@@ -1,12 +1,23 @@
-# libdemq-engine (physics, packings, file formats) and demq-engine, its command line.
-set(DEMQ_ENGINE_SOURCES
-  core/error.c core/law.c core/rng.c core/system.c core/neigh.c core/contact.c
-  core/integrate.c core/observe.c core/pack.c core/contact_avx512.c
-  protocol/jam.c protocol/shear.c
-  io/lammps.c io/file.c io/h5.c io/packing.c io/traj.c io/trajread.c
-  analysis/voronoi.c analysis/d2min.c analysis/stats.c analysis/vanhove.c analysis/cluster.c
-  analysis/analysis.c analysis/sweep.c)
-add_library(demq-engine-lib STATIC ${DEMQ_ENGINE_SOURCES})
+# The engine in layers, each a static library that links only the layers below it:
+#
+#   core      libdemq-core: physics, neighbour list, contact kernels, observables (no HDF5)
+#   protocol  libdemq-protocol: jamming, cyclic shear                          -> core
+#   io        libdemq-io: packings, trajectories, LAMMPS data, durable files   -> protocol, HDF5
+#   analysis  libdemq-analysis: observables of a trajectory, the sweep level   -> io
+#   cli       demq-engine, the command line                                    -> all of them
+#
+# demq-engine-lib is all of it behind one header (dem.h), for the tests. Every layer is compiled
+# with -O3 -ffp-contract=off (never -ffast-math): a run is a pure function of its input.
+
+function(demq_engine_layer layer)
+  add_library(demq-${layer} STATIC ${ARGN})
+  target_include_directories(demq-${layer} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/${layer})
+  target_compile_options(demq-${layer} PRIVATE ${DEMQ_ENGINE_FLAGS})
+endfunction()
+
+demq_engine_layer(core core/error.c core/law.c core/rng.c core/system.c core/neigh.c
+  core/contact.c core/contact_avx512.c core/integrate.c core/observe.c core/pack.c)
+target_link_libraries(demq-core PUBLIC OpenMP::OpenMP_C m)
 # The AVX-512 contact kernel is compiled for AVX-512 (F, DQ, BW, VL) and chosen at run time
 # from the CPU (contact.c); everything else stays x86-64 baseline.
 include(CheckCCompilerFlag)
@@ -16,13 +27,22 @@ if(DEMQ_CC_AVX512)
     COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512bw;-mavx512vl"
     COMPILE_DEFINITIONS DEMQ_HAVE_AVX512)
 endif()
-set_target_properties(demq-engine-lib PROPERTIES OUTPUT_NAME demq-engine)
-target_include_directories(demq-engine-lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-  ${CMAKE_CURRENT_SOURCE_DIR}/core ${CMAKE_CURRENT_SOURCE_DIR}/io)
-target_compile_options(demq-engine-lib PRIVATE ${DEMQ_ENGINE_FLAGS})
-target_include_directories(demq-engine-lib PRIVATE ${HDF5_INCLUDE_DIRS})
-target_compile_definitions(demq-engine-lib PRIVATE ${HDF5_DEFINITIONS})
-target_link_libraries(demq-engine-lib PUBLIC ${HDF5_C_LIBRARIES} OpenMP::OpenMP_C m)
+
+demq_engine_layer(protocol protocol/jam.c protocol/shear.c)
+target_link_libraries(demq-protocol PUBLIC demq-core)
+
+demq_engine_layer(io io/h5.c io/file.c io/packing.c io/traj.c io/trajread.c io/lammps.c)
+target_include_directories(demq-io PUBLIC ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(demq-io PUBLIC ${HDF5_DEFINITIONS})
+target_link_libraries(demq-io PUBLIC demq-protocol ${HDF5_C_LIBRARIES})
+
+demq_engine_layer(analysis analysis/voronoi.c analysis/d2min.c analysis/stats.c
+  analysis/vanhove.c analysis/cluster.c analysis/analysis.c analysis/sweep.c)
+target_link_libraries(demq-analysis PUBLIC demq-io)
+
+add_library(demq-engine-lib INTERFACE)
+target_include_directories(demq-engine-lib INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(demq-engine-lib INTERFACE demq-analysis)
 
 add_executable(demq-engine cli/main.c cli/cmd_integrate.c cli/cmd_bench.c cli/cmd_jam.c
   job/job.c job/ckpt.c cli/cmd_analyze.c cli/cmd_sweep.c)
@@ -30,6 +50,12 @@ target_include_directories(demq-engine PRIVATE cli job)
 target_compile_options(demq-engine PRIVATE ${DEMQ_ENGINE_FLAGS})
 target_compile_definitions(demq-engine PRIVATE
   DEMQ_BUILD_FLAGS="${DEMQ_ENGINE_FLAGS_STRING}")
-target_include_directories(demq-engine PRIVATE ${HDF5_INCLUDE_DIRS})
-target_compile_definitions(demq-engine PRIVATE ${HDF5_DEFINITIONS})
 target_link_libraries(demq-engine PRIVATE demq-engine-lib PkgConfig::JANSSON ZLIB::ZLIB)
+
+# Downward only, checked at build time: each layer linked whole (every object, used or not)
+# with nothing but the layers below it, so a call from a layer into one above fails to link.
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/link_check.c "int main(void)\n{\n    return 0;\n}\n")
+foreach(layer core protocol io analysis)
+  add_executable(demq-link-${layer} ${CMAKE_CURRENT_BINARY_DIR}/link_check.c)
+  target_link_libraries(demq-link-${layer} PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,demq-${layer}>")
+endforeach()

@@ -19,7 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
+#include "dem_analysis.h"
 #include "dem_h5.h"
 
 #define AN_FORMAT "demq-analysis"

@@ -7,7 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
+#include "dem_analysis.h"
 
 struct ranked {
     double v;

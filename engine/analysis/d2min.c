@@ -4,7 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
+#include "dem_analysis.h"
 
 static int check_pairs(size_t n, size_t n_pairs, const uint32_t *pi, const uint32_t *pj)
 {

@@ -2,7 +2,7 @@
  * parameter (definitions in dem.h). */
 #include <math.h>
 
-#include "dem.h"
+#include "dem_analysis.h"
 
 int dem_stats_memory(size_t n, const double *dxp, const double *dyp, const double *dx,
                      const double *dy, const uint8_t *is_included, double *m)

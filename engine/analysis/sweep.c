@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
+#include "dem_analysis.h"
 #include "dem_h5.h"
 
 int dem_sweep_phi_final(size_t n, const double *phi, double *phi_f, double *drift)

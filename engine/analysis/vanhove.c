@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
+#include "dem_analysis.h"
 
 int dem_vanhove_init(struct dem_vanhove *g, size_t n_bins, double width)
 {

@@ -21,7 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
+#include "dem_analysis.h"
 
 struct dem_voronoi_cand {
     double dx, dy, d2;

@@ -26,7 +26,7 @@
 #include <string.h>
 
 #include "contact_kernel.h"
-#include "dem.h"
+#include "dem_core.h"
 #include "par.h"
 
 /* One pair, exactly the scalar form of the vector kernel. Returns 0 if the pair does not touch

@@ -3,7 +3,7 @@
 #ifndef DEMQ_CONTACT_KERNEL_H
 #define DEMQ_CONTACT_KERNEL_H
 
-#include "dem.h"
+#include "core_internal.h"
 
 /* Slices per block of the virial's partial sums: the sums are made block by block, then added
  * in block order, so that threads working whole blocks give the bits of one thread. */

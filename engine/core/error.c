@@ -1,5 +1,5 @@
 /* error.c - the engine's error codes and their messages. */
-#include "dem.h"
+#include "dem_core.h"
 
 const char *dem_strerror(int code)
 {

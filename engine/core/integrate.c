@@ -2,7 +2,7 @@
  * w, drift of x, (forces), half kick. Driven particles are skipped: their motion is set by
  * whoever drives them. Positions are wrapped into the periodic box after every drift, so the
  * state never depends on when the neighbour list was last rebuilt. */
-#include "dem.h"
+#include "core_internal.h"
 #include "par.h"
 
 /* Periodic wrap of one coordinate, written as selects so that the loops vectorise. */
@@ -23,7 +23,8 @@ DEM_HOT_LOOP static void first(struct dem_system *s, size_t lo, size_t n)
     const double *restrict fx = s->fx, *restrict fy = s->fy, *restrict tq = s->tq;
     const double *restrict dtfm = s->dtfm, *restrict dtir = s->dtir, *restrict dtv = s->dtv;
     int32_t *restrict ix = s->ix, *restrict iy = s->iy;
-    DEM_IVDEP for (size_t i = lo; i < n; i++) {
+    DEM_IVDEP for (size_t i = lo; i < n; i++)
+    {
         vx[i] += dtfm[i] * fx[i];
         vy[i] += dtfm[i] * fy[i];
         x[i] = wrap1(x[i] + dtv[i] * vx[i], b.xlo, b.lx, &ix[i]);
@@ -37,7 +38,8 @@ DEM_HOT_LOOP static void second(struct dem_system *s, size_t lo, size_t n)
     double *restrict vx = s->vx, *restrict vy = s->vy, *restrict w = s->w;
     const double *restrict fx = s->fx, *restrict fy = s->fy, *restrict tq = s->tq;
     const double *restrict dtfm = s->dtfm, *restrict dtir = s->dtir;
-    DEM_IVDEP for (size_t i = lo; i < n; i++) {
+    DEM_IVDEP for (size_t i = lo; i < n; i++)
+    {
         vx[i] += dtfm[i] * fx[i];
         vy[i] += dtfm[i] * fy[i];
         w[i] += dtir[i] * tq[i];

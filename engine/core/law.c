@@ -2,7 +2,7 @@
  * Nothing here computes forces; contact.c does. */
 #include <math.h>
 
-#include "dem.h"
+#include "dem_core.h"
 
 double dem_model_tcol(double kn, double restitution)
 {

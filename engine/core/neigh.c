@@ -14,7 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
+#include "core_internal.h"
 #include "par.h"
 
 /* The arrays a build makes (the list, its history and columns), not the scratch. */
@@ -310,7 +310,7 @@ static int layout(struct dem_neigh *nl, const struct rows *p, size_t n)
     memcpy(fill, t.col_first, (n + 1) * sizeof *fill);
     for (size_t i = 0; i < n; i++)
         DEM_NL_ROW(&t, i, k)
-            t.col_k[fill[t.j[k]]++] = (uint32_t)k;
+    t.col_k[fill[t.j[k]]++] = (uint32_t)k;
     free(fill);
 
     t.cap_slots = t.n_slots;
@@ -397,7 +397,8 @@ DEM_HOT_LOOP static int moved_beyond_range(const struct dem_system *s, double li
                            *restrict y0 = nl->y0;
     const double lx = s->box.lx, ly = s->box.ly;
     long beyond = 0;
-    DEM_IVDEP for (size_t k = lo; k < hi; k++) {
+    DEM_IVDEP for (size_t k = lo; k < hi; k++)
+    {
         double dx = x[k] - x0[k], dy = y[k] - y0[k];
         dx = dx > 0.5 * lx ? dx - lx : (dx < -0.5 * lx ? dx + lx : dx);
         dy = dy > 0.5 * ly ? dy - ly : (dy < -0.5 * ly ? dy + ly : dy);

@@ -4,7 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
+#include "core_internal.h"
 
 double dem_observe_kinetic(const struct dem_system *s)
 {
@@ -79,12 +79,12 @@ int dem_observe_coordination_fixed(const struct dem_system *s, int min_contacts,
     size_t n_contacts = 0, n_fixed_pairs = 0, n_counted = n;
     for (size_t i = 0; start && count && i < n; i++)
         DEM_NL_ROW(nl, i, k)
-            if (nl->is_touching[k]) {
-                count[i]++;
-                count[nl->j[k]]++;
-                n_contacts++;
-                n_fixed_pairs += fixed && fixed[i] && fixed[nl->j[k]];
-            }
+    if (nl->is_touching[k]) {
+        count[i]++;
+        count[nl->j[k]]++;
+        n_contacts++;
+        n_fixed_pairs += fixed && fixed[i] && fixed[nl->j[k]];
+    }
     uint32_t *adj = malloc((2 * n_contacts + 1) * sizeof *adj);
     uint32_t *stack = malloc((n + 1) * sizeof *stack);
     size_t *pos = malloc((n + 1) * sizeof *pos);
@@ -97,10 +97,10 @@ int dem_observe_coordination_fixed(const struct dem_system *s, int min_contacts,
     memcpy(pos, start, (n + 1) * sizeof *pos);
     for (size_t i = 0; i < n; i++)
         DEM_NL_ROW(nl, i, k)
-            if (nl->is_touching[k]) {
-                adj[pos[i]++] = nl->j[k];
-                adj[pos[nl->j[k]]++] = (uint32_t)i;
-            }
+    if (nl->is_touching[k]) {
+        adj[pos[i]++] = nl->j[k];
+        adj[pos[nl->j[k]]++] = (uint32_t)i;
+    }
 
     /* remove rattlers until every remaining disk has enough contacts among the remaining */
     for (size_t i = 0; fixed && i < n; i++)

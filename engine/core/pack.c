@@ -5,7 +5,7 @@
 #include <math.h>
 #include <stdio.h>
 
-#include "dem.h"
+#include "dem_core.h"
 
 #define PACK_RELAX_STEPS 3000
 #define PACK_DAMPING 0.98 /* velocities are multiplied by this after every relaxation step */

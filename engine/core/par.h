@@ -10,7 +10,7 @@
 #include <omp.h>
 #endif
 
-#include "dem.h"
+#include "core_internal.h"
 
 /* The threads a system's loops use: n_threads, but at most one per DEM_DISKS_PER_THREAD disks
  * (below that a thread's share costs more in synchronisation, about ten fork, join and barrier

@@ -1,6 +1,6 @@
 /* rng.c - xoshiro256** seeded through splitmix64: a small, fast generator whose whole state is
  * four words, so a checkpoint can store it. Seeds come from the job, never from time or pid. */
-#include "dem.h"
+#include "dem_core.h"
 
 static uint64_t splitmix64(uint64_t *x)
 {

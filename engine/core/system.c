@@ -7,7 +7,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "dem.h"
+#include "core_internal.h"
 #include "par.h"
 
 int dem_system_init(struct dem_system *s, size_t n)
@@ -214,7 +214,8 @@ int dem_history_collect(const struct dem_system *s, struct dem_history *h)
         return DEM_ENOMEM;
     }
     for (size_t i = 0; i < s->n; i++)
-        DEM_NL_ROW(nl, i, k) {
+        DEM_NL_ROW(nl, i, k)
+        {
             if (!nl->is_touching[k])
                 continue;
             h->pair[2 * h->n] = (uint32_t)i;
@@ -240,12 +241,12 @@ static int apply_history(struct dem_system *s, const struct dem_history *h)
             return DEM_EINVAL;
         }
         DEM_NL_ROW(nl, i, k)
-            if (nl->j[k] == j) {
-                nl->is_touching[k] = 1;
-                nl->sx[k] = h->spring[2 * c];
-                nl->sy[k] = h->spring[2 * c + 1];
-                break;
-            }
+        if (nl->j[k] == j) {
+            nl->is_touching[k] = 1;
+            nl->sx[k] = h->spring[2 * c];
+            nl->sy[k] = h->spring[2 * c + 1];
+            break;
+        }
     }
     return DEM_OK;
 }
@@ -357,8 +358,8 @@ int dem_system_clone(struct dem_system *dst, const struct dem_system *src)
     b->n_slices = a->n_slices;
     b->cap_scratch = n;
     if (!b->first || !b->last || !b->len || !b->slice_first || !b->col_first || !b->col_k ||
-        !b->j || !b->is_touching || !b->sx || !b->sy || !b->pf1 || !b->pf2 || !b->ptj ||
-        !b->rec || !b->vblk || !b->x0 || !b->y0 || !b->cell_next || !b->scratch) {
+        !b->j || !b->is_touching || !b->sx || !b->sy || !b->pf1 || !b->pf2 || !b->ptj || !b->rec ||
+        !b->vblk || !b->x0 || !b->y0 || !b->cell_next || !b->scratch) {
         dem_system_release(dst);
         return DEM_ENOMEM;
     }

@@ -11,7 +11,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "dem.h"
+#include "dem_io.h"
 
 static int fsync_parent_dir(const char *path)
 {

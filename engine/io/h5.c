@@ -9,8 +9,8 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "dem.h"
 #include "dem_h5.h"
+#include "dem_io.h"
 
 static int h5u_fail(struct h5u *h, const char *fmt, ...)
 {
@@ -31,8 +31,8 @@ static void quiet(void)
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
 }
 
-static int create(struct h5u *h, const char *path, size_t userblock, size_t size_hint,
-                  char *errmsg, size_t size)
+static int create(struct h5u *h, const char *path, size_t userblock, size_t size_hint, char *errmsg,
+                  size_t size)
 {
     quiet();
     *h = (struct h5u){.errmsg = errmsg,

@@ -12,7 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
+#include "dem_io.h"
 
 struct reader {
     FILE *fp;

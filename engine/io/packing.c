@@ -6,8 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
 #include "dem_h5.h"
+#include "dem_io.h"
 
 #define PACKING_FORMAT "demq-packing"
 #define PACKING_VERSION 1

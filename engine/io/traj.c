@@ -12,8 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
 #include "dem_h5.h"
+#include "dem_io.h"
 
 #define TRAJ_FORMAT "demq-trajectory"
 #define TRAJ_VERSION 1

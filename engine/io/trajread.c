@@ -12,8 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
 #include "dem_h5.h"
+#include "dem_io.h"
 
 const char *const dem_traj_param_names[DEM_TRAJ_N_PARAMS] = {
     "mu",         "gamma", "seed", "n",         "pressure", "inertial_number", "cycles",

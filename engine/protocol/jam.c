@@ -41,7 +41,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
+#include "core_internal.h"
+#include "dem_protocol.h"
 
 #define JAM_CHECK_EVERY 10 /* steps between two relaxation checks */
 #define JAM_MAX_BISECTIONS 40
@@ -214,11 +215,11 @@ static double mean_contact_force(const struct dem_system *s)
     const struct dem_neigh *nl = &s->nl;
     for (size_t i = 0; i < s->n; i++)
         DEM_NL_ROW(nl, i, k)
-            if (nl->is_touching[k]) {
-                double dx = s->x[i] - s->x[nl->j[k]], dy = s->y[i] - s->y[nl->j[k]];
-                dem_box_min_image(&s->box, &dx, &dy);
-                sum_r += sqrt(dx * dx + dy * dy);
-            }
+    if (nl->is_touching[k]) {
+        double dx = s->x[i] - s->x[nl->j[k]], dy = s->y[i] - s->y[nl->j[k]];
+        dem_box_min_image(&s->box, &dx, &dy);
+        sum_r += sqrt(dx * dx + dy * dy);
+    }
     return sum_r > 0.0 ? (s->virial[0] + s->virial[3]) / sum_r : 0.0;
 }
 
@@ -282,7 +283,8 @@ static double touching_factor(struct dem_system *s)
     double rmax = 0.0, c = 0.0;
     for (size_t i = 0; i < s->n; i++) {
         rmax = s->r[i] > rmax ? s->r[i] : rmax;
-        DEM_NL_ROW(nl, i, k) {
+        DEM_NL_ROW(nl, i, k)
+        {
             uint32_t j = nl->j[k];
             double dx = s->x[i] - s->x[j], dy = s->y[i] - s->y[j];
             dem_box_min_image(&s->box, &dx, &dy);

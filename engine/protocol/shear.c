@@ -39,18 +39,19 @@
  * or dilates at a steady rate, a proportional law alone holds P_m off the target by exactly
  * what drives that rate (B_ref tau_p (dH/dt) / H); the integral carries the rate instead, so
  * the cycle-mean pressure stays on target during aging too. With tau_i = 4 tau the loop is
- * critically damped (damping ratio sqrt(B / B_ref)). The default tau_p = sqrt(t_ac t_cycle), the geometric mean of the acoustic time
- * across the cell, t_ac = L / sqrt(k_n / rho), and the cycle time: slower than sound crosses
- * the cell, faster than the strain cycle, as MODEL.md asks. At the paper's scale (N = 5000,
- * L = 166, I = 2e-4, Gamma = 0.05) t_ac = 166, t_cycle = 15,800 and tau_p = 1,620.
+ * critically damped (damping ratio sqrt(B / B_ref)). The default tau_p = sqrt(t_ac t_cycle), the
+ * geometric mean of the acoustic time across the cell, t_ac = L / sqrt(k_n / rho), and the cycle
+ * time: slower than sound crosses the cell, faster than the strain cycle, as MODEL.md asks. At the
+ * paper's scale (N = 5000, L = 166, I = 2e-4, Gamma = 0.05) t_ac = 166, t_cycle = 15,800 and tau_p
+ * = 1,620.
  */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
+#include "dem_protocol.h"
 
-#define BAROSTAT_B_REF 0.5     /* x k_n, see above */
+#define BAROSTAT_B_REF 0.5    /* x k_n, see above */
 #define BAROSTAT_INTEGRAL 4.0 /* tau_i / tau_p, see above */
 
 void dem_shear_defaults(struct dem_shear_params *p)

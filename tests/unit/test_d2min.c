@@ -5,8 +5,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
 #include "check.h"
+#include "core_internal.h" /* the list layout: white-box */
+#include "dem.h"
 
 /* the touching pairs of a dense packing, as a pair list */
 static size_t contacts(const struct dem_system *s, uint32_t **pi, uint32_t **pj)
@@ -16,11 +17,11 @@ static size_t contacts(const struct dem_system *s, uint32_t **pi, uint32_t **pj)
     *pj = malloc((s->nl.n_pairs + 1) * sizeof **pj);
     for (size_t i = 0; i < s->n; i++)
         DEM_NL_ROW(&s->nl, i, k)
-            if (s->nl.is_touching[k]) {
-                (*pi)[m] = (uint32_t)i;
-                (*pj)[m] = s->nl.j[k];
-                m++;
-            }
+    if (s->nl.is_touching[k]) {
+        (*pi)[m] = (uint32_t)i;
+        (*pj)[m] = s->nl.j[k];
+        m++;
+    }
     return m;
 }
 

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "core_internal.h" /* the list layout: white-box */
 #include "dem.h"
 
 int main(void)
@@ -29,7 +30,8 @@ int main(void)
     /* the driven pair is not listed; the mobile-driven pair is */
     int listed01 = 0, listed23 = 0;
     for (uint32_t i = 0; i < s.n; i++)
-        DEM_NL_ROW(&s.nl, i, k) {
+        DEM_NL_ROW(&s.nl, i, k)
+        {
             listed01 |= i == 0 && s.nl.j[k] == 1;
             listed23 |= i == 2 && s.nl.j[k] == 3;
         }

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "check.h"
+#include "core_internal.h" /* the list layout: white-box */
 #include "dem.h"
 
 struct sums {
@@ -29,7 +30,8 @@ static void contact_sums(const struct dem_system *s, struct sums *out)
 {
     memset(out, 0, sizeof *out);
     for (uint32_t i = 0; i < s->n; i++)
-        DEM_NL_ROW(&s->nl, i, k) {
+        DEM_NL_ROW(&s->nl, i, k)
+        {
             if (!s->nl.is_touching[k])
                 continue;
             uint32_t j = s->nl.j[k];

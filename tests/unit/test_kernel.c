@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "core_internal.h" /* the list layout: white-box */
 #include "dem.h"
 #include "same_system.h"
 

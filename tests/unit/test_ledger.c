@@ -19,6 +19,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "core_internal.h" /* the list layout: white-box */
 #include "dem.h"
 
 struct ledger {
@@ -56,7 +57,8 @@ static void account(const struct dem_system *s, const struct vel *half, const st
     L->last_damp_n = 0.0;
     L->last_work_t = 0.0;
     for (uint32_t i = 0; i < s->n; i++)
-        DEM_NL_ROW(&s->nl, i, k) {
+        DEM_NL_ROW(&s->nl, i, k)
+        {
             if (!s->nl.is_touching[k])
                 continue;
             uint32_t j = s->nl.j[k];

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "core_internal.h" /* the list layout: white-box */
 #include "dem.h"
 
 static int same_bits(const double *a, const double *b, size_t n)
@@ -55,7 +56,7 @@ static void check_complete(const struct dem_system *s, double skin)
             want++;
             int found = 0;
             DEM_NL_ROW(&s->nl, i, k)
-                found |= s->nl.j[k] == j;
+            found |= s->nl.j[k] == j;
             missing += !found;
         }
     CHECK_EQ_INT(missing, 0);
@@ -72,12 +73,12 @@ static int spring_of(const struct dem_system *s, const uint32_t *index_of, int64
 {
     uint32_t i = index_of[id_a], j = index_of[id_b], lo = i < j ? i : j, hi = i < j ? j : i;
     DEM_NL_ROW(&s->nl, lo, k)
-        if (s->nl.j[k] == hi && s->nl.is_touching[k]) {
-            const double sign = lo == i ? 1.0 : -1.0;
-            out[0] = sign * s->nl.sx[k];
-            out[1] = sign * s->nl.sy[k];
-            return 1;
-        }
+    if (s->nl.j[k] == hi && s->nl.is_touching[k]) {
+        const double sign = lo == i ? 1.0 : -1.0;
+        out[0] = sign * s->nl.sx[k];
+        out[1] = sign * s->nl.sy[k];
+        return 1;
+    }
     return 0;
 }
 
@@ -101,22 +102,22 @@ static void test_reorder(void)
     for (uint32_t i = 0; i < n; i++) {
         const uint32_t k = ib[a.id[i]];
         moved += k != i;
-        same += a.x[i] == b.x[k] && a.y[i] == b.y[k] && a.vx[i] == b.vx[k] &&
-                a.vy[i] == b.vy[k] && a.w[i] == b.w[k] && a.r[i] == b.r[k];
+        same += a.x[i] == b.x[k] && a.y[i] == b.y[k] && a.vx[i] == b.vx[k] && a.vy[i] == b.vy[k] &&
+                a.w[i] == b.w[k] && a.r[i] == b.r[k];
         const double d[3] = {a.fx[i] - b.fx[k], a.fy[i] - b.fy[k], a.tq[i] - b.tq[k]};
         for (int c = 0; c < 3; c++)
             fdiff = fabs(d[c]) > fdiff ? fabs(d[c]) : fdiff;
         f_max = fabs(a.fx[i]) > f_max ? fabs(a.fx[i]) : f_max;
         DEM_NL_ROW(&a.nl, i, q)
-            if (a.nl.is_touching[q]) {
-                n_touch_a++;
-                double sa[2], sb[2];
-                spring_of(&a, ia, a.id[i], a.id[a.nl.j[q]], sa);
-                springs_ok += spring_of(&b, ib, a.id[i], a.id[a.nl.j[q]], sb) &&
-                              sa[0] == sb[0] && sa[1] == sb[1];
-            }
+        if (a.nl.is_touching[q]) {
+            n_touch_a++;
+            double sa[2], sb[2];
+            spring_of(&a, ia, a.id[i], a.id[a.nl.j[q]], sa);
+            springs_ok +=
+                spring_of(&b, ib, a.id[i], a.id[a.nl.j[q]], sb) && sa[0] == sb[0] && sa[1] == sb[1];
+        }
         DEM_NL_ROW(&b.nl, i, q)
-            n_touch_b += b.nl.is_touching[q];
+        n_touch_b += b.nl.is_touching[q];
     }
     NOTE("reorder: %zu of %zu disks moved in the order; %zu contacts; largest force difference "
          "%.2g (largest force %.3g)",
@@ -208,8 +209,8 @@ int main(void)
                 continue;
             n_touch++;
             DEM_NL_ROW(&b.nl, i, q)
-                if (b.nl.j[q] == pj[k] && b.nl.is_touching[q] && b.nl.sx[q] == psx[k])
-                    n_kept++;
+            if (b.nl.j[q] == pj[k] && b.nl.is_touching[q] && b.nl.sx[q] == psx[k])
+                n_kept++;
         }
     CHECK(n_touch > 0);
     CHECK_EQ_INT(n_kept, n_touch);

@@ -1,0 +1,339 @@
+/* dem_analysis.h - libdemq-analysis, the observables of MODEL.md section 6: pure functions on
+ * arrays of positions, radii and displacements (voronoi.c, d2min.c, stats.c, vanhove.c,
+ * cluster.c), the streaming analysis of one job's trajectory into analysis.h5 (analysis.c) and
+ * the sweep level (sweep.c). Like the rest of the engine they never print and never exit: they
+ * return 0 or a negative DEM_E* code. */
+#ifndef DEM_ANALYSIS_H
+#define DEM_ANALYSIS_H
+
+#include "dem_core.h"
+#include "dem_io.h"
+
+/* Radical (Laguerre) Voronoi tessellation (voronoi.c). The cell of disk i is the set of points
+ * p whose power distance |p - x_i|^2 - R_i^2 is the smallest over all disks (and, in a periodic
+ * box, all their images). For two disk sizes this is the correct generalisation of the Voronoi
+ * cell: the boundary between two touching disks passes through their contact point, and the
+ * cells tile the plane. The local packing fraction is phi_i = pi R_i^2 / V_i.
+ */
+/* Area reported for a cell that is not bounded (non-periodic tessellation only: the disks on
+ * the hull of the set, e.g. the outer boundary layer of the shear cell). */
+#define DEM_VORONOI_UNBOUNDED (-1.0)
+
+struct dem_voronoi_cand;
+
+/* A tessellation workspace (caller-owned: dem_voronoi_init / dem_voronoi_release). It keeps
+ * a copy of the positions (wrapped into the box when periodic) and a cell list; after
+ * dem_voronoi_cell() the polygon of that one cell is in vx, vy (absolute coordinates, around
+ * the disk's wrapped centre, counter-clockwise) with nbr[k] the disk whose half-plane bounds
+ * the edge from vertex k to vertex k + 1 (-1: the edge is on the construction square, i.e. the
+ * cell is unbounded). */
+struct dem_voronoi {
+    size_t n;
+    int is_periodic;
+    struct dem_box box;    /* periodic: the box; otherwise the bounding box of the centres */
+    double *x, *y, *r;     /* copies, wrapped into the box when periodic */
+    double r_max, spacing; /* largest radius, mean spacing sqrt(area / n) */
+    /* cell list */
+    size_t ncx, ncy;
+    double hx, hy;
+    size_t *cell_first; /* ncx * ncy + 1 offsets into cell_item */
+    size_t *cell_item;
+    /* candidate neighbours of the current cell (offset from the centre, index; voronoi.c) */
+    size_t n_cand, cap_cand;
+    struct dem_voronoi_cand *cand;
+    /* the current cell polygon */
+    size_t nv, cap_v;
+    double *vx, *vy;
+    long *nbr;
+    double *sx, *sy; /* the clipping buffer (cap_v) */
+    long *snbr;
+    double rc_used; /* the cutoff that made the last cell certain */
+};
+
+/* Sets up the workspace for n disks at (x, y) with radii r. is_periodic: box is periodic in x
+ * and y (box->lx, ly > 0 required); otherwise box is ignored (may be NULL) and the disks on
+ * the hull get unbounded cells. Radii must be >= 0. DEM_EINVAL on bad input, DEM_ENOMEM. */
+int dem_voronoi_init(struct dem_voronoi *v, size_t n, const double *x, const double *y,
+                     const double *r, const struct dem_box *box, int is_periodic);
+void dem_voronoi_release(struct dem_voronoi *v);
+
+/* Computes the cell of disk i into v->vx, vy, nbr, nv and its area into *area
+ * (DEM_VORONOI_UNBOUNDED for an unbounded cell; 0 for an empty cell, possible only for
+ * strongly overlapping disks). The neighbour search starts at a cutoff of
+ * 2 r_max + 3 spacings and doubles until no disk beyond the cutoff can cut the cell. */
+int dem_voronoi_cell(struct dem_voronoi *v, size_t i, double *area);
+
+/* All cell areas (area[n]) in one call: init, every cell, release. */
+int dem_voronoi_areas(size_t n, const double *x, const double *y, const double *r,
+                      const struct dem_box *box, int is_periodic, double *area);
+
+/* phi_i = pi r_i^2 / area_i; -1 where the cell is unbounded or empty. */
+void dem_voronoi_local_phi(size_t n, const double *r, const double *area, double *phi);
+
+/* ---- non-affine motion over a cycle (d2min.c) ---------------------------------------- */
+
+/* Contact-based D2min, the paper's definition (MODEL.md section 6):
+ *     d_i = dr_i - sum_{j in contacts(i)} dr_j / N_i,   D2min = < |d_i|^2 >,
+ * with the displacement taken relative to the imposed affine deformation of the cell,
+ *     dr_i = x_i - F x0_i,
+ * F the 2 x 2 deformation gradient from the reference frame (gamma = 0 at the start of the
+ * cycle) to the current one, row-major {Fxx, Fxy, Fyx, Fyy}; for the shear cell
+ * F = {1, gamma H/H0, 0, H/H0}; NULL means the identity. Without removing F, a homogeneous
+ * deformation E would leave d_i = E (x0_i - mean of x0_j) != 0 wherever a disk is off the
+ * centroid of its contacts; with it, any translation plus the cell's own affine deformation
+ * gives d_i = 0 (VERIFICATION A5). The origin of the coordinates does not matter: it shifts
+ * every dr_i by the same vector, which the neighbour mean removes.
+ * Contacts: n_pairs pairs (pi[k], pj[k]) of the reference frame, each listed once. Positions
+ * are unwrapped (continuous in time). d2[i] = |d_i|^2, or -1 for a disk without contacts;
+ * *mean averages d2 over the disks with is_included[i] (NULL: all) and N_i > 0, *n_used their
+ * number. DEM_EINVAL on a bad index or when no disk qualifies. */
+int dem_d2min_contact(size_t n, const double *x0, const double *y0, const double *x,
+                      const double *y, const double F[4], size_t n_pairs, const uint32_t *pi,
+                      const uint32_t *pj, const uint8_t *is_included, double *d2, double *mean,
+                      size_t *n_used);
+
+/* Falk-Langer D2min over the same contacts, the local best affine fit:
+ *     D2min_i = min_E sum_j |(dr_j - dr_i) - E (x0_j - x0_i)|^2 / N_i,
+ * zero for any affine field, whatever its gradient. x0_j - x0_i is taken in the minimum image
+ * of box when box is not NULL. d2[i] = -1 where the fit is undetermined (N_i < 2 or collinear
+ * contacts); mean and n_used as above. */
+int dem_d2min_falk_langer(size_t n, const double *x0, const double *y0, const double *x,
+                          const double *y, const struct dem_box *box, size_t n_pairs,
+                          const uint32_t *pi, const uint32_t *pj, const uint8_t *is_included,
+                          double *d2, double *mean, size_t *n_used);
+
+/* ---- statistics of one-cycle displacements (stats.c) --------------------------------- */
+
+/* Memory function M = - < dx_i(t_w - 1, 1) . dx_i(t_w, 1) > / < |dx_i(t_w, 1)|^2 > over the
+ * disks with is_included[i] (NULL: all): (dxp, dyp) the previous cycle's displacements,
+ * (dx, dy) this cycle's. M = 1 for exact back-and-forth motion (the paper's sign), 0 for
+ * uncorrelated steps. DEM_EINVAL if no disk or no motion. */
+int dem_stats_memory(size_t n, const double *dxp, const double *dyp, const double *dx,
+                     const double *dy, const uint8_t *is_included, double *m);
+
+/* 2D non-Gaussian parameter alpha_2 = <r^4> / (2 <r^2>^2) - 1 of displacements (dx, dy):
+ * 0 for a Gaussian, -1/2 for steps of one fixed length. DEM_EINVAL if no disk or no motion. */
+int dem_stats_alpha2(size_t n, const double *dx, const double *dy, const uint8_t *is_included,
+                     double *alpha2);
+
+/* Centred running mean of width w over a series: out[t] = mean of in[t - w/2 .. t + w - 1 - w/2]
+ * (integer division: width 15 is t - 7 .. t + 7, width 50 is t - 25 .. t + 24); NaN where the
+ * window does not fit in 0 .. n - 1 or holds a NaN. in and out must not overlap. */
+int dem_stats_running_mean(size_t n, const double *in, size_t width, double *out);
+
+/* ---- self Van Hove function (vanhove.c) ---------------------------------------------- */
+
+/* A histogram of |d_i| / scale over many frames: bin k is [k width, (k + 1) width); values
+ * beyond the last bin are counted in n_over. The density G_s = count / (n_total width)
+ * integrates to 1 - n_over / n_total. */
+struct dem_vanhove {
+    size_t n_bins;
+    double width;
+    double *count;  /* n_bins */
+    double n_total; /* every value added */
+    double n_over;  /* values >= n_bins width */
+};
+int dem_vanhove_init(struct dem_vanhove *g, size_t n_bins, double width);
+void dem_vanhove_release(struct dem_vanhove *g);
+/* Adds |d[i]| / scale for the disks with is_included[i] (NULL: all). */
+int dem_vanhove_add(struct dem_vanhove *g, size_t n, const double *d, double scale,
+                    const uint8_t *is_included);
+int dem_vanhove_density(const struct dem_vanhove *g, double *density);
+/* Fit of the tail G_s ~ A exp(-d / xi): weighted least squares of ln G_s against the bin centre
+ * (weights: the counts) over the bins from the first whose centre is >= d_min up to the last
+ * of the contiguous run with count >= min_count. d_lo, d_hi: the range used; xi_err: the
+ * standard error of the fit. DEM_EINVAL (xi NaN) with fewer than 3 bins or no decay. */
+struct dem_vanhove_fit {
+    double xi, xi_err, log_amplitude;
+    double d_lo, d_hi;
+    size_t n_bins_used;
+};
+int dem_vanhove_tail_fit(const struct dem_vanhove *g, double d_min, double min_count,
+                         struct dem_vanhove_fit *fit);
+
+/* ---- contacts and clusters (cluster.c) ----------------------------------------------- */
+
+/* A list of pairs (i[k], j[k]), i < j. */
+struct dem_pairs {
+    size_t n, cap;
+    uint32_t *i, *j;
+};
+void dem_pairs_release(struct dem_pairs *p);
+/* Every pair of disks in contact, r_ij < R_i + R_j, from positions and radii (open geometry,
+ * no periodic images), by binning; out is initialised here. DEM_EINVAL for non-finite input or
+ * a set so sparse its bounding box would need more than about 4 bins per disk. */
+int dem_cluster_contacts(size_t n, const double *x, const double *y, const double *r,
+                         struct dem_pairs *out);
+/* Labels the round(fraction m) (at least 1) disks with the largest finite value among the m
+ * included ones (ties: lower index first); *n_labelled their number. */
+int dem_cluster_top(size_t n, const double *value, const uint8_t *is_included, double fraction,
+                    uint8_t *is_labelled, size_t *n_labelled);
+/* Clustering level: the size of the largest connected component of the labelled disks, two
+ * labelled disks being connected when in contact (r_ij < R_i + R_j; minimum image of box when
+ * box is not NULL), divided by the number labelled; *largest (may be NULL) the size. O(m^2)
+ * in the m labelled disks. DEM_EINVAL if none is labelled. */
+int dem_cluster_level(size_t n, const double *x, const double *y, const double *r,
+                      const struct dem_box *box, const uint8_t *is_labelled, double *level,
+                      size_t *largest);
+
+/* ---- the analysis of one job's trajectory (analysis.c; schema/analysis.md) ------------- */
+
+/* Settings; dem_analysis_defaults() gives the documented ones (docs/analysis.md). */
+struct dem_analysis_opts {
+    uint64_t t_f;             /* filter of the coarse-grained displacement (15) */
+    double top_fraction;      /* labelled fraction for the clustering level (0.05) */
+    uint64_t cluster_window;  /* Dt: windows [k Dt, (k + 1) Dt) (100 cycles) */
+    uint64_t msd_every;       /* MSD origins every this many cycles, plus log-spaced (100) */
+    uint64_t voronoi_every;   /* Voronoi frames every this many cycles, plus the last (100) */
+    double transient;         /* cycles with t_w Gamma < transient are the transient (20) */
+    double gs_width;          /* G_s bin width in d_x (0.1) ... */
+    size_t gs_bins;           /* ... and bins (200: d_x < 20) */
+    size_t map_bins;          /* bins along x of the spatio-temporal map (40) */
+    double phi_lo, phi_width; /* histogram of phi_i: bins from phi_lo of phi_width (0.5, ... */
+    size_t phi_bins;          /* ... 0.005, 120: up to 1.1), plus under- and overflow */
+};
+void dem_analysis_defaults(struct dem_analysis_opts *o);
+
+/* D2min over one high-resolution cycle. */
+struct dem_analysis_hires {
+    uint64_t cycle;
+    size_t n_frames, n_contacts;
+    double *gamma, *d2min, *d2min_fl;
+};
+
+/* The streaming analysis: init, dem_analysis_frame() for frames 0, 1, ... in order,
+ * dem_analysis_hires() for each high-resolution file, dem_analysis_finish(), then the writers.
+ * Per-cycle series have n_frames entries, NaN where a definition needs frames that are not
+ * there (dx2 of the last frame, M of frames 0 and the last, the coarse-grained quantities of
+ * the first t_f - 1 and the last t_f frames, smoothed values whose window does not fit). */
+struct dem_analysis {
+    struct dem_analysis_opts o;
+    size_t n, n_mobile;
+    uint64_t n_frames, n_seen;
+    double gamma_amp, L, xc;
+    double *radius;
+    uint8_t *is_mobile;
+    /* per cycle t_w */
+    double *phi, *dx2, *m, *m_xy, *alpha2, *p_dx_gt3, *dr2_cg, *cluster, *z, *pressure;
+    double *dx2_s15, *dx2_s50, *m_s15, *m_s50, *m_fig2d; /* after finish */
+    double *map;                                         /* n_frames x map_bins */
+    /* G_s of cycles after the transient, and its tail fit */
+    struct dem_vanhove gs;
+    uint64_t gs_cycles, gs_first, gs_last;
+    struct dem_vanhove_fit fit;
+    int has_fit;
+    /* MSD */
+    size_t n_origins, n_lags;
+    uint64_t *origin, *lag;
+    int32_t *lag_index, *origin_slot; /* per frame: index in lag[] / origin[], or -1 */
+    double *origin_pos;               /* n_origins x n_mobile x 2 */
+    double *msd;                      /* n_origins x n_lags, NaN where origin + lag > last */
+    double *msd_stationary;           /* n_lags: mean over origins after the transient */
+    uint64_t *msd_n_stationary;
+    /* clustering windows */
+    size_t n_windows;
+    uint64_t *win_start, *win_cycles;
+    double *win_level, cluster_late;
+    /* Voronoi */
+    size_t n_vor;
+    uint64_t *vor_frame, vor_unbounded;
+    double *vor_mean, *vor_global, *vor_hist; /* vor_hist: n_vor x (phi_bins + 2) */
+    /* D2min */
+    size_t n_hires;
+    struct dem_analysis_hires *hires;
+    /* scratch: ring of the last frames, displacements, labels */
+    size_t ring_len;
+    double *ring, *dx, *dy, *dxp, *dyp, *zero, *cgx, *cgy, *cg2, *px, *py;
+    uint8_t *label;
+    char errmsg[512];
+};
+int dem_analysis_init(struct dem_analysis *a, const struct dem_analysis_opts *o, size_t n,
+                      const double *radius, const uint8_t *boundary, uint64_t n_frames,
+                      double gamma_amp, double L, double xc);
+/* Frame t (positions n x 2 as in the file, f its scalars). */
+int dem_analysis_frame(struct dem_analysis *a, uint64_t t, const double *pos,
+                       const struct dem_frame *f);
+/* One high-resolution cycle (r: its file, opened with dem_trajread_open_file). */
+int dem_analysis_hires(struct dem_analysis *a, struct dem_trajread *r, uint64_t cycle);
+int dem_analysis_finish(struct dem_analysis *a);
+/* analysis.h5 (param: the trajectory's DEM_TRAJ_N_PARAMS parameters) and the per-cycle CSV,
+ * each written as PATH.tmp, fsync'ed and renamed. */
+int dem_analysis_write(struct dem_analysis *a, const char *path, const double *param,
+                       int is_complete);
+int dem_analysis_write_csv(struct dem_analysis *a, const char *path);
+void dem_analysis_release(struct dem_analysis *a);
+
+/* ---- the sweep level: phi_f and the state diagram (sweep.c; docs/analysis.md) --------- */
+
+/* The rules (dem_sweep_rules_defaults gives the documented values). */
+struct dem_sweep_rules {
+    double stationary_drift;      /* |drift of phi over the last half| below this (1e-3) */
+    double xi_crossover;          /* the G_s tail's xi at Gamma_C (1.58, the paper's) */
+    double caged_ratio;           /* caged: MSD(lag_long) / MSD(lag_short) below this (2) ... */
+    uint64_t lag_short, lag_long; /* ... of the time-averaged MSD (lags 10 and 100) */
+};
+void dem_sweep_rules_defaults(struct dem_sweep_rules *r);
+
+/* phi_f = mean of phi over the last ceil(n / 10) frames; drift = least-squares slope of phi
+ * against t_w over the last half (frames n/2 .. n - 1) times the cycles it spans (NaN with
+ * fewer than 3 frames there). */
+int dem_sweep_phi_final(size_t n, const double *phi, double *phi_f, double *drift);
+/* The first k >= from where y goes from above level to at most level between x[k] and
+ * x[k + 1] (non-finite values skipped), interpolated linearly in x; DEM_EINVAL and NaN if
+ * there is none. */
+int dem_sweep_crossing(size_t n, const double *x, const double *y, double level, size_t from,
+                       double *x_cross);
+
+/* What the sweep needs of one job's analysis.h5. */
+struct dem_sweep_job {
+    double mu, gamma, seed;
+    uint64_t n_frames;
+    double phi_0, phi_f, phi_drift, cluster_late, dx2_late;
+    size_t gs_bins;
+    double gs_width, gs_total, gs_over, *gs_count;
+    size_t n_lags;
+    uint64_t *lag;
+    double *msd; /* time-averaged MSD after the transient, per lag */
+};
+int dem_sweep_read_job(const char *path, struct dem_sweep_job *j, char *errmsg, size_t size);
+void dem_sweep_job_release(struct dem_sweep_job *j);
+
+/* One (mu, Gamma) point, its seeds pooled: means of phi_0, phi_f, drift, clustering level,
+ * dx2; stationary if every seed is; G_s counts summed and the tail refitted (xi); the MSD at
+ * the two lags averaged over seeds, msd_ratio = long / short. */
+struct dem_sweep_point {
+    double mu, gamma;
+    size_t n_jobs;
+    double phi_0, phi_f, phi_drift, cluster_late, dx2_late;
+    int is_stationary;
+    double xi, xi_err, gs_total;
+    double msd_short, msd_long, msd_ratio;
+};
+int dem_sweep_pool(size_t n, const struct dem_sweep_job *const *jobs,
+                   const struct dem_sweep_rules *r, struct dem_sweep_point *p);
+
+/* The state diagram at one mu, from its points in ascending Gamma:
+ * gamma_opt  the Gamma of the largest phi_f (is_opt_at_edge: the first or last Gamma, i.e. no
+ *            interior maximum was seen);
+ * gamma_nc   the first Gamma above gamma_opt where phi_f - phi_0 falls to <= 0, interpolated
+ *            (phi_0: mean over the points);
+ * gamma_c    the first Gamma where xi falls from above xi_crossover to at most it, interpolated;
+ * gamma_ela  the largest Gamma such that it and every smaller one are caged (msd_ratio below
+ *            caged_ratio); NaN when the smallest is not. */
+struct dem_sweep_state {
+    double mu, phi_0, gamma_opt, gamma_nc, gamma_c, gamma_ela;
+    int is_opt_at_edge;
+};
+int dem_sweep_state(size_t n, const struct dem_sweep_point *p, const struct dem_sweep_rules *r,
+                    struct dem_sweep_state *s);
+/* sweep.h5 (points, state per mu, rules, the job directories) and sweep.csv (a row per point
+ * with its mu's state), each written as PATH.tmp, fsync'ed and renamed. */
+int dem_sweep_write(const char *path, const struct dem_sweep_point *p, size_t n_points,
+                    const struct dem_sweep_state *s, size_t n_states,
+                    const struct dem_sweep_rules *r, const char *const *job_dirs, size_t n_jobs,
+                    char *errmsg, size_t size);
+int dem_sweep_write_csv(const char *path, const struct dem_sweep_point *p, size_t n_points,
+                        const struct dem_sweep_state *s, size_t n_states, char *errmsg,
+                        size_t size);
+
+#endif

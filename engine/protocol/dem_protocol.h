@@ -1,0 +1,109 @@
+/* dem_protocol.h - libdemq-protocol, the paper's protocols on top of the core (dem_core.h):
+ * jammed packings by quasi-static isotropic compression (jam.c) and quasi-static cyclic shear
+ * at constant pressure with its boundary layers and barostat (shear.c). No files: packings and
+ * trajectories are the I/O layer's (dem_io.h). */
+#ifndef DEM_PROTOCOL_H
+#define DEM_PROTOCOL_H
+
+#include "dem_core.h"
+
+/* ---- jammed packings: quasi-static isotropic compression (MODEL.md section 4) -------- */
+
+struct dem_jam_params {
+    size_t n;                 /* disks, half small and half large (default 5000) */
+    double mu;                /* friction */
+    uint64_t seed;            /* the random start */
+    double pressure;          /* target relaxed pressure (default 4e-3) */
+    double pressure_tol;      /* relative band around it (default 0.02) */
+    double dphi;              /* compression increment (default 2e-4) */
+    double phi_fine;          /* below it, increments of dphi_coarse (default 0.7) */
+    double dphi_coarse;       /* (default 20 dphi) */
+    double phi_start;         /* random overlap-free start (default 0.08, must be < 0.1) */
+    double damping;           /* background damping rate during relaxation (see jam.c) */
+    double force_tol;         /* relaxed: max |F_i| and |tau_i| / R_S below force_tol x f_mean */
+    double final_force_tol;   /* the same, for the packing that is returned */
+    double ke_tol;            /* relaxed: kinetic energy per disk below ke_tol x f_mean^2 / kn */
+    double pressure_zero;     /* relaxed and unjammed: contact pressure below this x target */
+    uint64_t max_relax_steps; /* per relaxation; beyond it the jam fails */
+    double phi_max;           /* give up above this packing fraction (unreachable target) */
+    double skin;
+    int threads; /* threads of the DEM steps (dem_system.n_threads): same result */
+};
+void dem_jam_defaults(struct dem_jam_params *p);
+int dem_jam_check(const struct dem_jam_params *p, char *errmsg, size_t size);
+
+struct dem_jam_result {
+    double phi, pressure, sigma[4];
+    struct dem_coordination coord;
+    uint64_t n_compressions; /* increments of dphi (or less, while bisecting) */
+    uint64_t n_jumps;        /* contact-free stretches taken in one affine step */
+    uint64_t n_relaxations, n_dem_steps;
+    uint64_t n_bisections;
+};
+/* Makes the packing: on success s is a set-up system holding it (velocities zero, springs of
+ * the touching pairs kept, background damping off). */
+int dem_jam(const struct dem_jam_params *p, struct dem_system *s, struct dem_jam_result *r);
+
+/* ---- quasi-static cyclic shear at constant pressure (MODEL.md section 5; shear.c) ------ */
+
+/* The cell: the jammed L x L packing becomes a parallelogram of width L, height H and tilt
+ * gamma. Disks whose centres lie within `layer` of its edges are the boundary: driven rigidly
+ * (affinely with H and gamma, zero spin), never integrated, no contacts among themselves. The
+ * cell sits in a periodic container three times its size, so that no pair ever sees a periodic
+ * image: the contact kernel is the periodic one, the geometry is not periodic. */
+struct dem_shear_params {
+    double gamma_amp;     /* strain amplitude Gamma, in (0, 1] */
+    double pressure;      /* target pressure P */
+    double inertial;      /* inertial number I: |gammadot| = I sqrt(P) (a = rho = 1) */
+    double layer;         /* boundary layer thickness (default 4) */
+    double barostat_time; /* response time tau_p of the barostat; 0: sqrt(t_acoustic t_cycle) */
+};
+void dem_shear_defaults(struct dem_shear_params *p);
+int dem_shear_check(const struct dem_shear_params *p, char *errmsg, size_t size);
+
+struct dem_shear {
+    struct dem_shear_params p;
+    double L, H0;                /* cell width (fixed) and initial height */
+    double xc, yc;               /* cell centre in the container */
+    size_t n_boundary;           /* driven disks ... */
+    uint32_t *boundary;          /* ... their indices, ascending */
+    double *bx0, *bY;            /* per boundary disk: x at gamma = 0 and Y = y - yc at H = H0 */
+    double mobile_area_fraction; /* disk area of the mobile disks / disk area of all */
+    double disk_area;            /* sum of pi R^2 over all disks */
+    uint64_t n_quarter;          /* steps per quarter cycle (0 -> Gamma) */
+    double dgamma;               /* strain per step, Gamma / n_quarter */
+    double t_acoustic, t_cycle;  /* L / sqrt(k_n / rho) and 4 n_quarter dt */
+    double tau_p;                /* barostat response time in use */
+    /* dynamic state (with the system's: what a checkpoint must hold) */
+    uint64_t cycle;        /* completed cycles */
+    uint64_t k;            /* steps into the current cycle, 0 .. 4 n_quarter - 1 */
+    double H, hdot;        /* cell height and its rate, set by the barostat */
+    double hrate_integral; /* the barostat's integral term (a strain rate, 1/time) */
+    /* measurements of the last force evaluation (derived from the state) */
+    double gamma;                /* strain of the current state */
+    double p_mobile, sxy_mobile; /* pressure and shear stress of the mobile disks */
+};
+
+/* Turns a packing (system initialised and filled, not set up; positions in its periodic
+ * L x L box) into the shear cell: marks the boundary disks and moves the box to the
+ * container. The caller then sets the system up (dem_system_setup_history) and calls
+ * dem_shear_start(). */
+int dem_shear_prepare(struct dem_shear *sh, struct dem_system *s, const struct dem_shear_params *p);
+/* After set-up: measures the stress and sets the barostat rate for the first step. */
+int dem_shear_start(struct dem_shear *sh, struct dem_system *s);
+void dem_shear_release(struct dem_shear *sh);
+/* One step of the protocol: drift, drive the boundary to the new strain and height, forces,
+ * kick, barostat. Returns 1 when the step completed a cycle (the state is at gamma = 0),
+ * 0 otherwise, negative on error. */
+int dem_shear_step(struct dem_shear *sh, struct dem_system *s);
+/* Strain after k steps into a cycle (exact: an integer times dgamma, 0 at k = 0, 2 n_q, 4 n_q) */
+double dem_shear_gamma_at(const struct dem_shear *sh, uint64_t k);
+/* Packing fraction of the cell: disk area / (L H). */
+double dem_shear_phi(const struct dem_shear *sh);
+/* Coordination of the mobile disks (contacts with boundary disks count). */
+int dem_shear_coordination(const struct dem_shear *sh, const struct dem_system *s,
+                           struct dem_coordination *out);
+
+int dem_shear_escaped(const struct dem_shear *sh, const struct dem_system *s);
+
+#endif
