@@ -655,21 +655,21 @@ static const double *column(const struct dem_analysis *a, size_t k)
     return *p;
 }
 
-static void write_cycles(const struct dem_analysis *a, struct h5u *h, int64_t *tw)
+static void write_cycles(const struct dem_analysis *a, struct dem_h5 *h, int64_t *tw)
 {
     const size_t T = (size_t)a->n_seen;
-    h5u_group(h, "/cycles");
+    dem_h5_group(h, "/cycles");
     for (size_t t = 0; t < T; t++)
         tw[t] = (int64_t)t;
-    h5u_write(h, "/cycles/t_w", H5T_NATIVE_INT64, T, 0, tw);
+    dem_h5_write(h, "/cycles/t_w", H5T_NATIVE_INT64, T, 0, tw);
     for (size_t k = 0; k < sizeof columns / sizeof columns[0]; k++) {
         char name[64];
         snprintf(name, sizeof name, "/cycles/%s", columns[k].name);
-        h5u_write(h, name, H5T_NATIVE_DOUBLE, T, 0, column(a, k));
+        dem_h5_write(h, name, H5T_NATIVE_DOUBLE, T, 0, column(a, k));
     }
 }
 
-static int write_vanhove(const struct dem_analysis *a, struct h5u *h)
+static int write_vanhove(const struct dem_analysis *a, struct dem_h5 *h)
 {
     const struct dem_vanhove *g = &a->gs;
     double *d = zalloc(2 * g->n_bins, sizeof *d);
@@ -681,103 +681,103 @@ static int write_vanhove(const struct dem_analysis *a, struct h5u *h)
     if (dem_vanhove_density(g, dens))
         for (size_t k = 0; k < g->n_bins; k++)
             dens[k] = NAN;
-    h5u_group(h, "/vanhove");
-    h5u_write(h, "/vanhove/d_x", H5T_NATIVE_DOUBLE, g->n_bins, 0, d);
-    h5u_write(h, "/vanhove/density", H5T_NATIVE_DOUBLE, g->n_bins, 0, dens);
-    h5u_write(h, "/vanhove/count", H5T_NATIVE_DOUBLE, g->n_bins, 0, g->count);
-    h5u_attr_double(h, "/vanhove", "bin_width", g->width);
-    h5u_attr_double(h, "/vanhove", "n_total", g->n_total);
-    h5u_attr_double(h, "/vanhove", "n_over", g->n_over);
-    h5u_attr_u64(h, "/vanhove", "n_cycles", a->gs_cycles);
-    h5u_attr_double(h, "/vanhove", "t_w_first", a->gs_cycles ? (double)a->gs_first : NAN);
-    h5u_attr_double(h, "/vanhove", "t_w_last", a->gs_cycles ? (double)a->gs_last : NAN);
-    h5u_attr_double(h, "/vanhove", "xi", a->has_fit ? a->fit.xi : NAN);
-    h5u_attr_double(h, "/vanhove", "xi_err", a->has_fit ? a->fit.xi_err : NAN);
-    h5u_attr_double(h, "/vanhove", "fit_log_amplitude", a->has_fit ? a->fit.log_amplitude : NAN);
-    h5u_attr_double(h, "/vanhove", "fit_d_lo", a->fit.d_lo);
-    h5u_attr_double(h, "/vanhove", "fit_d_hi", a->fit.d_hi);
-    h5u_attr_u64(h, "/vanhove", "fit_n_bins", a->fit.n_bins_used);
+    dem_h5_group(h, "/vanhove");
+    dem_h5_write(h, "/vanhove/d_x", H5T_NATIVE_DOUBLE, g->n_bins, 0, d);
+    dem_h5_write(h, "/vanhove/density", H5T_NATIVE_DOUBLE, g->n_bins, 0, dens);
+    dem_h5_write(h, "/vanhove/count", H5T_NATIVE_DOUBLE, g->n_bins, 0, g->count);
+    dem_h5_attr_double(h, "/vanhove", "bin_width", g->width);
+    dem_h5_attr_double(h, "/vanhove", "n_total", g->n_total);
+    dem_h5_attr_double(h, "/vanhove", "n_over", g->n_over);
+    dem_h5_attr_u64(h, "/vanhove", "n_cycles", a->gs_cycles);
+    dem_h5_attr_double(h, "/vanhove", "t_w_first", a->gs_cycles ? (double)a->gs_first : NAN);
+    dem_h5_attr_double(h, "/vanhove", "t_w_last", a->gs_cycles ? (double)a->gs_last : NAN);
+    dem_h5_attr_double(h, "/vanhove", "xi", a->has_fit ? a->fit.xi : NAN);
+    dem_h5_attr_double(h, "/vanhove", "xi_err", a->has_fit ? a->fit.xi_err : NAN);
+    dem_h5_attr_double(h, "/vanhove", "fit_log_amplitude", a->has_fit ? a->fit.log_amplitude : NAN);
+    dem_h5_attr_double(h, "/vanhove", "fit_d_lo", a->fit.d_lo);
+    dem_h5_attr_double(h, "/vanhove", "fit_d_hi", a->fit.d_hi);
+    dem_h5_attr_u64(h, "/vanhove", "fit_n_bins", a->fit.n_bins_used);
     free(d);
     return DEM_OK;
 }
 
-static void write_u64s(struct h5u *h, const char *name, const uint64_t *v, size_t n)
+static void write_u64s(struct dem_h5 *h, const char *name, const uint64_t *v, size_t n)
 {
-    h5u_write(h, name, H5T_NATIVE_UINT64, n, 0, v);
+    dem_h5_write(h, name, H5T_NATIVE_UINT64, n, 0, v);
 }
 
-static void write_msd(const struct dem_analysis *a, struct h5u *h)
+static void write_msd(const struct dem_analysis *a, struct dem_h5 *h)
 {
-    h5u_group(h, "/msd");
+    dem_h5_group(h, "/msd");
     write_u64s(h, "/msd/origin", a->origin, a->n_origins);
     write_u64s(h, "/msd/lag", a->lag, a->n_lags);
     const size_t shape[2] = {a->n_origins, a->n_lags};
-    h5u_write_nd(h, "/msd/value", H5T_NATIVE_DOUBLE, 2, shape, a->msd);
-    h5u_write(h, "/msd/stationary_mean", H5T_NATIVE_DOUBLE, a->n_lags, 0, a->msd_stationary);
+    dem_h5_write_nd(h, "/msd/value", H5T_NATIVE_DOUBLE, 2, shape, a->msd);
+    dem_h5_write(h, "/msd/stationary_mean", H5T_NATIVE_DOUBLE, a->n_lags, 0, a->msd_stationary);
     write_u64s(h, "/msd/stationary_n_origins", a->msd_n_stationary, a->n_lags);
 }
 
-static int write_spatial(const struct dem_analysis *a, struct h5u *h)
+static int write_spatial(const struct dem_analysis *a, struct dem_h5 *h)
 {
     const size_t nb = a->o.map_bins, pb = a->o.phi_bins;
     double *edges = zalloc((nb > pb ? nb : pb) + 1, sizeof *edges);
     if (!edges)
         return DEM_ENOMEM;
-    h5u_group(h, "/clustering");
+    dem_h5_group(h, "/clustering");
     write_u64s(h, "/clustering/window_start", a->win_start, a->n_windows);
-    h5u_write(h, "/clustering/level", H5T_NATIVE_DOUBLE, a->n_windows, 0, a->win_level);
+    dem_h5_write(h, "/clustering/level", H5T_NATIVE_DOUBLE, a->n_windows, 0, a->win_level);
     write_u64s(h, "/clustering/n_cycles", a->win_cycles, a->n_windows);
-    h5u_attr_double(h, "/clustering", "late_mean", a->cluster_late);
-    h5u_group(h, "/stmap");
+    dem_h5_attr_double(h, "/clustering", "late_mean", a->cluster_late);
+    dem_h5_group(h, "/stmap");
     const size_t shape[2] = {(size_t)a->n_seen, nb};
-    h5u_write_nd(h, "/stmap/value", H5T_NATIVE_DOUBLE, 2, shape, a->map);
+    dem_h5_write_nd(h, "/stmap/value", H5T_NATIVE_DOUBLE, 2, shape, a->map);
     for (size_t b = 0; b <= nb; b++)
         edges[b] = a->L * ((double)b / (double)nb - 0.5);
-    h5u_write(h, "/stmap/x_edges", H5T_NATIVE_DOUBLE, nb + 1, 0, edges);
-    h5u_group(h, "/voronoi");
+    dem_h5_write(h, "/stmap/x_edges", H5T_NATIVE_DOUBLE, nb + 1, 0, edges);
+    dem_h5_group(h, "/voronoi");
     write_u64s(h, "/voronoi/frame", a->vor_frame, a->n_vor);
-    h5u_write(h, "/voronoi/mean_phi", H5T_NATIVE_DOUBLE, a->n_vor, 0, a->vor_mean);
-    h5u_write(h, "/voronoi/phi_cells", H5T_NATIVE_DOUBLE, a->n_vor, 0, a->vor_global);
-    h5u_write(h, "/voronoi/hist", H5T_NATIVE_DOUBLE, a->n_vor, pb + 2, a->vor_hist);
+    dem_h5_write(h, "/voronoi/mean_phi", H5T_NATIVE_DOUBLE, a->n_vor, 0, a->vor_mean);
+    dem_h5_write(h, "/voronoi/phi_cells", H5T_NATIVE_DOUBLE, a->n_vor, 0, a->vor_global);
+    dem_h5_write(h, "/voronoi/hist", H5T_NATIVE_DOUBLE, a->n_vor, pb + 2, a->vor_hist);
     for (size_t b = 0; b <= pb; b++)
         edges[b] = a->o.phi_lo + (double)b * a->o.phi_width;
-    h5u_write(h, "/voronoi/phi_edges", H5T_NATIVE_DOUBLE, pb + 1, 0, edges);
-    h5u_attr_u64(h, "/voronoi", "n_mobile_unbounded", a->vor_unbounded);
+    dem_h5_write(h, "/voronoi/phi_edges", H5T_NATIVE_DOUBLE, pb + 1, 0, edges);
+    dem_h5_attr_u64(h, "/voronoi", "n_mobile_unbounded", a->vor_unbounded);
     free(edges);
     return DEM_OK;
 }
 
-static void write_hires(const struct dem_analysis *a, struct h5u *h)
+static void write_hires(const struct dem_analysis *a, struct dem_h5 *h)
 {
-    h5u_group(h, "/d2min");
+    dem_h5_group(h, "/d2min");
     for (size_t k = 0; k < a->n_hires; k++) {
         const struct dem_analysis_hires *c = &a->hires[k];
         char g[64], name[96];
         snprintf(g, sizeof g, "/d2min/c%06llu", (unsigned long long)c->cycle);
-        h5u_group(h, g);
-        h5u_attr_u64(h, g, "cycle", c->cycle);
-        h5u_attr_u64(h, g, "n_contacts", c->n_contacts);
+        dem_h5_group(h, g);
+        dem_h5_attr_u64(h, g, "cycle", c->cycle);
+        dem_h5_attr_u64(h, g, "n_contacts", c->n_contacts);
         snprintf(name, sizeof name, "%s/gamma", g);
-        h5u_write(h, name, H5T_NATIVE_DOUBLE, c->n_frames, 0, c->gamma);
+        dem_h5_write(h, name, H5T_NATIVE_DOUBLE, c->n_frames, 0, c->gamma);
         snprintf(name, sizeof name, "%s/d2min", g);
-        h5u_write(h, name, H5T_NATIVE_DOUBLE, c->n_frames, 0, c->d2min);
+        dem_h5_write(h, name, H5T_NATIVE_DOUBLE, c->n_frames, 0, c->d2min);
         snprintf(name, sizeof name, "%s/d2min_falk_langer", g);
-        h5u_write(h, name, H5T_NATIVE_DOUBLE, c->n_frames, 0, c->d2min_fl);
+        dem_h5_write(h, name, H5T_NATIVE_DOUBLE, c->n_frames, 0, c->d2min_fl);
     }
 }
 
-static void write_settings(const struct dem_analysis *a, struct h5u *h)
+static void write_settings(const struct dem_analysis *a, struct dem_h5 *h)
 {
     const struct dem_analysis_opts *o = &a->o;
-    h5u_group(h, "/settings");
-    h5u_attr_u64(h, "/settings", "t_f", o->t_f);
-    h5u_attr_double(h, "/settings", "top_fraction", o->top_fraction);
-    h5u_attr_u64(h, "/settings", "cluster_window", o->cluster_window);
-    h5u_attr_u64(h, "/settings", "msd_every", o->msd_every);
-    h5u_attr_u64(h, "/settings", "voronoi_every", o->voronoi_every);
-    h5u_attr_double(h, "/settings", "transient", o->transient);
-    h5u_attr_double(h, "/settings", "gs_fit_d_min", 1.0);
-    h5u_attr_double(h, "/settings", "gs_fit_min_count", 10.0);
+    dem_h5_group(h, "/settings");
+    dem_h5_attr_u64(h, "/settings", "t_f", o->t_f);
+    dem_h5_attr_double(h, "/settings", "top_fraction", o->top_fraction);
+    dem_h5_attr_u64(h, "/settings", "cluster_window", o->cluster_window);
+    dem_h5_attr_u64(h, "/settings", "msd_every", o->msd_every);
+    dem_h5_attr_u64(h, "/settings", "voronoi_every", o->voronoi_every);
+    dem_h5_attr_double(h, "/settings", "transient", o->transient);
+    dem_h5_attr_double(h, "/settings", "gs_fit_d_min", 1.0);
+    dem_h5_attr_double(h, "/settings", "gs_fit_min_count", 10.0);
 }
 
 int dem_analysis_write(struct dem_analysis *a, const char *path, const double *param,
@@ -786,25 +786,25 @@ int dem_analysis_write(struct dem_analysis *a, const char *path, const double *p
     char tmp[4200];
     if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
         return an_fail(a, DEM_EINVAL, "output path too long");
-    struct h5u h;
+    struct dem_h5 h;
     const size_t T = (size_t)a->n_seen;
     const size_t hint = T * (a->o.map_bins + 24) * 8 + a->n_origins * a->n_lags * 8 + (1u << 20);
-    int rc = h5u_create_userblock(&h, tmp, 0, hint, a->errmsg, sizeof a->errmsg);
+    int rc = dem_h5_create_userblock(&h, tmp, 0, hint, a->errmsg, sizeof a->errmsg);
     if (rc)
         return rc;
     int64_t *tw = zalloc(T, sizeof *tw);
     rc = tw ? DEM_OK : DEM_ENOMEM;
     if (!rc) {
-        h5u_group(&h, "/demq");
-        h5u_attr_string(&h, "/demq", "format", AN_FORMAT);
-        h5u_attr_u64(&h, "/demq", "format_version", AN_VERSION);
-        h5u_attr_string(&h, "/demq", "creator", "demq-engine " DEM_VERSION);
-        h5u_attr_u64(&h, "/demq", "n_frames", a->n_seen);
-        h5u_attr_u64(&h, "/demq", "n_mobile", a->n_mobile);
-        h5u_attr_u64(&h, "/demq", "is_complete", is_complete != 0);
-        h5u_group(&h, "/parameters");
+        dem_h5_group(&h, "/demq");
+        dem_h5_attr_string(&h, "/demq", "format", AN_FORMAT);
+        dem_h5_attr_u64(&h, "/demq", "format_version", AN_VERSION);
+        dem_h5_attr_string(&h, "/demq", "creator", "demq-engine " DEM_VERSION);
+        dem_h5_attr_u64(&h, "/demq", "n_frames", a->n_seen);
+        dem_h5_attr_u64(&h, "/demq", "n_mobile", a->n_mobile);
+        dem_h5_attr_u64(&h, "/demq", "is_complete", is_complete != 0);
+        dem_h5_group(&h, "/parameters");
         for (size_t q = 0; q < DEM_TRAJ_N_PARAMS; q++)
-            h5u_attr_double(&h, "/parameters", dem_traj_param_names[q], param[q]);
+            dem_h5_attr_double(&h, "/parameters", dem_traj_param_names[q], param[q]);
         write_settings(a, &h);
         write_cycles(a, &h, tw);
         rc = write_vanhove(a, &h);
@@ -816,7 +816,7 @@ int dem_analysis_write(struct dem_analysis *a, const char *path, const double *p
     if (!rc)
         write_hires(a, &h);
     free(tw);
-    int rc_close = h5u_close(&h);
+    int rc_close = dem_h5_close(&h);
     if (rc == DEM_ENOMEM)
         an_fail(a, rc, "out of memory");
     if (!rc)

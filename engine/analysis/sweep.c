@@ -117,15 +117,15 @@ void dem_sweep_job_release(struct dem_sweep_job *j)
 
 /* A rank-1 dataset into a new array (NULL on failure, *rc says why) of its length *n: elem
  * bytes per value of type. */
-static void *read_column(struct h5u *h, const char *name, hid_t type, size_t elem, size_t *n,
+static void *read_column(struct dem_h5 *h, const char *name, hid_t type, size_t elem, size_t *n,
                          int *rc)
 {
-    *rc = h5u_rows(h, name, n);
+    *rc = dem_h5_rows(h, name, n);
     void *out = *rc ? NULL : calloc(*n + 1, elem);
     if (!*rc && !out)
         *rc = DEM_ENOMEM;
     if (!*rc)
-        *rc = h5u_read(h, name, type, *n, 0, out);
+        *rc = dem_h5_read(h, name, type, *n, 0, out);
     if (*rc) {
         free(out);
         out = NULL;
@@ -133,21 +133,21 @@ static void *read_column(struct h5u *h, const char *name, hid_t type, size_t ele
     return out;
 }
 
-static int read_vanhove(struct h5u *h, struct dem_sweep_job *j)
+static int read_vanhove(struct dem_h5 *h, struct dem_sweep_job *j)
 {
     int rc;
     j->gs_count =
         read_column(h, "/vanhove/count", H5T_NATIVE_DOUBLE, sizeof(double), &j->gs_bins, &rc);
     if (!rc)
-        rc = h5u_get_double(h, "/vanhove", "bin_width", &j->gs_width);
+        rc = dem_h5_get_double(h, "/vanhove", "bin_width", &j->gs_width);
     if (!rc)
-        rc = h5u_get_double(h, "/vanhove", "n_total", &j->gs_total);
+        rc = dem_h5_get_double(h, "/vanhove", "n_total", &j->gs_total);
     if (!rc)
-        rc = h5u_get_double(h, "/vanhove", "n_over", &j->gs_over);
+        rc = dem_h5_get_double(h, "/vanhove", "n_over", &j->gs_over);
     return rc;
 }
 
-static int read_msd(struct h5u *h, struct dem_sweep_job *j)
+static int read_msd(struct dem_h5 *h, struct dem_sweep_job *j)
 {
     size_t n_msd;
     int rc;
@@ -161,7 +161,7 @@ static int read_msd(struct h5u *h, struct dem_sweep_job *j)
 }
 
 /* The series /cycles/NAME, which must have n values, into a new array. */
-static int read_series(struct h5u *h, const char *name, size_t n, double **out)
+static int read_series(struct dem_h5 *h, const char *name, size_t n, double **out)
 {
     size_t m;
     int rc;
@@ -186,27 +186,27 @@ int dem_sweep_read_job(const char *path, struct dem_sweep_job *j, char *errmsg, 
 {
     memset(j, 0, sizeof *j);
     errmsg[0] = '\0';
-    struct h5u h;
-    int rc = h5u_open(&h, path, errmsg, size);
+    struct dem_h5 h;
+    int rc = dem_h5_open(&h, path, errmsg, size);
     if (rc)
         return rc;
     char fmt[64] = "";
     uint64_t nf = 0;
-    rc = h5u_get_string(&h, "/demq", "format", fmt, sizeof fmt);
+    rc = dem_h5_get_string(&h, "/demq", "format", fmt, sizeof fmt);
     if (!rc && strcmp(fmt, "demq-analysis")) {
         snprintf(errmsg, size, "'%.400s': not an analysis file", path);
         rc = DEM_EFORMAT;
     }
     if (!rc)
-        rc = h5u_get_u64(&h, "/demq", "n_frames", &nf);
+        rc = dem_h5_get_u64(&h, "/demq", "n_frames", &nf);
     if (!rc)
-        rc = h5u_get_double(&h, "/parameters", "mu", &j->mu);
+        rc = dem_h5_get_double(&h, "/parameters", "mu", &j->mu);
     if (!rc)
-        rc = h5u_get_double(&h, "/parameters", "gamma", &j->gamma);
+        rc = dem_h5_get_double(&h, "/parameters", "gamma", &j->gamma);
     if (!rc)
-        rc = h5u_get_double(&h, "/parameters", "seed", &j->seed);
+        rc = dem_h5_get_double(&h, "/parameters", "seed", &j->seed);
     if (!rc)
-        rc = h5u_get_double(&h, "/clustering", "late_mean", &j->cluster_late);
+        rc = dem_h5_get_double(&h, "/clustering", "late_mean", &j->cluster_late);
     double *phi = NULL, *dx2 = NULL;
     if (!rc && nf == 0) {
         snprintf(errmsg, size, "'%.400s': no frames", path);
@@ -228,7 +228,7 @@ int dem_sweep_read_job(const char *path, struct dem_sweep_job *j, char *errmsg, 
     }
     free(phi);
     free(dx2);
-    int rc_close = h5u_close(&h);
+    int rc_close = dem_h5_close(&h);
     if (!rc)
         rc = rc_close;
     if (rc == DEM_ENOMEM)
@@ -326,16 +326,16 @@ static double field(const void *base, size_t offset)
     return v;
 }
 
-static void write_table(struct h5u *h, const char *group, const void *rows, size_t n, size_t stride,
-                        const struct point_col *cols, size_t n_cols, double *buf)
+static void write_table(struct dem_h5 *h, const char *group, const void *rows, size_t n,
+                        size_t stride, const struct point_col *cols, size_t n_cols, double *buf)
 {
     char name[128];
-    h5u_group(h, group);
+    dem_h5_group(h, group);
     for (size_t c = 0; c < n_cols; c++) {
         for (size_t k = 0; k < n; k++)
             buf[k] = field((const char *)rows + k * stride, cols[c].offset);
         snprintf(name, sizeof name, "%s/%s", group, cols[c].name);
-        h5u_write(h, name, H5T_NATIVE_DOUBLE, n, 0, buf);
+        dem_h5_write(h, name, H5T_NATIVE_DOUBLE, n, 0, buf);
     }
 }
 
@@ -355,35 +355,35 @@ int dem_sweep_write(const char *path, const struct dem_sweep_point *p, size_t n_
         snprintf(errmsg, size, "out of memory");
         return DEM_ENOMEM;
     }
-    struct h5u h;
-    int rc = h5u_create(&h, tmp, errmsg, size);
+    struct dem_h5 h;
+    int rc = dem_h5_create(&h, tmp, errmsg, size);
     if (!rc) {
-        h5u_group(&h, "/demq");
-        h5u_attr_string(&h, "/demq", "format", "demq-sweep");
-        h5u_attr_u64(&h, "/demq", "format_version", 1);
-        h5u_group(&h, "/rules");
-        h5u_attr_double(&h, "/rules", "stationary_drift", r->stationary_drift);
-        h5u_attr_double(&h, "/rules", "xi_crossover", r->xi_crossover);
-        h5u_attr_double(&h, "/rules", "caged_ratio", r->caged_ratio);
-        h5u_attr_u64(&h, "/rules", "lag_short", r->lag_short);
-        h5u_attr_u64(&h, "/rules", "lag_long", r->lag_long);
-        h5u_group(&h, "/jobs");
+        dem_h5_group(&h, "/demq");
+        dem_h5_attr_string(&h, "/demq", "format", "demq-sweep");
+        dem_h5_attr_u64(&h, "/demq", "format_version", 1);
+        dem_h5_group(&h, "/rules");
+        dem_h5_attr_double(&h, "/rules", "stationary_drift", r->stationary_drift);
+        dem_h5_attr_double(&h, "/rules", "xi_crossover", r->xi_crossover);
+        dem_h5_attr_double(&h, "/rules", "caged_ratio", r->caged_ratio);
+        dem_h5_attr_u64(&h, "/rules", "lag_short", r->lag_short);
+        dem_h5_attr_u64(&h, "/rules", "lag_long", r->lag_long);
+        dem_h5_group(&h, "/jobs");
         if (n_jobs)
-            h5u_attr_strings(&h, "/jobs", "dirs", job_dirs, n_jobs);
+            dem_h5_attr_strings(&h, "/jobs", "dirs", job_dirs, n_jobs);
         write_table(&h, "/points", p, n_points, sizeof *p, point_cols,
                     sizeof point_cols / sizeof point_cols[0], buf);
         for (size_t k = 0; k < n_points; k++)
             flag[k] = (int32_t)p[k].n_jobs;
-        h5u_write(&h, "/points/n_jobs", H5T_NATIVE_INT32, n_points, 0, flag);
+        dem_h5_write(&h, "/points/n_jobs", H5T_NATIVE_INT32, n_points, 0, flag);
         for (size_t k = 0; k < n_points; k++)
             flag[k] = p[k].is_stationary;
-        h5u_write(&h, "/points/is_stationary", H5T_NATIVE_INT32, n_points, 0, flag);
+        dem_h5_write(&h, "/points/is_stationary", H5T_NATIVE_INT32, n_points, 0, flag);
         write_table(&h, "/state", s, n_states, sizeof *s, state_cols,
                     sizeof state_cols / sizeof state_cols[0], buf);
         for (size_t k = 0; k < n_states; k++)
             flag[k] = s[k].is_opt_at_edge;
-        h5u_write(&h, "/state/is_opt_at_edge", H5T_NATIVE_INT32, n_states, 0, flag);
-        rc = h5u_close(&h);
+        dem_h5_write(&h, "/state/is_opt_at_edge", H5T_NATIVE_INT32, n_states, 0, flag);
+        rc = dem_h5_close(&h);
     }
     free(buf);
     free(flag);

@@ -76,7 +76,7 @@ enum {
     DEM_TRAJ_YC
 };
 
-struct h5u;
+struct dem_h5;
 struct dem_trajread_seg;
 struct dem_trajread {
     size_t n;          /* disks */
@@ -89,7 +89,7 @@ struct dem_trajread {
     char dir[2048], path[2200];
     size_t n_segs, cur;
     struct dem_trajread_seg *segs;
-    struct h5u *h5;           /* the open segment */
+    struct dem_h5 *h5;        /* the open segment */
     struct dem_frame *frames; /* its scalars */
     size_t cap_frames;
     char errmsg[512];

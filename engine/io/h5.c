@@ -12,7 +12,7 @@
 #include "dem_h5.h"
 #include "dem_io.h"
 
-static int h5u_fail(struct h5u *h, const char *fmt, ...)
+static int dem_h5_fail(struct dem_h5 *h, const char *fmt, ...)
 {
     if (h->failed)
         return DEM_EIO;
@@ -31,15 +31,15 @@ static void quiet(void)
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
 }
 
-static int create(struct h5u *h, const char *path, size_t userblock, size_t size_hint, char *errmsg,
-                  size_t size)
+static int create(struct dem_h5 *h, const char *path, size_t userblock, size_t size_hint,
+                  char *errmsg, size_t size)
 {
     quiet();
-    *h = (struct h5u){.errmsg = errmsg,
-                      .errmsg_size = size,
-                      .path = path,
-                      .in_memory = 1,
-                      .userblock = userblock};
+    *h = (struct dem_h5){.errmsg = errmsg,
+                         .errmsg_size = size,
+                         .path = path,
+                         .in_memory = 1,
+                         .userblock = userblock};
     hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
     hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
     h->file = -1;
@@ -51,29 +51,29 @@ static int create(struct h5u *h, const char *path, size_t userblock, size_t size
     if (fapl >= 0)
         H5Pclose(fapl);
     if (h->file < 0) {
-        h5u_fail(h, "cannot create the file");
+        dem_h5_fail(h, "cannot create the file");
         return DEM_EIO;
     }
     return DEM_OK;
 }
 
-int h5u_create(struct h5u *h, const char *path, char *errmsg, size_t size)
+int dem_h5_create(struct dem_h5 *h, const char *path, char *errmsg, size_t size)
 {
     return create(h, path, 0, 1u << 20, errmsg, size);
 }
 
-int h5u_create_userblock(struct h5u *h, const char *path, size_t userblock, size_t size_hint,
-                         char *errmsg, size_t size)
+int dem_h5_create_userblock(struct dem_h5 *h, const char *path, size_t userblock, size_t size_hint,
+                            char *errmsg, size_t size)
 {
     return create(h, path, userblock, size_hint, errmsg, size);
 }
 
 /* Writes the in-memory image to h->path and fsyncs it. */
-static int write_image(struct h5u *h, const unsigned char *image, size_t len)
+static int write_image(struct dem_h5 *h, const unsigned char *image, size_t len)
 {
     int fd = open(h->path, O_WRONLY | O_CREAT | O_TRUNC, 0666);
     if (fd < 0) {
-        h5u_fail(h, "cannot create: %s", strerror(errno));
+        dem_h5_fail(h, "cannot create: %s", strerror(errno));
         return DEM_EIO;
     }
     size_t off = 0;
@@ -98,37 +98,37 @@ static int write_image(struct h5u *h, const unsigned char *image, size_t len)
         what = "close";
     }
     if (err) {
-        h5u_fail(h, "cannot %s: %s", what, strerror(err));
+        dem_h5_fail(h, "cannot %s: %s", what, strerror(err));
         return DEM_EIO;
     }
     return DEM_OK;
 }
 
-int h5u_open(struct h5u *h, const char *path, char *errmsg, size_t size)
+int dem_h5_open(struct dem_h5 *h, const char *path, char *errmsg, size_t size)
 {
     quiet();
-    *h = (struct h5u){.errmsg = errmsg, .errmsg_size = size, .path = path};
+    *h = (struct dem_h5){.errmsg = errmsg, .errmsg_size = size, .path = path};
     htri_t is = H5Fis_hdf5(path); /* H5Fis_accessible is 1.12; Debian 12 has 1.10 */
     if (is <= 0) {
-        h5u_fail(h, is < 0 ? "cannot open" : "not an HDF5 file");
+        dem_h5_fail(h, is < 0 ? "cannot open" : "not an HDF5 file");
         return is < 0 ? DEM_EIO : DEM_EFORMAT;
     }
     h->file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (h->file < 0) {
-        h5u_fail(h, "cannot open the file");
+        dem_h5_fail(h, "cannot open the file");
         return DEM_EIO;
     }
     return DEM_OK;
 }
 
-int h5u_close(struct h5u *h)
+int dem_h5_close(struct dem_h5 *h)
 {
     int failed = h->failed;
     unsigned char *image = NULL;
     ssize_t len = 0;
     if (h->in_memory && h->file >= 0 && !failed) {
         if (H5Fflush(h->file, H5F_SCOPE_GLOBAL) < 0) {
-            h5u_fail(h, "cannot flush the file");
+            dem_h5_fail(h, "cannot flush the file");
             failed = 1;
         }
     }
@@ -138,12 +138,12 @@ int h5u_close(struct h5u *h)
         len = H5Fget_file_image(h->file, NULL, 0);
         image = len > 0 ? calloc(1, ub + (size_t)len) : NULL;
         if (!image || H5Fget_file_image(h->file, image + ub, (size_t)len) != len) {
-            h5u_fail(h, "cannot take the file image");
+            dem_h5_fail(h, "cannot take the file image");
             failed = 1;
         }
     }
     if (h->file >= 0 && H5Fclose(h->file) < 0 && !failed) {
-        h5u_fail(h, "cannot close the file");
+        dem_h5_fail(h, "cannot close the file");
         failed = 1;
     }
     h->file = -1;
@@ -168,7 +168,7 @@ static hid_t no_times(hid_t cls)
     return p;
 }
 
-int h5u_group(struct h5u *h, const char *name)
+int dem_h5_group(struct dem_h5 *h, const char *name)
 {
     if (h->failed)
         return DEM_EFORMAT;
@@ -177,19 +177,19 @@ int h5u_group(struct h5u *h, const char *name)
     if (gcpl >= 0)
         H5Pclose(gcpl);
     if (g < 0 || H5Gclose(g) < 0)
-        return h5u_fail(h, "cannot create group '%s'", name);
+        return dem_h5_fail(h, "cannot create group '%s'", name);
     return DEM_OK;
 }
 
-int h5u_write_nd(struct h5u *h, const char *name, hid_t type, int rank, const size_t *shape,
-                 const void *data)
+int dem_h5_write_nd(struct dem_h5 *h, const char *name, hid_t type, int rank, const size_t *shape,
+                    const void *data)
 {
     if (h->failed)
         return DEM_EFORMAT;
     hsize_t dims[8];
     hsize_t count = 1;
     if (rank < 1 || rank > 8)
-        return h5u_fail(h, "dataset '%s': rank %d", name, rank);
+        return dem_h5_fail(h, "dataset '%s': rank %d", name, rank);
     for (int d = 0; d < rank; d++) {
         dims[d] = shape[d];
         count *= dims[d];
@@ -208,24 +208,24 @@ int h5u_write_nd(struct h5u *h, const char *name, hid_t type, int rank, const si
         H5Pclose(dcpl);
     if (space >= 0)
         H5Sclose(space);
-    return st < 0 ? h5u_fail(h, "cannot write dataset '%s'", name) : DEM_OK;
+    return st < 0 ? dem_h5_fail(h, "cannot write dataset '%s'", name) : DEM_OK;
 }
 
-int h5u_write(struct h5u *h, const char *name, hid_t type, size_t rows, size_t cols,
-              const void *data)
+int dem_h5_write(struct dem_h5 *h, const char *name, hid_t type, size_t rows, size_t cols,
+                 const void *data)
 {
     const size_t shape[2] = {rows, cols};
-    return h5u_write_nd(h, name, type, cols ? 2 : 1, shape, data);
+    return dem_h5_write_nd(h, name, type, cols ? 2 : 1, shape, data);
 }
 
 /* Opens dataset name and reads its shape; the caller closes the returned id (or gets < 0
  * after the failure was recorded). */
-static hid_t open_dataset(struct h5u *h, const char *name, hsize_t dims[2], int *rank)
+static hid_t open_dataset(struct dem_h5 *h, const char *name, hsize_t dims[2], int *rank)
 {
     if (h->failed)
         return -1;
     if (H5Lexists(h->file, name, H5P_DEFAULT) <= 0) {
-        h5u_fail(h, "no dataset '%s'", name);
+        dem_h5_fail(h, "no dataset '%s'", name);
         return -1;
     }
     hid_t d = H5Dopen2(h->file, name, H5P_DEFAULT);
@@ -235,11 +235,11 @@ static hid_t open_dataset(struct h5u *h, const char *name, hsize_t dims[2], int 
     if (space >= 0)
         H5Sclose(space);
     if (d < 0)
-        h5u_fail(h, "cannot open dataset '%s'", name);
+        dem_h5_fail(h, "cannot open dataset '%s'", name);
     return d;
 }
 
-int h5u_rows(struct h5u *h, const char *name, size_t *rows)
+int dem_h5_rows(struct dem_h5 *h, const char *name, size_t *rows)
 {
     hsize_t dims[2];
     int rank;
@@ -248,12 +248,13 @@ int h5u_rows(struct h5u *h, const char *name, size_t *rows)
         return DEM_EFORMAT;
     H5Dclose(d);
     if (rank < 1 || rank > 2)
-        return h5u_fail(h, "dataset '%s' has rank %d", name, rank);
+        return dem_h5_fail(h, "dataset '%s' has rank %d", name, rank);
     *rows = (size_t)dims[0];
     return DEM_OK;
 }
 
-int h5u_read(struct h5u *h, const char *name, hid_t type, size_t rows, size_t cols, void *data)
+int dem_h5_read(struct dem_h5 *h, const char *name, hid_t type, size_t rows, size_t cols,
+                void *data)
 {
     hsize_t dims[2];
     int rank;
@@ -265,18 +266,18 @@ int h5u_read(struct h5u *h, const char *name, hid_t type, size_t rows, size_t co
         ok = H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0;
     H5Dclose(d);
     if (!ok)
-        return h5u_fail(h, "dataset '%s' is not %zu x %zu of the expected type", name, rows,
-                        cols ? cols : 1);
+        return dem_h5_fail(h, "dataset '%s' is not %zu x %zu of the expected type", name, rows,
+                           cols ? cols : 1);
     return DEM_OK;
 }
 
-int h5u_read_rows(struct h5u *h, const char *name, hid_t type, size_t row0, size_t n_rows,
-                  size_t row_size, void *data)
+int dem_h5_read_rows(struct dem_h5 *h, const char *name, hid_t type, size_t row0, size_t n_rows,
+                     size_t row_size, void *data)
 {
     if (h->failed)
         return DEM_EFORMAT;
     if (H5Lexists(h->file, name, H5P_DEFAULT) <= 0)
-        return h5u_fail(h, "no dataset '%s'", name);
+        return dem_h5_fail(h, "no dataset '%s'", name);
     hid_t d = H5Dopen2(h->file, name, H5P_DEFAULT);
     hid_t space = d >= 0 ? H5Dget_space(d) : -1;
     hsize_t dims[8] = {0}, start[8] = {0}, count[8];
@@ -305,12 +306,12 @@ int h5u_read_rows(struct h5u *h, const char *name, hid_t type, size_t row0, size
     if (d >= 0)
         H5Dclose(d);
     if (!ok)
-        return h5u_fail(h, "cannot read rows %zu to %zu (of %zu values each) of dataset '%s'", row0,
-                        row0 + n_rows, row_size, name);
+        return dem_h5_fail(h, "cannot read rows %zu to %zu (of %zu values each) of dataset '%s'",
+                           row0, row0 + n_rows, row_size, name);
     return DEM_OK;
 }
 
-static int attr_write(struct h5u *h, const char *obj, const char *name, hid_t type, hid_t space,
+static int attr_write(struct dem_h5 *h, const char *obj, const char *name, hid_t type, hid_t space,
                       const void *v)
 {
     if (h->failed)
@@ -321,10 +322,11 @@ static int attr_write(struct h5u *h, const char *obj, const char *name, hid_t ty
     herr_t st = a >= 0 ? H5Awrite(a, type, v) : -1;
     if (a >= 0 && H5Aclose(a) < 0)
         st = -1;
-    return st < 0 ? h5u_fail(h, "cannot write attribute '%s' of '%s'", name, obj) : DEM_OK;
+    return st < 0 ? dem_h5_fail(h, "cannot write attribute '%s' of '%s'", name, obj) : DEM_OK;
 }
 
-int h5u_attr_doubles(struct h5u *h, const char *obj, const char *name, const double *v, size_t n)
+int dem_h5_attr_doubles(struct dem_h5 *h, const char *obj, const char *name, const double *v,
+                        size_t n)
 {
     hsize_t dims[1] = {n};
     hid_t space = n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, dims, NULL);
@@ -334,7 +336,8 @@ int h5u_attr_doubles(struct h5u *h, const char *obj, const char *name, const dou
     return rc;
 }
 
-int h5u_attr_ints(struct h5u *h, const char *obj, const char *name, const int32_t *v, size_t n)
+int dem_h5_attr_ints(struct dem_h5 *h, const char *obj, const char *name, const int32_t *v,
+                     size_t n)
 {
     hsize_t dims[1] = {n};
     hid_t space = n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, dims, NULL);
@@ -344,8 +347,8 @@ int h5u_attr_ints(struct h5u *h, const char *obj, const char *name, const int32_
     return rc;
 }
 
-int h5u_attr_strings(struct h5u *h, const char *obj, const char *name, const char *const *v,
-                     size_t n)
+int dem_h5_attr_strings(struct dem_h5 *h, const char *obj, const char *name, const char *const *v,
+                        size_t n)
 {
     size_t len = 1;
     for (size_t k = 0; k < n; k++)
@@ -357,7 +360,7 @@ int h5u_attr_strings(struct h5u *h, const char *obj, const char *name, const cha
     hid_t space = H5Screate_simple(1, dims, NULL);
     int rc;
     if (!buf || type < 0 || H5Tset_size(type, len) < 0) {
-        rc = h5u_fail(h, "cannot make a string type");
+        rc = dem_h5_fail(h, "cannot make a string type");
     } else {
         for (size_t k = 0; k < n; k++)
             memcpy(buf + k * len, v[k], strlen(v[k]));
@@ -371,12 +374,12 @@ int h5u_attr_strings(struct h5u *h, const char *obj, const char *name, const cha
     return rc;
 }
 
-int h5u_attr_double(struct h5u *h, const char *obj, const char *name, double v)
+int dem_h5_attr_double(struct dem_h5 *h, const char *obj, const char *name, double v)
 {
-    return h5u_attr_doubles(h, obj, name, &v, 1);
+    return dem_h5_attr_doubles(h, obj, name, &v, 1);
 }
 
-int h5u_attr_u64(struct h5u *h, const char *obj, const char *name, uint64_t v)
+int dem_h5_attr_u64(struct dem_h5 *h, const char *obj, const char *name, uint64_t v)
 {
     hid_t space = H5Screate(H5S_SCALAR);
     int rc = attr_write(h, obj, name, H5T_NATIVE_UINT64, space, &v);
@@ -385,13 +388,13 @@ int h5u_attr_u64(struct h5u *h, const char *obj, const char *name, uint64_t v)
     return rc;
 }
 
-int h5u_attr_string(struct h5u *h, const char *obj, const char *name, const char *v)
+int dem_h5_attr_string(struct dem_h5 *h, const char *obj, const char *name, const char *v)
 {
     hid_t type = H5Tcopy(H5T_C_S1);
     hid_t space = H5Screate(H5S_SCALAR);
     int rc = (type >= 0 && H5Tset_size(type, strlen(v) + 1) >= 0)
                  ? attr_write(h, obj, name, type, space, v)
-                 : h5u_fail(h, "cannot make a string type");
+                 : dem_h5_fail(h, "cannot make a string type");
     if (type >= 0)
         H5Tclose(type);
     if (space >= 0)
@@ -399,18 +402,18 @@ int h5u_attr_string(struct h5u *h, const char *obj, const char *name, const char
     return rc;
 }
 
-int h5u_has_attr(struct h5u *h, const char *obj, const char *name)
+int dem_h5_has_attr(struct dem_h5 *h, const char *obj, const char *name)
 {
     return !h->failed && H5Aexists_by_name(h->file, obj, name, H5P_DEFAULT) > 0;
 }
 
-static int attr_read(struct h5u *h, const char *obj, const char *name, hid_t type, size_t n,
+static int attr_read(struct dem_h5 *h, const char *obj, const char *name, hid_t type, size_t n,
                      void *v)
 {
     if (h->failed)
         return DEM_EFORMAT;
     if (H5Aexists_by_name(h->file, obj, name, H5P_DEFAULT) <= 0)
-        return h5u_fail(h, "no attribute '%s' on '%s'", name, obj);
+        return dem_h5_fail(h, "no attribute '%s' on '%s'", name, obj);
     hid_t a = H5Aopen_by_name(h->file, obj, name, H5P_DEFAULT, H5P_DEFAULT);
     hid_t space = a >= 0 ? H5Aget_space(a) : -1;
     hssize_t count = space >= 0 ? H5Sget_simple_extent_npoints(space) : -1;
@@ -419,30 +422,30 @@ static int attr_read(struct h5u *h, const char *obj, const char *name, hid_t typ
         H5Sclose(space);
     if (a >= 0)
         H5Aclose(a);
-    return ok ? DEM_OK : h5u_fail(h, "attribute '%s' of '%s' is not %zu numbers", name, obj, n);
+    return ok ? DEM_OK : dem_h5_fail(h, "attribute '%s' of '%s' is not %zu numbers", name, obj, n);
 }
 
-int h5u_get_doubles(struct h5u *h, const char *obj, const char *name, double *v, size_t n)
+int dem_h5_get_doubles(struct dem_h5 *h, const char *obj, const char *name, double *v, size_t n)
 {
     return attr_read(h, obj, name, H5T_NATIVE_DOUBLE, n, v);
 }
 
-int h5u_get_double(struct h5u *h, const char *obj, const char *name, double *v)
+int dem_h5_get_double(struct dem_h5 *h, const char *obj, const char *name, double *v)
 {
     return attr_read(h, obj, name, H5T_NATIVE_DOUBLE, 1, v);
 }
 
-int h5u_get_u64(struct h5u *h, const char *obj, const char *name, uint64_t *v)
+int dem_h5_get_u64(struct dem_h5 *h, const char *obj, const char *name, uint64_t *v)
 {
     return attr_read(h, obj, name, H5T_NATIVE_UINT64, 1, v);
 }
 
-int h5u_get_string(struct h5u *h, const char *obj, const char *name, char *v, size_t size)
+int dem_h5_get_string(struct dem_h5 *h, const char *obj, const char *name, char *v, size_t size)
 {
     if (h->failed)
         return DEM_EFORMAT;
     if (H5Aexists_by_name(h->file, obj, name, H5P_DEFAULT) <= 0)
-        return h5u_fail(h, "no attribute '%s' on '%s'", name, obj);
+        return dem_h5_fail(h, "no attribute '%s' on '%s'", name, obj);
     hid_t a = H5Aopen_by_name(h->file, obj, name, H5P_DEFAULT, H5P_DEFAULT);
     hid_t ftype = a >= 0 ? H5Aget_type(a) : -1;
     size_t len = ftype >= 0 ? H5Tget_size(ftype) : 0;
@@ -467,5 +470,5 @@ int h5u_get_string(struct h5u *h, const char *obj, const char *name, char *v, si
         H5Tclose(ftype);
     if (a >= 0)
         H5Aclose(a);
-    return ok ? DEM_OK : h5u_fail(h, "attribute '%s' of '%s' is not a short string", name, obj);
+    return ok ? DEM_OK : dem_h5_fail(h, "attribute '%s' of '%s' is not a short string", name, obj);
 }

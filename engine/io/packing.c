@@ -24,43 +24,44 @@ int dem_file_is_hdf5(const char *path)
     return got == sizeof buf && memcmp(buf, sig, sizeof sig) == 0;
 }
 
-static void write_law(struct h5u *h, const struct dem_law *law)
+static void write_law(struct dem_h5 *h, const struct dem_law *law)
 {
-    h5u_attr_double(h, "/", "kn", law->kn);
-    h5u_attr_double(h, "/", "kt", law->kt);
-    h5u_attr_double(h, "/", "gamma_n", law->gamma_n);
-    h5u_attr_double(h, "/", "gamma_t", law->gamma_t);
-    h5u_attr_double(h, "/", "mu", law->mu);
-    h5u_attr_double(h, "/", "dt", law->dt);
+    dem_h5_attr_double(h, "/", "kn", law->kn);
+    dem_h5_attr_double(h, "/", "kt", law->kt);
+    dem_h5_attr_double(h, "/", "gamma_n", law->gamma_n);
+    dem_h5_attr_double(h, "/", "gamma_t", law->gamma_t);
+    dem_h5_attr_double(h, "/", "mu", law->mu);
+    dem_h5_attr_double(h, "/", "dt", law->dt);
 }
 
-static void write_jam(struct h5u *h, const struct dem_jam_params *p, const struct dem_jam_result *r)
+static void write_jam(struct dem_h5 *h, const struct dem_jam_params *p,
+                      const struct dem_jam_result *r)
 {
-    h5u_attr_string(h, "/", "protocol", "jam");
-    h5u_attr_u64(h, "/", "seed", p->seed);
-    h5u_attr_double(h, "/", "target_pressure", p->pressure);
-    h5u_attr_double(h, "/", "pressure_tol", p->pressure_tol);
-    h5u_attr_double(h, "/", "dphi", p->dphi);
-    h5u_attr_double(h, "/", "phi_fine", p->phi_fine);
-    h5u_attr_double(h, "/", "dphi_coarse", p->dphi_coarse);
-    h5u_attr_double(h, "/", "pressure_zero", p->pressure_zero);
-    h5u_attr_double(h, "/", "phi_start", p->phi_start);
-    h5u_attr_double(h, "/", "damping", p->damping);
-    h5u_attr_double(h, "/", "force_tol", p->force_tol);
-    h5u_attr_double(h, "/", "final_force_tol", p->final_force_tol);
-    h5u_attr_double(h, "/", "ke_tol", p->ke_tol);
-    h5u_attr_u64(h, "/", "max_relax_steps", p->max_relax_steps);
-    h5u_attr_double(h, "/", "phi_max", p->phi_max);
-    h5u_attr_double(h, "/", "skin", p->skin);
-    h5u_attr_u64(h, "/", "n_compressions", r->n_compressions);
-    h5u_attr_u64(h, "/", "n_jumps", r->n_jumps);
-    h5u_attr_u64(h, "/", "n_relaxations", r->n_relaxations);
-    h5u_attr_u64(h, "/", "n_dem_steps", r->n_dem_steps);
-    h5u_attr_u64(h, "/", "n_bisections", r->n_bisections);
+    dem_h5_attr_string(h, "/", "protocol", "jam");
+    dem_h5_attr_u64(h, "/", "seed", p->seed);
+    dem_h5_attr_double(h, "/", "target_pressure", p->pressure);
+    dem_h5_attr_double(h, "/", "pressure_tol", p->pressure_tol);
+    dem_h5_attr_double(h, "/", "dphi", p->dphi);
+    dem_h5_attr_double(h, "/", "phi_fine", p->phi_fine);
+    dem_h5_attr_double(h, "/", "dphi_coarse", p->dphi_coarse);
+    dem_h5_attr_double(h, "/", "pressure_zero", p->pressure_zero);
+    dem_h5_attr_double(h, "/", "phi_start", p->phi_start);
+    dem_h5_attr_double(h, "/", "damping", p->damping);
+    dem_h5_attr_double(h, "/", "force_tol", p->force_tol);
+    dem_h5_attr_double(h, "/", "final_force_tol", p->final_force_tol);
+    dem_h5_attr_double(h, "/", "ke_tol", p->ke_tol);
+    dem_h5_attr_u64(h, "/", "max_relax_steps", p->max_relax_steps);
+    dem_h5_attr_double(h, "/", "phi_max", p->phi_max);
+    dem_h5_attr_double(h, "/", "skin", p->skin);
+    dem_h5_attr_u64(h, "/", "n_compressions", r->n_compressions);
+    dem_h5_attr_u64(h, "/", "n_jumps", r->n_jumps);
+    dem_h5_attr_u64(h, "/", "n_relaxations", r->n_relaxations);
+    dem_h5_attr_u64(h, "/", "n_dem_steps", r->n_dem_steps);
+    dem_h5_attr_u64(h, "/", "n_bisections", r->n_bisections);
 }
 
 /* Observables of the state as written, one implementation (observe.c) for every file. */
-static int write_observables(struct h5u *h, struct dem_system *s, double mu)
+static int write_observables(struct dem_h5 *h, struct dem_system *s, double mu)
 {
     struct dem_coordination c;
     int rc = dem_observe_coordination(s, dem_rattler_min_contacts(mu), &c);
@@ -68,12 +69,12 @@ static int write_observables(struct h5u *h, struct dem_system *s, double mu)
         return rc;
     double sigma[4];
     dem_observe_stress(s, sigma);
-    h5u_attr_double(h, "/", "phi", dem_observe_packing_fraction(s));
-    h5u_attr_double(h, "/", "pressure", dem_observe_pressure(s));
-    h5u_attr_doubles(h, "/", "sigma", sigma, 4);
-    h5u_attr_double(h, "/", "z", c.z);
-    h5u_attr_double(h, "/", "rattler_fraction", c.rattler_fraction);
-    h5u_attr_u64(h, "/", "n_contacts", c.n_contacts);
+    dem_h5_attr_double(h, "/", "phi", dem_observe_packing_fraction(s));
+    dem_h5_attr_double(h, "/", "pressure", dem_observe_pressure(s));
+    dem_h5_attr_doubles(h, "/", "sigma", sigma, 4);
+    dem_h5_attr_double(h, "/", "z", c.z);
+    dem_h5_attr_double(h, "/", "rattler_fraction", c.rattler_fraction);
+    dem_h5_attr_u64(h, "/", "n_contacts", c.n_contacts);
     return DEM_OK;
 }
 
@@ -98,24 +99,24 @@ static void unpack2(const void *in, void *a, void *b, size_t n, size_t size)
     }
 }
 
-static int write_particles(struct h5u *h, const struct dem_system *s)
+static int write_particles(struct dem_h5 *h, const struct dem_system *s)
 {
     const size_t n = s->n;
     double box[4] = {s->box.xlo, s->box.ylo, s->box.lx, s->box.ly};
-    h5u_write(h, "/box", H5T_NATIVE_DOUBLE, 4, 0, box);
-    h5u_group(h, "/particles");
-    h5u_write(h, "/particles/id", H5T_NATIVE_INT64, n, 0, s->id);
-    h5u_write(h, "/particles/type", H5T_NATIVE_INT32, n, 0, s->type);
-    h5u_write(h, "/particles/radius", H5T_NATIVE_DOUBLE, n, 0, s->r);
-    h5u_write(h, "/particles/omega", H5T_NATIVE_DOUBLE, n, 0, s->w);
+    dem_h5_write(h, "/box", H5T_NATIVE_DOUBLE, 4, 0, box);
+    dem_h5_group(h, "/particles");
+    dem_h5_write(h, "/particles/id", H5T_NATIVE_INT64, n, 0, s->id);
+    dem_h5_write(h, "/particles/type", H5T_NATIVE_INT32, n, 0, s->type);
+    dem_h5_write(h, "/particles/radius", H5T_NATIVE_DOUBLE, n, 0, s->r);
+    dem_h5_write(h, "/particles/omega", H5T_NATIVE_DOUBLE, n, 0, s->w);
     void *pos = pack2(s->x, s->y, n, sizeof(double));
     void *vel = pack2(s->vx, s->vy, n, sizeof(double));
     void *img = pack2(s->ix, s->iy, n, sizeof(int32_t));
     int rc = pos && vel && img ? DEM_OK : DEM_ENOMEM;
     if (!rc) {
-        h5u_write(h, "/particles/position", H5T_NATIVE_DOUBLE, n, 2, pos);
-        h5u_write(h, "/particles/velocity", H5T_NATIVE_DOUBLE, n, 2, vel);
-        h5u_write(h, "/particles/image", H5T_NATIVE_INT32, n, 2, img);
+        dem_h5_write(h, "/particles/position", H5T_NATIVE_DOUBLE, n, 2, pos);
+        dem_h5_write(h, "/particles/velocity", H5T_NATIVE_DOUBLE, n, 2, vel);
+        dem_h5_write(h, "/particles/image", H5T_NATIVE_INT32, n, 2, img);
     }
     free(pos);
     free(vel);
@@ -123,15 +124,15 @@ static int write_particles(struct h5u *h, const struct dem_system *s)
     return rc;
 }
 
-static int write_contacts(struct h5u *h, const struct dem_system *s)
+static int write_contacts(struct dem_h5 *h, const struct dem_system *s)
 {
     struct dem_history hist;
     int rc = dem_history_collect(s, &hist);
     if (rc)
         return rc;
-    h5u_group(h, "/contacts");
-    h5u_write(h, "/contacts/pair", H5T_NATIVE_UINT32, hist.n, 2, hist.pair);
-    h5u_write(h, "/contacts/spring", H5T_NATIVE_DOUBLE, hist.n, 2, hist.spring);
+    dem_h5_group(h, "/contacts");
+    dem_h5_write(h, "/contacts/pair", H5T_NATIVE_UINT32, hist.n, 2, hist.pair);
+    dem_h5_write(h, "/contacts/spring", H5T_NATIVE_DOUBLE, hist.n, 2, hist.spring);
     dem_history_release(&hist);
     return DEM_OK;
 }
@@ -143,26 +144,26 @@ int dem_packing_write(struct dem_system *s, const char *path, const struct dem_p
         snprintf(s->errmsg, sizeof s->errmsg, "path too long: '%.300s'", path);
         return DEM_EINVAL;
     }
-    struct h5u h;
-    int rc = h5u_create(&h, tmp, s->errmsg, sizeof s->errmsg);
+    struct dem_h5 h;
+    int rc = dem_h5_create(&h, tmp, s->errmsg, sizeof s->errmsg);
     if (rc)
         return rc;
-    h5u_attr_string(&h, "/", "format", PACKING_FORMAT);
-    h5u_attr_u64(&h, "/", "format_version", PACKING_VERSION);
-    h5u_attr_string(&h, "/", "engine_version", DEM_VERSION);
-    h5u_attr_u64(&h, "/", "n", s->n);
-    h5u_attr_u64(&h, "/", "step", s->step);
+    dem_h5_attr_string(&h, "/", "format", PACKING_FORMAT);
+    dem_h5_attr_u64(&h, "/", "format_version", PACKING_VERSION);
+    dem_h5_attr_string(&h, "/", "engine_version", DEM_VERSION);
+    dem_h5_attr_u64(&h, "/", "n", s->n);
+    dem_h5_attr_u64(&h, "/", "step", s->step);
     write_law(&h, &info->law);
     if (info->has_jam)
         write_jam(&h, &info->jam, &info->result);
     else
-        h5u_attr_string(&h, "/", "protocol", "none");
+        dem_h5_attr_string(&h, "/", "protocol", "none");
     rc = write_observables(&h, s, info->law.mu);
     if (!rc)
         rc = write_particles(&h, s);
     if (!rc)
         rc = write_contacts(&h, s);
-    int rc_close = h5u_close(&h);
+    int rc_close = dem_h5_close(&h);
     rc = rc ? rc : rc_close;
     if (rc) {
         remove(tmp);
@@ -171,18 +172,18 @@ int dem_packing_write(struct dem_system *s, const char *path, const struct dem_p
     return dem_file_commit_path(tmp, path, s->errmsg, sizeof s->errmsg);
 }
 
-static void read_info(struct h5u *h, struct dem_packing_info *info)
+static void read_info(struct dem_h5 *h, struct dem_packing_info *info)
 {
     memset(info, 0, sizeof *info);
     struct dem_law *law = &info->law;
-    h5u_get_double(h, "/", "kn", &law->kn);
-    h5u_get_double(h, "/", "kt", &law->kt);
-    h5u_get_double(h, "/", "gamma_n", &law->gamma_n);
-    h5u_get_double(h, "/", "gamma_t", &law->gamma_t);
-    h5u_get_double(h, "/", "mu", &law->mu);
-    h5u_get_double(h, "/", "dt", &law->dt);
+    dem_h5_get_double(h, "/", "kn", &law->kn);
+    dem_h5_get_double(h, "/", "kt", &law->kt);
+    dem_h5_get_double(h, "/", "gamma_n", &law->gamma_n);
+    dem_h5_get_double(h, "/", "gamma_t", &law->gamma_t);
+    dem_h5_get_double(h, "/", "mu", &law->mu);
+    dem_h5_get_double(h, "/", "dt", &law->dt);
     char protocol[32] = "";
-    h5u_get_string(h, "/", "protocol", protocol, sizeof protocol);
+    dem_h5_get_string(h, "/", "protocol", protocol, sizeof protocol);
     if (strcmp(protocol, "jam") != 0)
         return;
     struct dem_jam_params *p = &info->jam;
@@ -190,54 +191,54 @@ static void read_info(struct h5u *h, struct dem_packing_info *info)
     info->has_jam = 1;
     dem_jam_defaults(p);
     p->mu = law->mu;
-    h5u_get_u64(h, "/", "seed", &p->seed);
-    h5u_get_double(h, "/", "target_pressure", &p->pressure);
-    h5u_get_double(h, "/", "pressure_tol", &p->pressure_tol);
-    h5u_get_double(h, "/", "dphi", &p->dphi);
-    h5u_get_double(h, "/", "phi_fine", &p->phi_fine);
-    h5u_get_double(h, "/", "dphi_coarse", &p->dphi_coarse);
-    h5u_get_double(h, "/", "pressure_zero", &p->pressure_zero);
-    h5u_get_double(h, "/", "phi_start", &p->phi_start);
-    h5u_get_double(h, "/", "damping", &p->damping);
-    h5u_get_double(h, "/", "force_tol", &p->force_tol);
-    h5u_get_double(h, "/", "final_force_tol", &p->final_force_tol);
-    h5u_get_double(h, "/", "ke_tol", &p->ke_tol);
-    h5u_get_u64(h, "/", "max_relax_steps", &p->max_relax_steps);
-    h5u_get_double(h, "/", "phi_max", &p->phi_max);
-    h5u_get_double(h, "/", "skin", &p->skin);
-    h5u_get_u64(h, "/", "n_compressions", &r->n_compressions);
-    h5u_get_u64(h, "/", "n_jumps", &r->n_jumps);
-    h5u_get_u64(h, "/", "n_relaxations", &r->n_relaxations);
-    h5u_get_u64(h, "/", "n_dem_steps", &r->n_dem_steps);
-    h5u_get_u64(h, "/", "n_bisections", &r->n_bisections);
-    h5u_get_double(h, "/", "phi", &r->phi);
-    h5u_get_double(h, "/", "pressure", &r->pressure);
-    h5u_get_doubles(h, "/", "sigma", r->sigma, 4);
-    h5u_get_double(h, "/", "z", &r->coord.z);
-    h5u_get_double(h, "/", "rattler_fraction", &r->coord.rattler_fraction);
+    dem_h5_get_u64(h, "/", "seed", &p->seed);
+    dem_h5_get_double(h, "/", "target_pressure", &p->pressure);
+    dem_h5_get_double(h, "/", "pressure_tol", &p->pressure_tol);
+    dem_h5_get_double(h, "/", "dphi", &p->dphi);
+    dem_h5_get_double(h, "/", "phi_fine", &p->phi_fine);
+    dem_h5_get_double(h, "/", "dphi_coarse", &p->dphi_coarse);
+    dem_h5_get_double(h, "/", "pressure_zero", &p->pressure_zero);
+    dem_h5_get_double(h, "/", "phi_start", &p->phi_start);
+    dem_h5_get_double(h, "/", "damping", &p->damping);
+    dem_h5_get_double(h, "/", "force_tol", &p->force_tol);
+    dem_h5_get_double(h, "/", "final_force_tol", &p->final_force_tol);
+    dem_h5_get_double(h, "/", "ke_tol", &p->ke_tol);
+    dem_h5_get_u64(h, "/", "max_relax_steps", &p->max_relax_steps);
+    dem_h5_get_double(h, "/", "phi_max", &p->phi_max);
+    dem_h5_get_double(h, "/", "skin", &p->skin);
+    dem_h5_get_u64(h, "/", "n_compressions", &r->n_compressions);
+    dem_h5_get_u64(h, "/", "n_jumps", &r->n_jumps);
+    dem_h5_get_u64(h, "/", "n_relaxations", &r->n_relaxations);
+    dem_h5_get_u64(h, "/", "n_dem_steps", &r->n_dem_steps);
+    dem_h5_get_u64(h, "/", "n_bisections", &r->n_bisections);
+    dem_h5_get_double(h, "/", "phi", &r->phi);
+    dem_h5_get_double(h, "/", "pressure", &r->pressure);
+    dem_h5_get_doubles(h, "/", "sigma", r->sigma, 4);
+    dem_h5_get_double(h, "/", "z", &r->coord.z);
+    dem_h5_get_double(h, "/", "rattler_fraction", &r->coord.rattler_fraction);
     uint64_t nc = 0;
-    h5u_get_u64(h, "/", "n_contacts", &nc);
+    dem_h5_get_u64(h, "/", "n_contacts", &nc);
     r->coord.n_contacts = nc;
     p->n = 0; /* set by the caller from the particle count */
 }
 
-static int read_particles(struct h5u *h, struct dem_system *s)
+static int read_particles(struct dem_h5 *h, struct dem_system *s)
 {
     const size_t n = s->n;
     double box[4];
-    h5u_read(h, "/box", H5T_NATIVE_DOUBLE, 4, 0, box);
+    dem_h5_read(h, "/box", H5T_NATIVE_DOUBLE, 4, 0, box);
     s->box = (struct dem_box){box[0], box[1], box[2], box[3]};
-    h5u_read(h, "/particles/id", H5T_NATIVE_INT64, n, 0, s->id);
-    h5u_read(h, "/particles/type", H5T_NATIVE_INT32, n, 0, s->type);
-    h5u_read(h, "/particles/radius", H5T_NATIVE_DOUBLE, n, 0, s->r);
-    h5u_read(h, "/particles/omega", H5T_NATIVE_DOUBLE, n, 0, s->w);
+    dem_h5_read(h, "/particles/id", H5T_NATIVE_INT64, n, 0, s->id);
+    dem_h5_read(h, "/particles/type", H5T_NATIVE_INT32, n, 0, s->type);
+    dem_h5_read(h, "/particles/radius", H5T_NATIVE_DOUBLE, n, 0, s->r);
+    dem_h5_read(h, "/particles/omega", H5T_NATIVE_DOUBLE, n, 0, s->w);
     double *pos = malloc(2 * n * sizeof *pos), *vel = malloc(2 * n * sizeof *vel);
     int32_t *img = malloc(2 * n * sizeof *img);
     int rc = pos && vel && img ? DEM_OK : DEM_ENOMEM;
     if (!rc) {
-        h5u_read(h, "/particles/position", H5T_NATIVE_DOUBLE, n, 2, pos);
-        h5u_read(h, "/particles/velocity", H5T_NATIVE_DOUBLE, n, 2, vel);
-        h5u_read(h, "/particles/image", H5T_NATIVE_INT32, n, 2, img);
+        dem_h5_read(h, "/particles/position", H5T_NATIVE_DOUBLE, n, 2, pos);
+        dem_h5_read(h, "/particles/velocity", H5T_NATIVE_DOUBLE, n, 2, vel);
+        dem_h5_read(h, "/particles/image", H5T_NATIVE_INT32, n, 2, img);
         unpack2(pos, s->x, s->y, n, sizeof(double));
         unpack2(vel, s->vx, s->vy, n, sizeof(double));
         unpack2(img, s->ix, s->iy, n, sizeof(int32_t));
@@ -248,11 +249,11 @@ static int read_particles(struct h5u *h, struct dem_system *s)
     return rc;
 }
 
-static int read_contacts(struct h5u *h, struct dem_history *hist)
+static int read_contacts(struct dem_h5 *h, struct dem_history *hist)
 {
     memset(hist, 0, sizeof *hist);
     size_t m = 0;
-    int rc = h5u_rows(h, "/contacts/pair", &m);
+    int rc = dem_h5_rows(h, "/contacts/pair", &m);
     if (rc)
         return rc;
     hist->pair = malloc((2 * m + 1) * sizeof *hist->pair);
@@ -260,8 +261,8 @@ static int read_contacts(struct h5u *h, struct dem_history *hist)
     if (!hist->pair || !hist->spring)
         return DEM_ENOMEM;
     hist->n = m;
-    h5u_read(h, "/contacts/pair", H5T_NATIVE_UINT32, m, 2, hist->pair);
-    h5u_read(h, "/contacts/spring", H5T_NATIVE_DOUBLE, m, 2, hist->spring);
+    dem_h5_read(h, "/contacts/pair", H5T_NATIVE_UINT32, m, 2, hist->pair);
+    dem_h5_read(h, "/contacts/spring", H5T_NATIVE_DOUBLE, m, 2, hist->spring);
     return DEM_OK;
 }
 
@@ -272,17 +273,17 @@ int dem_packing_read(struct dem_system *s, const char *path, struct dem_history 
     struct dem_packing_info local;
     memset(s, 0, sizeof *s);
     memset(hist, 0, sizeof *hist);
-    struct h5u h;
-    int rc = h5u_open(&h, path, msg, sizeof msg);
+    struct dem_h5 h;
+    int rc = dem_h5_open(&h, path, msg, sizeof msg);
     if (rc) {
         snprintf(s->errmsg, sizeof s->errmsg, "%s", msg);
         return rc;
     }
     char format[64] = "";
     uint64_t version = 0, n = 0;
-    h5u_get_string(&h, "/", "format", format, sizeof format);
-    h5u_get_u64(&h, "/", "format_version", &version);
-    h5u_get_u64(&h, "/", "n", &n);
+    dem_h5_get_string(&h, "/", "format", format, sizeof format);
+    dem_h5_get_u64(&h, "/", "format_version", &version);
+    dem_h5_get_u64(&h, "/", "n", &n);
     if (!h.failed && (strcmp(format, PACKING_FORMAT) != 0 || version != PACKING_VERSION))
         rc = DEM_EFORMAT, snprintf(msg, sizeof msg, "'%.300s': not a %s file of version %d", path,
                                    PACKING_FORMAT, PACKING_VERSION);
@@ -296,7 +297,7 @@ int dem_packing_read(struct dem_system *s, const char *path, struct dem_history 
     }
     if (!rc)
         rc = read_contacts(&h, hist);
-    int rc_close = h5u_close(&h);
+    int rc_close = dem_h5_close(&h);
     if (!rc)
         rc = rc_close;
     if (info && !rc && info->has_jam)

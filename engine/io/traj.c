@@ -117,17 +117,17 @@ int dem_traj_set_pending(struct dem_traj *t, const double *pos, const struct dem
 }
 
 /* One time-dependent H5MD element: group with step, time and value (rows = frames). */
-static void element(struct h5u *h, const char *group, hid_t type, int rank, const size_t *shape,
+static void element(struct dem_h5 *h, const char *group, hid_t type, int rank, const size_t *shape,
                     const void *value, const int64_t *step, const double *time)
 {
     char name[256];
-    h5u_group(h, group);
+    dem_h5_group(h, group);
     snprintf(name, sizeof name, "%s/step", group);
-    h5u_write(h, name, H5T_NATIVE_INT64, shape[0], 0, step);
+    dem_h5_write(h, name, H5T_NATIVE_INT64, shape[0], 0, step);
     snprintf(name, sizeof name, "%s/time", group);
-    h5u_write(h, name, H5T_NATIVE_DOUBLE, shape[0], 0, time);
+    dem_h5_write(h, name, H5T_NATIVE_DOUBLE, shape[0], 0, time);
     snprintf(name, sizeof name, "%s/value", group);
-    h5u_write_nd(h, name, type, rank, shape, value);
+    dem_h5_write_nd(h, name, type, rank, shape, value);
 }
 
 /* A scalar observable: offset of the field in struct dem_frame. */
@@ -150,8 +150,8 @@ static const struct scalar scalars[] = {
 static int write_segment(struct dem_traj *t, const char *path)
 {
     const size_t nf = t->n_pending, n = t->n;
-    struct h5u h;
-    int rc = h5u_create(&h, path, t->errmsg, sizeof t->errmsg);
+    struct dem_h5 h;
+    int rc = dem_h5_create(&h, path, t->errmsg, sizeof t->errmsg);
     if (rc)
         return rc;
     int64_t *step = malloc((nf + 1) * sizeof *step);
@@ -177,30 +177,30 @@ static int write_segment(struct dem_traj *t, const char *path)
     }
 
     const int32_t version[2] = {1, 1};
-    h5u_group(&h, "/h5md");
-    h5u_attr_ints(&h, "/h5md", "version", version, 2);
-    h5u_group(&h, "/h5md/author");
-    h5u_attr_string(&h, "/h5md/author", "name", "demq");
-    h5u_group(&h, "/h5md/creator");
-    h5u_attr_string(&h, "/h5md/creator", "name", "demq-engine");
-    h5u_attr_string(&h, "/h5md/creator", "version", DEM_VERSION);
+    dem_h5_group(&h, "/h5md");
+    dem_h5_attr_ints(&h, "/h5md", "version", version, 2);
+    dem_h5_group(&h, "/h5md/author");
+    dem_h5_attr_string(&h, "/h5md/author", "name", "demq");
+    dem_h5_group(&h, "/h5md/creator");
+    dem_h5_attr_string(&h, "/h5md/creator", "name", "demq-engine");
+    dem_h5_attr_string(&h, "/h5md/creator", "version", DEM_VERSION);
 
-    h5u_group(&h, "/particles");
-    h5u_group(&h, "/particles/all");
-    h5u_group(&h, "/particles/all/box");
+    dem_h5_group(&h, "/particles");
+    dem_h5_group(&h, "/particles/all");
+    dem_h5_group(&h, "/particles/all/box");
     const int32_t dim = 2;
     const char *const boundary[2] = {"none", "none"};
-    h5u_attr_ints(&h, "/particles/all/box", "dimension", &dim, 1);
-    h5u_attr_strings(&h, "/particles/all/box", "boundary", boundary, 2);
+    dem_h5_attr_ints(&h, "/particles/all/box", "dimension", &dim, 1);
+    dem_h5_attr_strings(&h, "/particles/all/box", "boundary", boundary, 2);
     const size_t eshape[3] = {nf, 2, 2};
     element(&h, "/particles/all/box/edges", H5T_NATIVE_DOUBLE, 3, eshape, edges, step, time);
     const size_t pshape[3] = {nf, n, 2};
     element(&h, "/particles/all/position", H5T_NATIVE_DOUBLE, 3, pshape, t->pos, step, time);
-    h5u_write(&h, "/particles/all/radius", H5T_NATIVE_DOUBLE, n, 0, t->radius);
-    h5u_write(&h, "/particles/all/id", H5T_NATIVE_INT64, n, 0, t->id);
-    h5u_write(&h, "/particles/all/boundary", H5T_NATIVE_UINT8, n, 0, t->boundary);
+    dem_h5_write(&h, "/particles/all/radius", H5T_NATIVE_DOUBLE, n, 0, t->radius);
+    dem_h5_write(&h, "/particles/all/id", H5T_NATIVE_INT64, n, 0, t->id);
+    dem_h5_write(&h, "/particles/all/boundary", H5T_NATIVE_UINT8, n, 0, t->boundary);
 
-    h5u_group(&h, "/observables");
+    dem_h5_group(&h, "/observables");
     const size_t sshape[1] = {nf};
     element(&h, "/observables/cycle", H5T_NATIVE_INT64, 1, sshape, cycle, step, time);
     for (size_t q = 0; q < sizeof scalars / sizeof scalars[0]; q++) {
@@ -211,22 +211,22 @@ static int write_segment(struct dem_traj *t, const char *path)
         element(&h, name, H5T_NATIVE_DOUBLE, 1, sshape, col, step, time);
     }
 
-    h5u_group(&h, "/parameters");
+    dem_h5_group(&h, "/parameters");
     for (size_t q = 0; q < t->n_params; q++)
-        h5u_attr_double(&h, "/parameters", t->param_names[q], t->param_values[q]);
-    h5u_group(&h, "/demq");
-    h5u_attr_string(&h, "/demq", "format", TRAJ_FORMAT);
-    h5u_attr_u64(&h, "/demq", "format_version", TRAJ_VERSION);
-    h5u_attr_string(&h, "/demq", "kind", t->prefix);
-    h5u_attr_u64(&h, "/demq", "first_frame", t->n_committed);
-    h5u_attr_u64(&h, "/demq", "n_frames", nf);
+        dem_h5_attr_double(&h, "/parameters", t->param_names[q], t->param_values[q]);
+    dem_h5_group(&h, "/demq");
+    dem_h5_attr_string(&h, "/demq", "format", TRAJ_FORMAT);
+    dem_h5_attr_u64(&h, "/demq", "format_version", TRAJ_VERSION);
+    dem_h5_attr_string(&h, "/demq", "kind", t->prefix);
+    dem_h5_attr_u64(&h, "/demq", "first_frame", t->n_committed);
+    dem_h5_attr_u64(&h, "/demq", "n_frames", nf);
 out:
     free(step);
     free(cycle);
     free(time);
     free(col);
     free(edges);
-    int rc_close = h5u_close(&h);
+    int rc_close = dem_h5_close(&h);
     return rc ? rc : rc_close;
 }
 

@@ -66,7 +66,7 @@ static void seg_path(const struct dem_trajread *r, size_t k, char *path, size_t 
 static void close_current(struct dem_trajread *r)
 {
     if (r->h5) {
-        h5u_close(r->h5);
+        dem_h5_close(r->h5);
         free(r->h5);
         r->h5 = NULL;
     }
@@ -88,16 +88,16 @@ void dem_trajread_close(struct dem_trajread *r)
 }
 
 /* The radii and boundary flags of an open segment are those of the first one. */
-static int same_disks(struct dem_trajread *r, struct h5u *h)
+static int same_disks(struct dem_trajread *r, struct dem_h5 *h)
 {
     const size_t n = r->n;
     double *rad = malloc((n + 1) * sizeof *rad);
     uint8_t *bnd = malloc(n + 1);
     int rc = rad && bnd ? DEM_OK : fail(r, DEM_ENOMEM, "out of memory");
     if (!rc)
-        rc = h5u_read(h, "/particles/all/radius", H5T_NATIVE_DOUBLE, n, 0, rad);
+        rc = dem_h5_read(h, "/particles/all/radius", H5T_NATIVE_DOUBLE, n, 0, rad);
     if (!rc)
-        rc = h5u_read(h, "/particles/all/boundary", H5T_NATIVE_UINT8, n, 0, bnd);
+        rc = dem_h5_read(h, "/particles/all/boundary", H5T_NATIVE_UINT8, n, 0, bnd);
     if (!rc && (memcmp(rad, r->radius, n * sizeof *rad) || memcmp(bnd, r->boundary, n)))
         rc = fail(r, DEM_EFORMAT, "'%.300s': not the same disks as '%.300s'", r->path,
                   r->segs[0].name);
@@ -110,11 +110,11 @@ static int same_disks(struct dem_trajread *r, struct h5u *h)
 static int open_segment(struct dem_trajread *r, size_t k, int is_first)
 {
     close_current(r);
-    struct h5u *h = malloc(sizeof *h);
+    struct dem_h5 *h = malloc(sizeof *h);
     if (!h)
         return fail(r, DEM_ENOMEM, "out of memory");
     seg_path(r, k, r->path, sizeof r->path);
-    int rc = h5u_open(h, r->path, r->errmsg, sizeof r->errmsg);
+    int rc = dem_h5_open(h, r->path, r->errmsg, sizeof r->errmsg);
     if (rc) {
         free(h);
         return rc;
@@ -124,16 +124,16 @@ static int open_segment(struct dem_trajread *r, size_t k, int is_first)
     char fmt[64] = "";
     uint64_t first = 0, nf = 0;
     size_t n = 0;
-    rc = h5u_get_string(h, "/demq", "format", fmt, sizeof fmt);
+    rc = dem_h5_get_string(h, "/demq", "format", fmt, sizeof fmt);
     if (!rc && strcmp(fmt, "demq-trajectory"))
         return fail(r, DEM_EFORMAT, "'%.300s': not a demq trajectory (format '%.300s')", r->path,
                     fmt);
     if (!rc)
-        rc = h5u_get_u64(h, "/demq", "first_frame", &first);
+        rc = dem_h5_get_u64(h, "/demq", "first_frame", &first);
     if (!rc)
-        rc = h5u_get_u64(h, "/demq", "n_frames", &nf);
+        rc = dem_h5_get_u64(h, "/demq", "n_frames", &nf);
     if (!rc)
-        rc = h5u_rows(h, "/particles/all/radius", &n);
+        rc = dem_h5_rows(h, "/particles/all/radius", &n);
     if (rc)
         return rc;
     if (nf == 0)
@@ -144,12 +144,12 @@ static int open_segment(struct dem_trajread *r, size_t k, int is_first)
         r->boundary = malloc(n + 1);
         if (!r->radius || !r->boundary)
             return fail(r, DEM_ENOMEM, "out of memory");
-        rc = h5u_read(h, "/particles/all/radius", H5T_NATIVE_DOUBLE, n, 0, r->radius);
+        rc = dem_h5_read(h, "/particles/all/radius", H5T_NATIVE_DOUBLE, n, 0, r->radius);
         if (!rc)
-            rc = h5u_read(h, "/particles/all/boundary", H5T_NATIVE_UINT8, n, 0, r->boundary);
+            rc = dem_h5_read(h, "/particles/all/boundary", H5T_NATIVE_UINT8, n, 0, r->boundary);
         for (size_t q = 0; !rc && q < DEM_TRAJ_N_PARAMS; q++)
-            if (!h5u_has_attr(h, "/parameters", dem_traj_param_names[q]) ||
-                h5u_get_double(h, "/parameters", dem_traj_param_names[q], &r->param[q]))
+            if (!dem_h5_has_attr(h, "/parameters", dem_traj_param_names[q]) ||
+                dem_h5_get_double(h, "/parameters", dem_traj_param_names[q], &r->param[q]))
                 r->param[q] = NAN;
         if (rc)
             return rc;
@@ -171,7 +171,7 @@ static int open_segment(struct dem_trajread *r, size_t k, int is_first)
 /* The scalars of every frame of the open segment, into r->frames. */
 static int read_scalars(struct dem_trajread *r)
 {
-    struct h5u *h = r->h5;
+    struct dem_h5 *h = r->h5;
     const size_t nf = (size_t)r->segs[r->cur].n_frames;
     if (nf > r->cap_frames) {
         struct dem_frame *f = realloc(r->frames, nf * sizeof *f);
@@ -199,20 +199,21 @@ static int read_scalars(struct dem_trajread *r)
     int64_t *icol = malloc((nf + 1) * sizeof *icol);
     int rc = col && icol ? DEM_OK : fail(r, DEM_ENOMEM, "out of memory");
     for (size_t q = 0; !rc && q < sizeof cols / sizeof cols[0]; q++) {
-        rc = h5u_read(h, cols[q].name, H5T_NATIVE_DOUBLE, nf, 0, col);
+        rc = dem_h5_read(h, cols[q].name, H5T_NATIVE_DOUBLE, nf, 0, col);
         for (size_t k = 0; !rc && k < nf; k++)
             memcpy((char *)&r->frames[k] + cols[q].offset, &col[k], sizeof(double));
     }
     if (!rc)
-        rc = h5u_read(h, "/observables/cycle/value", H5T_NATIVE_INT64, nf, 0, icol);
+        rc = dem_h5_read(h, "/observables/cycle/value", H5T_NATIVE_INT64, nf, 0, icol);
     for (size_t k = 0; !rc && k < nf; k++)
         r->frames[k].cycle = (uint64_t)icol[k];
     if (!rc)
-        rc = h5u_read(h, "/particles/all/position/step", H5T_NATIVE_INT64, nf, 0, icol);
+        rc = dem_h5_read(h, "/particles/all/position/step", H5T_NATIVE_INT64, nf, 0, icol);
     for (size_t k = 0; !rc && k < nf; k++)
         r->frames[k].step = (uint64_t)icol[k];
     if (!rc)
-        rc = h5u_read_rows(h, "/particles/all/box/edges/value", H5T_NATIVE_DOUBLE, 0, nf, 4, col);
+        rc =
+            dem_h5_read_rows(h, "/particles/all/box/edges/value", H5T_NATIVE_DOUBLE, 0, nf, 4, col);
     for (size_t k = 0; !rc && k < nf; k++)
         r->frames[k].L = col[4 * k];
     free(col);
@@ -345,6 +346,6 @@ int dem_trajread_frame(struct dem_trajread *r, uint64_t t, double *pos, struct d
         *f = r->frames[row];
     if (!pos)
         return DEM_OK;
-    return h5u_read_rows(r->h5, "/particles/all/position/value", H5T_NATIVE_DOUBLE, row, 1,
-                         2 * r->n, pos);
+    return dem_h5_read_rows(r->h5, "/particles/all/position/value", H5T_NATIVE_DOUBLE, row, 1,
+                            2 * r->n, pos);
 }

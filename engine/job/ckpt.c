@@ -353,33 +353,33 @@ int ckpt_write(struct run *r)
     struct field f[MAX_FIELDS];
     const size_t nf = table(r, &c, &z, f);
 
-    struct h5u h;
+    struct dem_h5 h;
     size_t bytes = 1u << 18; /* the state plus room for HDF5's metadata */
     for (size_t k = 0; k < nf; k++)
         bytes += f[k].count * kind_size(f[k].kind);
-    rc = h5u_create_userblock(&h, tmp, CKPT_USERBLOCK, bytes, msg, sizeof msg);
+    rc = dem_h5_create_userblock(&h, tmp, CKPT_USERBLOCK, bytes, msg, sizeof msg);
     h.fill = fill_userblock; /* the image gets its size and checksum before it is written */
     if (!rc) {
         char *pj =
             json_dumps(r->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
-        h5u_attr_string(&h, "/", "format", CKPT_FORMAT);
-        h5u_attr_u64(&h, "/", "format_version", CKPT_VERSION);
-        h5u_attr_string(&h, "/", "engine_version", DEM_VERSION);
-        h5u_attr_string(&h, "/", "params", pj ? pj : "{}");
+        dem_h5_attr_string(&h, "/", "format", CKPT_FORMAT);
+        dem_h5_attr_u64(&h, "/", "format_version", CKPT_VERSION);
+        dem_h5_attr_string(&h, "/", "engine_version", DEM_VERSION);
+        dem_h5_attr_string(&h, "/", "params", pj ? pj : "{}");
         free(pj);
-        h5u_attr_u64(&h, "/", "n", z.n);
-        h5u_attr_u64(&h, "/", "n_boundary", z.n_boundary);
-        h5u_attr_u64(&h, "/", "n_contacts", z.n_contacts);
-        h5u_attr_u64(&h, "/", "strobe_pending", z.strobe_pending);
-        h5u_attr_u64(&h, "/", "hires_pending", z.hires_pending);
-        h5u_attr_u64(&h, "/", "state_crc32", (uint64_t)table_crc(f, nf));
-        h5u_group(&h, "/state");
+        dem_h5_attr_u64(&h, "/", "n", z.n);
+        dem_h5_attr_u64(&h, "/", "n_boundary", z.n_boundary);
+        dem_h5_attr_u64(&h, "/", "n_contacts", z.n_contacts);
+        dem_h5_attr_u64(&h, "/", "strobe_pending", z.strobe_pending);
+        dem_h5_attr_u64(&h, "/", "hires_pending", z.hires_pending);
+        dem_h5_attr_u64(&h, "/", "state_crc32", (uint64_t)table_crc(f, nf));
+        dem_h5_group(&h, "/state");
         for (size_t k = 0; k < nf; k++) {
             char name[128];
             snprintf(name, sizeof name, "/state/%s", f[k].name);
-            h5u_write(&h, name, kind_type(f[k].kind), f[k].count, 0, f[k].data);
+            dem_h5_write(&h, name, kind_type(f[k].kind), f[k].count, 0, f[k].data);
         }
-        rc = h5u_close(&h);
+        rc = dem_h5_close(&h);
     }
     scratch_release(&c);
     if (!rc && dem_file_commit_path(tmp, path, msg, sizeof msg) != DEM_OK)
@@ -448,27 +448,27 @@ static int set_pending(struct dem_traj *t, const double *pos, const uint64_t *fu
 /* Loads one verified checkpoint into r (system, cell, pending output). */
 static int load(struct run *r, const char *path, char *why, size_t size)
 {
-    struct h5u h;
+    struct dem_h5 h;
     char msg[512];
-    if (h5u_open(&h, path, msg, sizeof msg)) {
+    if (dem_h5_open(&h, path, msg, sizeof msg)) {
         snprintf(why, size, "%s", msg);
         return -1;
     }
     char format[64] = "";
     uint64_t version = 0, crc_want = 0;
     struct sizes z;
-    h5u_get_string(&h, "/", "format", format, sizeof format);
-    h5u_get_u64(&h, "/", "format_version", &version);
-    h5u_get_u64(&h, "/", "n", &z.n);
-    h5u_get_u64(&h, "/", "n_boundary", &z.n_boundary);
-    h5u_get_u64(&h, "/", "n_contacts", &z.n_contacts);
-    h5u_get_u64(&h, "/", "strobe_pending", &z.strobe_pending);
-    h5u_get_u64(&h, "/", "hires_pending", &z.hires_pending);
-    h5u_get_u64(&h, "/", "state_crc32", &crc_want);
+    dem_h5_get_string(&h, "/", "format", format, sizeof format);
+    dem_h5_get_u64(&h, "/", "format_version", &version);
+    dem_h5_get_u64(&h, "/", "n", &z.n);
+    dem_h5_get_u64(&h, "/", "n_boundary", &z.n_boundary);
+    dem_h5_get_u64(&h, "/", "n_contacts", &z.n_contacts);
+    dem_h5_get_u64(&h, "/", "strobe_pending", &z.strobe_pending);
+    dem_h5_get_u64(&h, "/", "hires_pending", &z.hires_pending);
+    dem_h5_get_u64(&h, "/", "state_crc32", &crc_want);
     /* the job's parameters as the checkpoint recorded them must be this job's */
     char *pj = json_dumps(r->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
     char *stored = malloc(1 << 16);
-    const int same_job = pj && stored && !h5u_get_string(&h, "/", "params", stored, 1 << 16) &&
+    const int same_job = pj && stored && !dem_h5_get_string(&h, "/", "params", stored, 1 << 16) &&
                          strcmp(pj, stored) == 0;
     free(pj);
     free(stored);
@@ -477,7 +477,7 @@ static int load(struct run *r, const char *path, char *why, size_t size)
         snprintf(why, size, "%s",
                  h.failed ? msg
                           : "not a checkpoint of this job's parameters, format or engine version");
-        h5u_close(&h);
+        dem_h5_close(&h);
         return -1;
     }
     struct scratch c;
@@ -496,7 +496,7 @@ static int load(struct run *r, const char *path, char *why, size_t size)
     if (rc || !sh->boundary || !sh->bx0 || !sh->bY || !r->prev_x || !c.hist.pair ||
         !c.hist.spring || scratch_alloc(&c, &z)) {
         snprintf(why, size, "out of memory");
-        h5u_close(&h);
+        dem_h5_close(&h);
         scratch_release(&c);
         return -1;
     }
@@ -505,9 +505,9 @@ static int load(struct run *r, const char *path, char *why, size_t size)
     for (size_t k = 0; k < nf && !h.failed; k++) {
         char name[128];
         snprintf(name, sizeof name, "/state/%s", f[k].name);
-        h5u_read(&h, name, kind_type(f[k].kind), f[k].count, 0, f[k].data);
+        dem_h5_read(&h, name, kind_type(f[k].kind), f[k].count, 0, f[k].data);
     }
-    rc = h5u_close(&h);
+    rc = dem_h5_close(&h);
     if (rc) {
         snprintf(why, size, "%s", msg);
     } else if ((uint64_t)table_crc(f, nf) != crc_want) {
