@@ -44,13 +44,14 @@ add_library(demq-engine-lib INTERFACE)
 target_include_directories(demq-engine-lib INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(demq-engine-lib INTERFACE demq-analysis)
 
-add_executable(demq-engine cli/main.c cli/cmd_integrate.c cli/cmd_bench.c cli/cmd_jam.c
+add_executable(demq-engine cli/main.c cli/cli.c cli/cmd_integrate.c cli/cmd_bench.c cli/cmd_jam.c
   job/job.c job/ckpt.c cli/cmd_analyze.c cli/cmd_sweep.c)
 target_include_directories(demq-engine PRIVATE cli job)
 target_compile_options(demq-engine PRIVATE ${DEMQ_ENGINE_FLAGS})
 target_compile_definitions(demq-engine PRIVATE
   DEMQ_BUILD_FLAGS="${DEMQ_ENGINE_FLAGS_STRING}")
-target_link_libraries(demq-engine PRIVATE demq-engine-lib PkgConfig::JANSSON ZLIB::ZLIB)
+target_link_libraries(demq-engine PRIVATE demq-engine-lib demq-contract PkgConfig::JANSSON
+  ZLIB::ZLIB)
 
 # Downward only, checked at build time: each layer linked whole (every object, used or not)
 # with nothing but the layers below it, so a call from a layer into one above fails to link.

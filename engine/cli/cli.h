@@ -1,33 +1,69 @@
-/* cli.h - what the subcommands of demq-engine share: option parsing helpers, exit codes and
- * JSON output. Private to the command-line program; the library never sees it. */
+/* cli.h - what the subcommands of demq-engine share: one option-table parser, the strict
+ * number parsers (the contract's, with the command line's messages), exit codes, reading a
+ * configuration and JSON output. Private to the command-line program; the library never sees
+ * it. */
 #ifndef DEMQ_ENGINE_CLI_H
 #define DEMQ_ENGINE_CLI_H
 
 #include <jansson.h>
-
-#include "dem.h"
 #include <stdint.h>
 #include <sysexits.h>
 
-/* Exit codes (sysexits.h): 0 done, EX_USAGE 64 bad command line, EX_DATAERR 65 bad input
- * data or parameters, EX_NOINPUT 66 input file missing, EX_CANTCREAT 73 output not written,
- * EX_SOFTWARE 70 internal error. */
+#include "dem.h"
 
-int cli_parse_double(const char *opt, const char *text, double *out);
-int cli_parse_u64(const char *opt, const char *text, uint64_t *out);
+/* Exit codes (sysexits.h, also DEMQ_EXIT_* of the contract): 0 done, EX_USAGE 64 bad command
+ * line, EX_DATAERR 65 bad input data or parameters, EX_NOINPUT 66 input file missing,
+ * EX_CANTCREAT 73 output not written, EX_SOFTWARE 70 internal error. */
+
+/* One option of a command's table: --name VALUE or --name=VALUE (a unique prefix of the name
+ * will do, as with getopt_long). A table ends with a NULL name; --help and -h are implied. */
+enum dem_cli_kind {
+    DEM_CLI_STRING,  /* const char **value: the text */
+    DEM_CLI_REAL,    /* double *value: a finite number */
+    DEM_CLI_COUNT,   /* uint64_t *value: a non-negative integer */
+    DEM_CLI_THREADS, /* int *value: 1 to 256 (no result depends on it) */
+    DEM_CLI_CALL,    /* set(opt, text): the command's own parser */
+};
+struct dem_cli_opt {
+    const char *name; /* without the dashes: "mu" */
+    enum dem_cli_kind kind;
+    void *value;
+    int *is_given; /* set to 1 when the option is given (may be NULL) */
+    /* DEM_CLI_CALL: 0, or the exit status after a message */
+    int (*set)(const struct dem_cli_opt *opt, const char *text);
+    const void *ctx; /* for set */
+};
+#define DEM_CLI_HELP (-1) /* dem_cli_parse printed the usage: exit 0 */
+
+/* Parses argv[1..argc-1] (argv[0] is the command) against the table. Positional arguments are
+ * moved, in order, to argv[1..*n_pos]; with n_pos NULL there must be none. Returns 0,
+ * DEM_CLI_HELP (usage printed on stdout) or an exit status after a message on stderr
+ * ("demq-engine CMD: ..."). */
+int dem_cli_parse(const char *cmd, const char *usage, int argc, char **argv,
+                  const struct dem_cli_opt *opts, int *n_pos);
+
+/* The one strict number parser of the command line (the contract's demq_parse_real and
+ * demq_parse_u64): 0, or EX_USAGE after "demq-engine: --opt expects a finite number, got
+ * 'text'" (a real must be finite: NaN and infinities are refused). */
+int dem_cli_parse_double(const char *opt, const char *text, double *out);
+int dem_cli_parse_u64(const char *opt, const char *text, uint64_t *out);
 /* --threads N, 1 to 256 (the results do not depend on it) */
-int cli_parse_threads(const char *text, int *out);
+int dem_cli_parse_threads(const char *text, int *out);
+/* "demq-engine CMD: " and the message on stderr; returns status (for `return dem_cli_fail(..)`) */
+int dem_cli_fail(int status, const char *cmd, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
 /* Checks, before a long computation, that path's directory exists and is writable: 0 or
  * EX_CANTCREAT with a message. */
-int cli_check_writable(const char *cmd, const char *path);
+int dem_cli_check_writable(const char *cmd, const char *path);
 /* Reads a packing file (HDF5, with its contact history) or a LAMMPS data file into s (not
  * set up): 0, or EX_NOINPUT / EX_DATAERR after a message naming the file. */
-int cli_read_configuration(const char *cmd, const char *path, struct dem_system *s,
-                           struct dem_history *hist);
+int dem_cli_read_configuration(const char *cmd, const char *path, struct dem_system *s,
+                               struct dem_history *hist);
 /* Prints the object as one line on stdout and frees it; returns 0 or EX_SOFTWARE. */
-int cli_print_json(json_t *obj);
-double cli_now_s(void);
-int cli_exit_for(int dem_code);
+int dem_cli_print_json(json_t *obj);
+int dem_cli_exit_for(int dem_code);
+double dem_cli_now_s(void); /* dem_wall_s() */
 
 int cmd_integrate(int argc, char **argv);
 int cmd_bench(int argc, char **argv);

@@ -6,7 +6,6 @@
  */
 #include <dirent.h>
 #include <errno.h>
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -51,57 +50,23 @@ struct analyze_opts {
 
 static int parse(int argc, char **argv, struct analyze_opts *o)
 {
-    static const struct option longopts[] = {{"job-dir", required_argument, 0, 'J'},
-                                             {"cluster-window", required_argument, 0, 'w'},
-                                             {"msd-every", required_argument, 0, 'm'},
-                                             {"voronoi-every", required_argument, 0, 'v'},
-                                             {"transient", required_argument, 0, 't'},
-                                             {"help", no_argument, 0, 'h'},
-                                             {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
     dem_analysis_defaults(&o->a);
-    int c, rc = 0;
-    while (!rc && (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
-        switch (c) {
-        case 'J':
-            o->job_dir = optarg;
-            break;
-        case 'w':
-            rc = cli_parse_u64("--cluster-window", optarg, &o->a.cluster_window);
-            break;
-        case 'm':
-            rc = cli_parse_u64("--msd-every", optarg, &o->a.msd_every);
-            break;
-        case 'v':
-            rc = cli_parse_u64("--voronoi-every", optarg, &o->a.voronoi_every);
-            break;
-        case 't':
-            rc = cli_parse_double("--transient", optarg, &o->a.transient);
-            if (!rc && o->a.transient < 0.0) {
-                fprintf(stderr, "demq-engine analyze: --transient must be >= 0\n");
-                rc = EX_USAGE;
-            }
-            break;
-        case 'h':
-            fputs(analyze_usage, stdout);
-            return -1;
-        default:
-            rc = EX_USAGE;
-        }
-    }
-    if (!rc && optind < argc) {
-        fprintf(stderr, "demq-engine analyze: unexpected argument '%s'\n", argv[optind]);
-        rc = EX_USAGE;
-    }
-    if (!rc && !o->job_dir) {
-        fprintf(stderr, "demq-engine analyze: --job-dir is required; see 'demq-engine analyze "
-                        "--help'\n");
-        rc = EX_USAGE;
-    }
-    if (!rc && o->a.cluster_window == 0) {
-        fprintf(stderr, "demq-engine analyze: --cluster-window must be at least 1\n");
-        rc = EX_USAGE;
-    }
+    const struct dem_cli_opt opts[] = {
+        {"job-dir", DEM_CLI_STRING, &o->job_dir, NULL, NULL, NULL},
+        {"cluster-window", DEM_CLI_COUNT, &o->a.cluster_window, NULL, NULL, NULL},
+        {"msd-every", DEM_CLI_COUNT, &o->a.msd_every, NULL, NULL, NULL},
+        {"voronoi-every", DEM_CLI_COUNT, &o->a.voronoi_every, NULL, NULL, NULL},
+        {"transient", DEM_CLI_REAL, &o->a.transient, NULL, NULL, NULL},
+        {NULL, 0, NULL, NULL, NULL, NULL}};
+    int rc = dem_cli_parse("analyze", analyze_usage, argc, argv, opts, NULL);
+    if (!rc && o->a.transient < 0.0)
+        rc = dem_cli_fail(EX_USAGE, "analyze", "--transient must be >= 0");
+    if (!rc && !o->job_dir)
+        rc = dem_cli_fail(EX_USAGE, "analyze",
+                          "--job-dir is required; see 'demq-engine analyze --help'");
+    if (!rc && o->a.cluster_window == 0)
+        rc = dem_cli_fail(EX_USAGE, "analyze", "--cluster-window must be at least 1");
     return rc;
 }
 
@@ -239,7 +204,7 @@ static int run(const struct analyze_opts *o, struct dem_trajread *r)
     snprintf(out, sizeof out, "%s/analysis.h5", dir);
     snprintf(csv, sizeof csv, "%s/analysis-cycles.csv", dir);
     snprintf(done, sizeof done, "%s/result.json", dir);
-    const double t0 = cli_now_s();
+    const double t0 = dem_wall_s();
     const double gamma = r->param[DEM_TRAJ_GAMMA], L = r->param[DEM_TRAJ_L],
                  xc = r->param[DEM_TRAJ_XC];
     struct dem_analysis a;
@@ -263,7 +228,7 @@ static int run(const struct analyze_opts *o, struct dem_trajread *r)
         rc = ANALYZE_EXIT_INTERNAL;
     }
     if (!rc)
-        rc = cli_print_json(summary(&a, dir, is_complete, cli_now_s() - t0));
+        rc = dem_cli_print_json(summary(&a, dir, is_complete, dem_wall_s() - t0));
     dem_analysis_release(&a);
     return rc;
 }
@@ -273,7 +238,7 @@ int cmd_analyze(int argc, char **argv)
     struct analyze_opts o;
     int rc = parse(argc, argv, &o);
     if (rc)
-        return rc < 0 ? 0 : rc;
+        return rc == DEM_CLI_HELP ? 0 : rc;
     struct stat st;
     if (stat(o.job_dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
         fprintf(stderr, "demq-engine analyze: no job directory '%s'\n", o.job_dir);

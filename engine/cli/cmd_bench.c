@@ -47,7 +47,7 @@ static int parse_replicate(const char *text, uint64_t *kx, uint64_t *ky)
 {
     const char *x = strchr(text, 'x');
     if (!x) {
-        const int rc = cli_parse_u64("--replicate", text, kx);
+        const int rc = dem_cli_parse_u64("--replicate", text, kx);
         *ky = *kx;
         return rc;
     }
@@ -59,8 +59,8 @@ static int parse_replicate(const char *text, uint64_t *kx, uint64_t *ky)
     }
     memcpy(head, text, len);
     head[len] = 0;
-    int rc = cli_parse_u64("--replicate", head, kx);
-    return rc ? rc : cli_parse_u64("--replicate", x + 1, ky);
+    int rc = dem_cli_parse_u64("--replicate", head, kx);
+    return rc ? rc : dem_cli_parse_u64("--replicate", x + 1, ky);
 }
 
 static int parse(int argc, char **argv, struct bench_opts *o)
@@ -94,29 +94,29 @@ static int parse(int argc, char **argv, struct bench_opts *o)
             o->input = optarg;
             break;
         case 'n':
-            rc = cli_parse_u64("--n", optarg, &o->n);
+            rc = dem_cli_parse_u64("--n", optarg, &o->n);
             has_n = 1;
             break;
         case 'p':
-            rc = cli_parse_double("--phi", optarg, &o->phi);
+            rc = dem_cli_parse_double("--phi", optarg, &o->phi);
             break;
         case 'S':
-            rc = cli_parse_u64("--seed", optarg, &o->seed);
+            rc = dem_cli_parse_u64("--seed", optarg, &o->seed);
             break;
         case 'k':
-            rc = cli_parse_u64("--steps", optarg, &o->steps);
+            rc = dem_cli_parse_u64("--steps", optarg, &o->steps);
             break;
         case 'w':
-            rc = cli_parse_u64("--warmup", optarg, &o->warmup);
+            rc = dem_cli_parse_u64("--warmup", optarg, &o->warmup);
             break;
         case 'm':
-            rc = cli_parse_double("--mu", optarg, &o->mu);
+            rc = dem_cli_parse_double("--mu", optarg, &o->mu);
             break;
         case 's':
-            rc = cli_parse_double("--skin", optarg, &o->skin);
+            rc = dem_cli_parse_double("--skin", optarg, &o->skin);
             break;
         case 'T':
-            rc = cli_parse_threads(optarg, &o->threads);
+            rc = dem_cli_parse_threads(optarg, &o->threads);
             break;
         case 'd':
             o->write_data = optarg;
@@ -195,7 +195,7 @@ static int load(const struct bench_opts *o, struct dem_system *s)
         return err ? EX_SOFTWARE : 0;
     }
     struct dem_history hist;
-    int rc = cli_read_configuration("bench", o->input, s, &hist);
+    int rc = dem_cli_read_configuration("bench", o->input, s, &hist);
     if (rc)
         return rc;
     s->law = law;
@@ -241,17 +241,17 @@ static int time_phases(struct dem_system *s, uint64_t steps, double out_ns[4])
 {
     double t[4] = {0.0, 0.0, 0.0, 0.0};
     for (uint64_t k = 0; k < steps; k++) {
-        const double t0 = cli_now_s();
+        const double t0 = dem_cli_now_s();
         dem_integrate_first(s);
-        const double t1 = cli_now_s();
+        const double t1 = dem_cli_now_s();
         int rc = dem_neigh_update(s);
         if (rc)
             return rc;
-        const double t2 = cli_now_s();
+        const double t2 = dem_cli_now_s();
         dem_contact_forces(s, 1);
-        const double t3 = cli_now_s();
+        const double t3 = dem_cli_now_s();
         dem_integrate_second(s);
-        const double t4 = cli_now_s();
+        const double t4 = dem_cli_now_s();
         s->step++;
         t[0] += t1 - t0;
         t[1] += t2 - t1;
@@ -282,10 +282,10 @@ int cmd_bench(int argc, char **argv)
     }
     int err = dem_system_run(&s, o.warmup);
     const uint64_t builds0 = s.nl.n_builds;
-    const double t0 = cli_now_s();
+    const double t0 = dem_cli_now_s();
     if (!err)
         err = dem_system_run(&s, o.steps);
-    const double wall = cli_now_s() - t0;
+    const double wall = dem_cli_now_s() - t0;
     double split[4] = {0.0, 0.0, 0.0, 0.0};
     if (!err)
         err = time_phases(&s, o.steps / 4 + 1, split);
@@ -319,5 +319,5 @@ int cmd_bench(int argc, char **argv)
         json_object_set_new(out, "max_rss_kb", json_integer((json_int_t)ru.ru_maxrss));
     }
     dem_system_release(&s);
-    return cli_print_json(out);
+    return dem_cli_print_json(out);
 }

@@ -1,7 +1,6 @@
 /* cmd_integrate.c - demq-engine integrate: K plain DEM steps (no protocol) on a configuration
  * read from a packing file (HDF5) or a LAMMPS data file, written as either. The like-for-like
  * counterpart of the LAMMPS kit's in.nve, and what the LAMMPS cross-check runs. */
-#include <getopt.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -38,58 +37,23 @@ struct integrate_opts {
 
 static int parse(int argc, char **argv, struct integrate_opts *o)
 {
-    static const struct option longopts[] = {{"input", required_argument, 0, 'i'},
-                                             {"output", required_argument, 0, 'o'},
-                                             {"steps", required_argument, 0, 'k'},
-                                             {"mu", required_argument, 0, 'm'},
-                                             {"skin", required_argument, 0, 's'},
-                                             {"help", no_argument, 0, 'h'},
-                                             {0, 0, 0, 0}};
-    int c, rc = 0;
     *o = (struct integrate_opts){.skin = 0.3};
-    while (!rc && (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
-        switch (c) {
-        case 'i':
-            o->input = optarg;
-            break;
-        case 'o':
-            o->output = optarg;
-            break;
-        case 'k':
-            rc = cli_parse_u64("--steps", optarg, &o->steps);
-            o->has_steps = 1;
-            break;
-        case 'm':
-            rc = cli_parse_double("--mu", optarg, &o->mu);
-            o->has_mu = 1;
-            break;
-        case 's':
-            rc = cli_parse_double("--skin", optarg, &o->skin);
-            break;
-        case 'h':
-            fputs(integrate_usage, stdout);
-            return -1;
-        default:
-            rc = EX_USAGE;
-        }
-    }
-    if (!rc && optind < argc) {
-        fprintf(stderr, "demq-engine integrate: unexpected argument '%s'\n", argv[optind]);
-        rc = EX_USAGE;
-    }
-    if (!rc && (!o->input || !o->output || !o->has_steps || !o->has_mu)) {
-        fprintf(stderr, "demq-engine integrate: --input, --output, --steps and --mu are "
-                        "required; see 'demq-engine integrate --help'\n");
-        rc = EX_USAGE;
-    }
-    if (!rc && !(o->mu >= 0.0)) {
-        fprintf(stderr, "demq-engine integrate: --mu must be >= 0, got %g\n", o->mu);
-        rc = EX_DATAERR;
-    }
-    if (!rc && !(o->skin > 0.0)) {
-        fprintf(stderr, "demq-engine integrate: --skin must be > 0, got %g\n", o->skin);
-        rc = EX_DATAERR;
-    }
+    const struct dem_cli_opt opts[] = {
+        {"input", DEM_CLI_STRING, &o->input, NULL, NULL, NULL},
+        {"output", DEM_CLI_STRING, &o->output, NULL, NULL, NULL},
+        {"steps", DEM_CLI_COUNT, &o->steps, &o->has_steps, NULL, NULL},
+        {"mu", DEM_CLI_REAL, &o->mu, &o->has_mu, NULL, NULL},
+        {"skin", DEM_CLI_REAL, &o->skin, NULL, NULL, NULL},
+        {NULL, 0, NULL, NULL, NULL, NULL}};
+    int rc = dem_cli_parse("integrate", integrate_usage, argc, argv, opts, NULL);
+    if (!rc && (!o->input || !o->output || !o->has_steps || !o->has_mu))
+        rc = dem_cli_fail(EX_USAGE, "integrate",
+                          "--input, --output, --steps and --mu are required; see 'demq-engine "
+                          "integrate --help'");
+    if (!rc && !(o->mu >= 0.0))
+        rc = dem_cli_fail(EX_DATAERR, "integrate", "--mu must be >= 0, got %g", o->mu);
+    if (!rc && !(o->skin > 0.0))
+        rc = dem_cli_fail(EX_DATAERR, "integrate", "--skin must be > 0, got %g", o->skin);
     return rc;
 }
 
@@ -98,13 +62,13 @@ int cmd_integrate(int argc, char **argv)
     struct integrate_opts o;
     int rc = parse(argc, argv, &o);
     if (rc)
-        return rc < 0 ? 0 : rc;
-    rc = cli_check_writable("integrate", o.output);
+        return rc == DEM_CLI_HELP ? 0 : rc;
+    rc = dem_cli_check_writable("integrate", o.output);
     if (rc)
         return rc;
     struct dem_system s;
     struct dem_history hist;
-    rc = cli_read_configuration("integrate", o.input, &s, &hist);
+    rc = dem_cli_read_configuration("integrate", o.input, &s, &hist);
     if (rc)
         return rc;
     dem_law_paper(&s.law, o.mu);
@@ -115,9 +79,9 @@ int cmd_integrate(int argc, char **argv)
         dem_system_release(&s);
         return EX_DATAERR;
     }
-    const double t0 = cli_now_s();
+    const double t0 = dem_wall_s();
     err = dem_system_run(&s, o.steps);
-    const double wall = cli_now_s() - t0;
+    const double wall = dem_wall_s() - t0;
     if (err) {
         fprintf(stderr, "demq-engine integrate: %s\n", dem_strerror(err));
         dem_system_release(&s);
@@ -146,5 +110,5 @@ int cmd_integrate(int argc, char **argv)
         json_object_set_new(out, "contacts_per_particle",
                             json_real((double)dem_observe_n_contacts(&s) / (double)s.n));
     dem_system_release(&s);
-    return cli_print_json(out);
+    return dem_cli_print_json(out);
 }

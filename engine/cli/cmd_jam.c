@@ -1,7 +1,6 @@
 /* cmd_jam.c - demq-engine jam: a jammed packing by the paper's quasi-static isotropic
  * compression (jam.c), written as a packing file (HDF5) and optionally as a LAMMPS data file.
  * Prints one JSON object with what the packing is and what it cost. */
-#include <getopt.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -36,78 +35,29 @@ static const char jam_usage[] =
 static int parse(int argc, char **argv, struct dem_jam_params *p, const char **output,
                  const char **data)
 {
-    static const struct option longopts[] = {{"mu", required_argument, 0, 'm'},
-                                             {"seed", required_argument, 0, 'S'},
-                                             {"output", required_argument, 0, 'o'},
-                                             {"n", required_argument, 0, 'n'},
-                                             {"pressure", required_argument, 0, 'p'},
-                                             {"dphi", required_argument, 0, 'd'},
-                                             {"write-data", required_argument, 0, 'w'},
-                                             {"damping", required_argument, 0, 'g'},
-                                             {"skin", required_argument, 0, 's'},
-                                             {"threads", required_argument, 0, 'T'},
-                                             {"help", no_argument, 0, 'h'},
-                                             {0, 0, 0, 0}};
     dem_jam_defaults(p);
     *output = *data = NULL;
-    int c, rc = 0, has_mu = 0, has_seed = 0;
+    int has_mu = 0, has_seed = 0;
     uint64_t n = p->n;
-    while (!rc && (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
-        switch (c) {
-        case 'm':
-            rc = cli_parse_double("--mu", optarg, &p->mu);
-            has_mu = 1;
-            break;
-        case 'S':
-            rc = cli_parse_u64("--seed", optarg, &p->seed);
-            has_seed = 1;
-            break;
-        case 'o':
-            *output = optarg;
-            break;
-        case 'n':
-            rc = cli_parse_u64("--n", optarg, &n);
-            break;
-        case 'p':
-            rc = cli_parse_double("--pressure", optarg, &p->pressure);
-            break;
-        case 'd':
-            rc = cli_parse_double("--dphi", optarg, &p->dphi);
-            break;
-        case 'w':
-            *data = optarg;
-            break;
-        case 'g':
-            rc = cli_parse_double("--damping", optarg, &p->damping);
-            break;
-        case 's':
-            rc = cli_parse_double("--skin", optarg, &p->skin);
-            break;
-        case 'T':
-            rc = cli_parse_threads(optarg, &p->threads);
-            break;
-        case 'h':
-            fputs(jam_usage, stdout);
-            return -1;
-        default:
-            rc = EX_USAGE;
-        }
-    }
-    if (!rc && optind < argc) {
-        fprintf(stderr, "demq-engine jam: unexpected argument '%s'\n", argv[optind]);
-        rc = EX_USAGE;
-    }
-    if (!rc && (!has_mu || !has_seed || !*output)) {
-        fprintf(stderr, "demq-engine jam: --mu, --seed and --output are required; see "
-                        "'demq-engine jam --help'\n");
-        rc = EX_USAGE;
-    }
+    const struct dem_cli_opt opts[] = {{"mu", DEM_CLI_REAL, &p->mu, &has_mu, NULL, NULL},
+                                       {"seed", DEM_CLI_COUNT, &p->seed, &has_seed, NULL, NULL},
+                                       {"output", DEM_CLI_STRING, output, NULL, NULL, NULL},
+                                       {"n", DEM_CLI_COUNT, &n, NULL, NULL, NULL},
+                                       {"pressure", DEM_CLI_REAL, &p->pressure, NULL, NULL, NULL},
+                                       {"dphi", DEM_CLI_REAL, &p->dphi, NULL, NULL, NULL},
+                                       {"write-data", DEM_CLI_STRING, data, NULL, NULL, NULL},
+                                       {"damping", DEM_CLI_REAL, &p->damping, NULL, NULL, NULL},
+                                       {"skin", DEM_CLI_REAL, &p->skin, NULL, NULL, NULL},
+                                       {"threads", DEM_CLI_THREADS, &p->threads, NULL, NULL, NULL},
+                                       {NULL, 0, NULL, NULL, NULL, NULL}};
+    int rc = dem_cli_parse("jam", jam_usage, argc, argv, opts, NULL);
+    if (!rc && (!has_mu || !has_seed || !*output))
+        rc = dem_cli_fail(EX_USAGE, "jam",
+                          "--mu, --seed and --output are required; see 'demq-engine jam --help'");
     p->n = n > SIZE_MAX ? SIZE_MAX : (size_t)n;
     char msg[256];
-    if (!rc && dem_jam_check(p, msg, sizeof msg)) {
-        fprintf(stderr, "demq-engine jam: %s\n", msg);
-        rc = EX_DATAERR;
-    }
+    if (!rc && dem_jam_check(p, msg, sizeof msg))
+        rc = dem_cli_fail(EX_DATAERR, "jam", "%s", msg);
     return rc;
 }
 
@@ -117,18 +67,18 @@ int cmd_jam(int argc, char **argv)
     const char *output, *data;
     int rc = parse(argc, argv, &p, &output, &data);
     if (rc)
-        return rc < 0 ? 0 : rc;
+        return rc == DEM_CLI_HELP ? 0 : rc;
     /* a jam takes minutes: refuse an output that cannot be written before, not after */
-    rc = cli_check_writable("jam", output);
+    rc = dem_cli_check_writable("jam", output);
     if (!rc && data)
-        rc = cli_check_writable("jam", data);
+        rc = dem_cli_check_writable("jam", data);
     if (rc)
         return rc;
     struct dem_system s;
     struct dem_jam_result r;
-    const double t0 = cli_now_s();
+    const double t0 = dem_wall_s();
     int err = dem_jam(&p, &s, &r);
-    const double wall = cli_now_s() - t0;
+    const double wall = dem_wall_s() - t0;
     if (err) {
         fprintf(stderr, "demq-engine jam: %s\n", s.errmsg);
         return err == DEM_EINVAL ? EX_DATAERR : EX_SOFTWARE;
@@ -152,5 +102,5 @@ int cmd_jam(int argc, char **argv)
         (json_int_t)r.n_relaxations, "n_bisections", (json_int_t)r.n_bisections, "n_dem_steps",
         (json_int_t)r.n_dem_steps, "wall_s", wall);
     dem_system_release(&s);
-    return cli_print_json(out);
+    return dem_cli_print_json(out);
 }

@@ -4,7 +4,6 @@
  * analysis.h5 only (its parameters are there). Prints one JSON object.
  */
 #include <errno.h>
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -47,43 +46,22 @@ struct sweep_opts {
 
 static int parse(int argc, char **argv, struct sweep_opts *o)
 {
-    static const struct option longopts[] = {{"output", required_argument, 0, 'o'},
-                                             {"stationary-drift", required_argument, 0, 'd'},
-                                             {"xi-crossover", required_argument, 0, 'x'},
-                                             {"caged-ratio", required_argument, 0, 'c'},
-                                             {"help", no_argument, 0, 'h'},
-                                             {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
     dem_sweep_rules_defaults(&o->r);
-    int c, rc = 0;
-    while (!rc && (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
-        switch (c) {
-        case 'o':
-            o->output = optarg;
-            break;
-        case 'd':
-            rc = cli_parse_double("--stationary-drift", optarg, &o->r.stationary_drift);
-            break;
-        case 'x':
-            rc = cli_parse_double("--xi-crossover", optarg, &o->r.xi_crossover);
-            break;
-        case 'c':
-            rc = cli_parse_double("--caged-ratio", optarg, &o->r.caged_ratio);
-            break;
-        case 'h':
-            fputs(sweep_usage, stdout);
-            return -1;
-        default:
-            rc = EX_USAGE;
-        }
-    }
-    if (!rc && (!o->output || optind >= argc)) {
-        fprintf(stderr, "demq-engine analyze-sweep: --output and at least one job directory are "
-                        "required; see 'demq-engine analyze-sweep --help'\n");
-        rc = EX_USAGE;
-    }
-    o->n_jobs = argc - optind;
-    o->jobs = argv + optind;
+    const struct dem_cli_opt opts[] = {
+        {"output", DEM_CLI_STRING, &o->output, NULL, NULL, NULL},
+        {"stationary-drift", DEM_CLI_REAL, &o->r.stationary_drift, NULL, NULL, NULL},
+        {"xi-crossover", DEM_CLI_REAL, &o->r.xi_crossover, NULL, NULL, NULL},
+        {"caged-ratio", DEM_CLI_REAL, &o->r.caged_ratio, NULL, NULL, NULL},
+        {NULL, 0, NULL, NULL, NULL, NULL}};
+    int n_jobs = 0;
+    int rc = dem_cli_parse("analyze-sweep", sweep_usage, argc, argv, opts, &n_jobs);
+    if (!rc && (!o->output || n_jobs == 0))
+        rc = dem_cli_fail(EX_USAGE, "analyze-sweep",
+                          "--output and at least one job directory are required; see "
+                          "'demq-engine analyze-sweep --help'");
+    o->n_jobs = n_jobs;
+    o->jobs = argv + 1;
     return rc;
 }
 
@@ -196,7 +174,7 @@ int cmd_analyze_sweep(int argc, char **argv)
     struct sweep_opts o;
     int rc = parse(argc, argv, &o);
     if (rc)
-        return rc < 0 ? 0 : rc;
+        return rc == DEM_CLI_HELP ? 0 : rc;
     const size_t n = (size_t)o.n_jobs;
     struct dem_sweep_job *jobs = calloc(n, sizeof *jobs);
     struct dem_sweep_point *pts = calloc(n, sizeof *pts);
@@ -221,7 +199,7 @@ int cmd_analyze_sweep(int argc, char **argv)
     if (!rc)
         rc = write_outputs(&o, pts, n_pts, sts, n_sts);
     if (!rc)
-        rc = cli_print_json(summary(&o, sts, n_sts, n_pts));
+        rc = dem_cli_print_json(summary(&o, sts, n_sts, n_pts));
     for (size_t k = 0; jobs && k < n; k++)
         dem_sweep_job_release(&jobs[k]);
     free(jobs);

@@ -116,7 +116,13 @@ int dem_packing_write(struct dem_system *s, const char *path, const struct dem_p
  * (release it with dem_history_release); info may be NULL. */
 int dem_packing_read(struct dem_system *s, const char *path, struct dem_history *h,
                      struct dem_packing_info *info);
-/* 1 if the file starts with the HDF5 signature, 0 if not, negative if it cannot be read. */
+/* A configuration of either kind, by its first bytes: a packing file (HDF5, with its contact
+ * history) or a LAMMPS data file (no history) into an initialised-by-this-call system (not
+ * set up). DEM_EIO if the file cannot be opened, DEM_EFORMAT if it is malformed; the message
+ * on s->errmsg names the file. */
+int dem_packing_load(struct dem_system *s, const char *path, struct dem_history *h);
+/* 1 if the file starts with the HDF5 signature, 0 if not, negative if it cannot be read
+ * (file.c). */
 int dem_file_is_hdf5(const char *path);
 
 /* ---- LAMMPS data files (atom_style sphere, 2D) -------------------------------------- */

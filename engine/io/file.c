@@ -92,3 +92,15 @@ int dem_file_commit_path(const char *tmp_path, const char *path, char *errmsg, s
     }
     return finish(err, what, tmp_path, path, errmsg, size);
 }
+
+int dem_file_is_hdf5(const char *path)
+{
+    static const unsigned char sig[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+    unsigned char buf[8];
+    FILE *fp = fopen(path, "rb");
+    if (!fp)
+        return DEM_EIO;
+    size_t got = fread(buf, 1, sizeof buf, fp);
+    fclose(fp);
+    return got == sizeof buf && memcmp(buf, sig, sizeof sig) == 0;
+}

@@ -12,18 +12,6 @@
 #define PACKING_FORMAT "demq-packing"
 #define PACKING_VERSION 1
 
-int dem_file_is_hdf5(const char *path)
-{
-    static const unsigned char sig[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
-    unsigned char buf[8];
-    FILE *fp = fopen(path, "rb");
-    if (!fp)
-        return DEM_EIO;
-    size_t got = fread(buf, 1, sizeof buf, fp);
-    fclose(fp);
-    return got == sizeof buf && memcmp(buf, sig, sizeof sig) == 0;
-}
-
 static void write_law(struct dem_h5 *h, const struct dem_law *law)
 {
     dem_h5_attr_double(h, "/", "kn", law->kn);
@@ -309,4 +297,15 @@ int dem_packing_read(struct dem_system *s, const char *path, struct dem_history 
         return rc == DEM_ENOMEM ? rc : DEM_EFORMAT;
     }
     return DEM_OK;
+}
+
+int dem_packing_load(struct dem_system *s, const char *path, struct dem_history *h)
+{
+    memset(h, 0, sizeof *h);
+    const int is_h5 = dem_file_is_hdf5(path);
+    if (is_h5 < 0) {
+        snprintf(s->errmsg, sizeof s->errmsg, "cannot open '%.400s': %s", path, strerror(errno));
+        return DEM_EIO;
+    }
+    return is_h5 ? dem_packing_read(s, path, h, NULL) : dem_lammps_read(s, path);
 }

@@ -200,11 +200,11 @@ static int parse(int argc, char **argv, struct run_opts *o)
             o->has_gamma = 1;
             break;
         case 'S':
-            rc = cli_parse_u64("--seed", optarg, &o->p.seed);
+            rc = dem_cli_parse_u64("--seed", optarg, &o->p.seed);
             o->has_seed = 1;
             break;
         case 'n':
-            rc = cli_parse_u64("--n", optarg, &o->p.n);
+            rc = dem_cli_parse_u64("--n", optarg, &o->p.n);
             o->has_n = 1;
             break;
         case 'p':
@@ -216,7 +216,7 @@ static int parse(int argc, char **argv, struct run_opts *o)
             o->has_inertial = 1;
             break;
         case 'c':
-            rc = cli_parse_u64("--cycles", optarg, &o->p.cycles);
+            rc = dem_cli_parse_u64("--cycles", optarg, &o->p.cycles);
             o->has_cycles = 1;
             break;
         case 'e':
@@ -241,7 +241,7 @@ static int parse(int argc, char **argv, struct run_opts *o)
             o->has_barostat = 1;
             break;
         case 'f':
-            rc = cli_parse_u64("--progress-fd", optarg, &fd);
+            rc = dem_cli_parse_u64("--progress-fd", optarg, &fd);
             if (!rc && (fd > 1024 || fcntl((int)fd, F_GETFD) < 0)) {
                 fprintf(stderr, "demq-engine run: --progress-fd %llu is not an open descriptor\n",
                         (unsigned long long)fd);
@@ -250,44 +250,44 @@ static int parse(int argc, char **argv, struct run_opts *o)
             o->progress_fd = (int)fd;
             break;
         case 'i':
-            rc = cli_parse_double("--progress-interval", optarg, &o->progress_interval);
+            rc = dem_cli_parse_double("--progress-interval", optarg, &o->progress_interval);
             if (!rc && !(o->progress_interval > 0.0)) {
                 fprintf(stderr, "demq-engine run: --progress-interval must be > 0\n");
                 rc = EX_USAGE;
             }
             break;
         case 's':
-            rc = cli_parse_double("--skin", optarg, &o->p.skin);
+            rc = dem_cli_parse_double("--skin", optarg, &o->p.skin);
             break;
         case 'K':
-            rc = cli_parse_u64("--checkpoint-every", optarg, &o->checkpoint_every);
+            rc = dem_cli_parse_u64("--checkpoint-every", optarg, &o->checkpoint_every);
             if (!rc && o->checkpoint_every == 0) {
                 fprintf(stderr, "demq-engine run: --checkpoint-every must be at least 1\n");
                 rc = EX_USAGE;
             }
             break;
         case 'W':
-            rc = cli_parse_double("--checkpoint-wall", optarg, &o->checkpoint_wall);
+            rc = dem_cli_parse_double("--checkpoint-wall", optarg, &o->checkpoint_wall);
             if (!rc && !(o->checkpoint_wall > 0.0)) {
                 fprintf(stderr, "demq-engine run: --checkpoint-wall must be > 0\n");
                 rc = EX_USAGE;
             }
             break;
         case 'M':
-            rc = cli_parse_double("--checkpoint-min-wall", optarg, &o->checkpoint_min_wall);
+            rc = dem_cli_parse_double("--checkpoint-min-wall", optarg, &o->checkpoint_min_wall);
             if (!rc && !(o->checkpoint_min_wall >= 0.0)) {
                 fprintf(stderr, "demq-engine run: --checkpoint-min-wall must be >= 0\n");
                 rc = EX_USAGE;
             }
             break;
         case 'X':
-            rc = cli_parse_u64("--exit-after-steps", optarg, &o->exit_after_steps);
+            rc = dem_cli_parse_u64("--exit-after-steps", optarg, &o->exit_after_steps);
             break;
         case 'T':
-            rc = cli_parse_threads(optarg, &o->threads);
+            rc = dem_cli_parse_threads(optarg, &o->threads);
             break;
         case 'F':
-            rc = cli_parse_u64("--segment-frames", optarg, &o->p.segment_frames);
+            rc = dem_cli_parse_u64("--segment-frames", optarg, &o->p.segment_frames);
             o->has_segment_frames = 1;
             break;
         case 'h':
@@ -760,7 +760,7 @@ static json_t *progress_record(struct run *r, double rate)
 /* Reads the packing into r->s and r->hist. */
 static int load_packing(struct run *r, const char *path)
 {
-    int rc = cli_read_configuration("run", path, &r->s, &r->hist);
+    int rc = dem_cli_read_configuration("run", path, &r->s, &r->hist);
     if (rc)
         return rc;
     if (r->o->has_n && r->s.n != r->o->p.n) {
@@ -778,7 +778,7 @@ static int peek_packing_size(struct run_opts *o)
     struct dem_system s;
     struct dem_history h;
     memset(&s, 0, sizeof s);
-    int rc = cli_read_configuration("run", o->p.packing, &s, &h);
+    int rc = dem_cli_read_configuration("run", o->p.packing, &s, &h);
     if (rc)
         return rc;
     if (o->has_n && s.n != o->p.n) {
@@ -955,10 +955,10 @@ static void install_signals(void)
 
 static int checkpoint(struct run *r)
 {
-    const double t0 = cli_now_s();
+    const double t0 = dem_wall_s();
     if (ckpt_write(r))
         return RUN_EXIT_INTERNAL;
-    r->t_checkpoint = cli_now_s();
+    r->t_checkpoint = dem_wall_s();
     r->checkpoint_s += r->t_checkpoint - t0;
     return 0;
 }
@@ -971,7 +971,7 @@ static int run_job(struct run *r)
     char progress_path[2200];
     snprintf(progress_path, sizeof progress_path, "%s/progress", r->dir);
     pr.path = progress_path;
-    r->wall_start = cli_now_s();
+    r->wall_start = dem_wall_s();
     progress_emit(&pr, "starting", NULL);
 
     int rc = ckpt_resume(r);
@@ -1000,7 +1000,7 @@ static int run_job(struct run *r)
         return rc;
 
     const uint64_t q = r->sh.n_quarter;
-    const double t_loop = cli_now_s();
+    const double t_loop = dem_wall_s();
     const uint64_t step_loop = r->s.step;
     double t_last = t_loop;
     uint64_t step_last = r->s.step;
@@ -1035,9 +1035,9 @@ static int run_job(struct run *r)
             if (rc)
                 return rc;
         }
-        const double t_step0 = cli_now_s();
+        const double t_step0 = dem_wall_s();
         int done = dem_shear_step(&r->sh, &r->s);
-        t_steps += cli_now_s() - t_step0;
+        t_steps += dem_wall_s() - t_step0;
         if (done < 0) {
             fprintf(stderr, "demq-engine run: %s\n", r->s.errmsg);
             return RUN_EXIT_INTERNAL;
@@ -1072,10 +1072,10 @@ static int run_job(struct run *r)
             r->p_sum = 0.0;
             r->p_count = 0;
             want_checkpoint = r->sh.cycle % o->checkpoint_every == 0 && r->sh.cycle < p->cycles &&
-                              cli_now_s() - r->t_checkpoint >= o->checkpoint_min_wall;
+                              dem_wall_s() - r->t_checkpoint >= o->checkpoint_min_wall;
         }
         if ((r->s.step & 1023) == 0 || done) {
-            const double now = cli_now_s();
+            const double now = dem_wall_s();
             if (now - t_last >= pr.interval) {
                 rate = (double)(r->s.step - step_last) / (now - t_last);
                 t_last = now;
@@ -1098,7 +1098,7 @@ static int run_job(struct run *r)
     if (rc)
         return rc;
 
-    const double now = cli_now_s(), wall = now - r->wall_start, loop = now - t_loop;
+    const double now = dem_wall_s(), wall = now - r->wall_start, loop = now - t_loop;
     const double steps = (double)(r->s.step - step_loop);
     const double per = steps > 0 ? 1e9 / (steps * (double)r->s.n) : 0.0;
     rate = loop > 0.0 ? steps / loop : 0.0;
@@ -1136,7 +1136,7 @@ static int run_job(struct run *r)
     if (!rc) {
         json_t *fin = progress_record(r, rate);
         progress_emit(&pr, "finished", fin);
-        rc = cli_print_json(json_incref(res));
+        rc = dem_cli_print_json(json_incref(res));
     }
     json_decref(res);
     return rc;
