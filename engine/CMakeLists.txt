@@ -4,7 +4,8 @@
 #   protocol  libdemq-protocol: jamming, cyclic shear                          -> core
 #   io        libdemq-io: packings, trajectories, LAMMPS data, durable files   -> protocol, HDF5
 #   analysis  libdemq-analysis: observables of a trajectory, the sweep level   -> io
-#   cli       demq-engine, the command line                                    -> all of them
+#   job       libdemq-job: one resumable job in its job directory     -> io, demq-contract, zlib
+#   cli       demq-engine, the command line                     -> analysis, job, demq-contract
 #
 # demq-engine-lib is all of it behind one header (dem.h), for the tests. Every layer is compiled
 # with -O3 -ffp-contract=off (never -ffast-math): a run is a pure function of its input.
@@ -40,23 +41,24 @@ demq_engine_layer(analysis analysis/voronoi.c analysis/d2min.c analysis/stats.c
   analysis/vanhove.c analysis/cluster.c analysis/analysis.c analysis/sweep.c)
 target_link_libraries(demq-analysis PUBLIC demq-io)
 
+demq_engine_layer(job job/job.c job/ckpt.c job/record.c job/jobdir.c)
+target_link_libraries(demq-job PUBLIC demq-io demq-contract PkgConfig::JANSSON PRIVATE ZLIB::ZLIB)
+
 add_library(demq-engine-lib INTERFACE)
 target_include_directories(demq-engine-lib INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(demq-engine-lib INTERFACE demq-analysis)
+target_link_libraries(demq-engine-lib INTERFACE demq-analysis demq-job)
 
 add_executable(demq-engine cli/main.c cli/cli.c cli/cmd_integrate.c cli/cmd_bench.c cli/cmd_jam.c
-  job/job.c job/ckpt.c cli/cmd_analyze.c cli/cmd_sweep.c)
-target_include_directories(demq-engine PRIVATE cli job)
+  cli/cmd_run.c cli/cmd_analyze.c cli/cmd_sweep.c)
 target_compile_options(demq-engine PRIVATE ${DEMQ_ENGINE_FLAGS})
 target_compile_definitions(demq-engine PRIVATE
   DEMQ_BUILD_FLAGS="${DEMQ_ENGINE_FLAGS_STRING}")
-target_link_libraries(demq-engine PRIVATE demq-engine-lib demq-contract PkgConfig::JANSSON
-  ZLIB::ZLIB)
+target_link_libraries(demq-engine PRIVATE demq-engine-lib demq-contract PkgConfig::JANSSON)
 
 # Downward only, checked at build time: each layer linked whole (every object, used or not)
 # with nothing but the layers below it, so a call from a layer into one above fails to link.
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/link_check.c "int main(void)\n{\n    return 0;\n}\n")
-foreach(layer core protocol io analysis)
+foreach(layer core protocol io analysis job)
   add_executable(demq-link-${layer} ${CMAKE_CURRENT_BINARY_DIR}/link_check.c)
   target_link_libraries(demq-link-${layer} PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,demq-${layer}>")
 endforeach()

@@ -27,6 +27,7 @@ demq_unit_test(test_vanhove)
 demq_unit_test(test_cluster)
 demq_unit_test(test_sweep)
 demq_unit_test(test_threads)
+demq_unit_test(test_job)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)

@@ -17,10 +17,12 @@
 /* Error codes: 0 is success, every failure is negative. */
 enum {
     DEM_OK = 0,
-    DEM_ENOMEM = -1,  /* allocation failed */
-    DEM_EINVAL = -2,  /* invalid parameter or state */
-    DEM_EIO = -3,     /* a system call failed (errno is kept in the message) */
-    DEM_EFORMAT = -4, /* malformed input file */
+    DEM_ENOMEM = -1,   /* allocation failed */
+    DEM_EINVAL = -2,   /* invalid parameter or state */
+    DEM_EIO = -3,      /* a system call failed (errno is kept in the message) */
+    DEM_EFORMAT = -4,  /* malformed input file */
+    DEM_ENOINPUT = -5, /* an input file is missing or cannot be opened */
+    DEM_EFAIL = -6,    /* the computation cannot go on (e.g. a disk left the shear cell) */
 };
 const char *dem_strerror(int code);
 

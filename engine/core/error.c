@@ -14,6 +14,10 @@ const char *dem_strerror(int code)
         return "input/output error";
     case DEM_EFORMAT:
         return "malformed input";
+    case DEM_ENOINPUT:
+        return "missing input";
+    case DEM_EFAIL:
+        return "the computation cannot go on";
     default:
         return "unknown error";
     }

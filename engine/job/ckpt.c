@@ -10,6 +10,8 @@
  * reference positions), the strain phase and counters, and the job's pending output (frames
  * not yet in a trajectory segment, the previous frame's x for Dx2, the cycle's pressure sum).
  * The neighbour list is rebuilt on load: forces do not depend on when it was built (neigh.c).
+ * The table stores some structs whole, as arrays of doubles: the asserts below pin those
+ * layouts, and each entry's element size is checked against its kind at compile time.
  * No random numbers are drawn after the packing is made, so there is no generator state.
  *
  * Verification: the file starts with a 512-byte user block (HDF5 skips it) holding the size and
@@ -27,7 +29,7 @@
 #include <zlib.h>
 
 #include "dem_h5.h"
-#include "run.h"
+#include "job_internal.h"
 
 #define CKPT_FORMAT "demq-checkpoint"
 #define CKPT_VERSION 1
@@ -44,10 +46,19 @@ struct field {
     size_t count;
 };
 
+#define KIND_SIZE(k) ((k) == K_U8 ? 1u : ((k) == K_I32 || (k) == K_U32) ? 4u : 8u)
+
 static size_t kind_size(enum kind k)
 {
-    return k == K_U8 ? 1 : (k == K_I32 || k == K_U32) ? 4 : 8;
+    return KIND_SIZE(k);
 }
+
+/* the structs the table stores whole, as arrays of doubles */
+_Static_assert(sizeof(struct dem_box) == 4 * sizeof(double), "struct dem_box: 4 doubles");
+_Static_assert(sizeof(struct dem_law) == 6 * sizeof(double), "struct dem_law: 6 doubles");
+_Static_assert(sizeof(struct dem_shear_params) == 5 * sizeof(double),
+               "struct dem_shear_params: 5 doubles");
+_Static_assert(sizeof(((struct dem_system *)0)->virial) == 4 * sizeof(double), "virial");
 
 static hid_t kind_type(enum kind k)
 {
@@ -116,19 +127,41 @@ static void columns_to_frames(const uint64_t *fu, const double *ff, size_t m, st
     }
 }
 
-/* The field table: every piece of state, in one place. */
-static size_t table(struct run *r, struct scratch *c, const struct sizes *z, struct field *f)
+#define MAX_FIELDS 80
+
+/* Entry k of the table, if it fits (the caller refuses a table that did not). */
+static size_t add(struct field *f, size_t k, const char *name, enum kind kind, void *data,
+                  size_t count)
+{
+    if (k < MAX_FIELDS)
+        f[k] = (struct field){name, kind, data, count};
+    return k + 1;
+}
+
+/* The field table: every piece of state, in one place. Returns the number of fields, more
+ * than MAX_FIELDS if f was too short. */
+static size_t table(struct dem_job *r, struct scratch *c, const struct sizes *z, struct field *f)
 {
     struct dem_system *s = &r->s;
     struct dem_shear *sh = &r->sh;
     const size_t n = z->n, nb = z->n_boundary, nc = z->n_contacts;
     const size_t sp = z->strobe_pending, hp = z->hires_pending;
     size_t k = 0;
-#define F(nm, kd, ptr, cnt) f[k++] = (struct field){nm, kd, (void *)(ptr), (cnt)}
+/* cnt elements of the kind at ptr; FS: a struct of cnt of them, stored whole */
+#define F(nm, kd, ptr, cnt)                                                                        \
+    do {                                                                                           \
+        _Static_assert(sizeof(*(ptr)) == KIND_SIZE(kd), "field " nm ": not of kind " #kd);         \
+        k = add(f, k, nm, kd, (void *)(ptr), (cnt));                                               \
+    } while (0)
+#define FS(nm, kd, ptr, cnt)                                                                       \
+    do {                                                                                           \
+        _Static_assert(sizeof(*(ptr)) == (cnt)*KIND_SIZE(kd), "field " nm ": layout");             \
+        k = add(f, k, nm, kd, (void *)(ptr), (cnt));                                               \
+    } while (0)
     /* the system */
     F("step", K_U64, &s->step, 1);
-    F("box", K_F64, &s->box, 4);
-    F("law", K_F64, &s->law, 6);
+    FS("box", K_F64, &s->box, 4);
+    FS("law", K_F64, &s->law, 6);
     F("gx", K_F64, &s->gx, 1);
     F("gy", K_F64, &s->gy, 1);
     F("damping", K_F64, &s->damping, 1);
@@ -151,7 +184,7 @@ static size_t table(struct run *r, struct scratch *c, const struct sizes *z, str
     F("contact_pair", K_U32, c->hist.pair, 2 * nc);
     F("contact_spring", K_F64, c->hist.spring, 2 * nc);
     /* the cell, the strain and the barostat */
-    F("shear_params", K_F64, &sh->p, 5);
+    FS("shear_params", K_F64, &sh->p, 5);
     F("L", K_F64, &sh->L, 1);
     F("H0", K_F64, &sh->H0, 1);
     F("xc", K_F64, &sh->xc, 1);
@@ -190,9 +223,9 @@ static size_t table(struct run *r, struct scratch *c, const struct sizes *z, str
     F("hires_frame_f64", K_F64, c->hires_ff, FRAME_F64 * hp);
     F("hires_position", K_F64, c->hires_pos, 2 * n * hp);
 #undef F
+#undef FS
     return k;
 }
-#define MAX_FIELDS 80
 
 static void scratch_release(struct scratch *c)
 {
@@ -230,9 +263,9 @@ static uLong table_crc(const struct field *f, size_t nf)
     return crc;
 }
 
-static void ckpt_dir(const struct run *r, char *out, size_t size)
+static int ckpt_dir(struct dem_job *j, char *out)
 {
-    snprintf(out, size, "%s/checkpoints", r->dir);
+    return dem_jobdir_path(j, out, j->dir, DEMQ_JOB_CHECKPOINTS);
 }
 
 /* CRC-32 of the file from offset CKPT_USERBLOCK to its end, and its size. */
@@ -260,46 +293,63 @@ static int file_crc(int fd, uLong *crc, uint64_t *size)
     return 0;
 }
 
-#define MAX_LISTED 64
-typedef char ckpt_name[64];
+/* A checkpoint in the directory: its step and file name (the contract's). */
+struct listed {
+    uint64_t step;
+    char name[64];
+};
 
-/* The checkpoints in dir (ckpt-*.h5: not the .tmp of a write in progress, not the .damaged
- * set aside), newest (highest step) first; how many. */
-static size_t list_checkpoints(const char *dir, ckpt_name *names)
+static int newest_first(const void *a, const void *b)
 {
+    const uint64_t x = ((const struct listed *)a)->step, y = ((const struct listed *)b)->step;
+    return (x < y) - (x > y);
+}
+
+/* The checkpoints in dir (demq_checkpoint_step: not the .tmp of a write in progress, not the
+ * .damaged set aside), newest (highest step) first, in *out (caller frees); how many, or -1
+ * when out of memory. */
+static long list_checkpoints(const char *dir, struct listed **out)
+{
+    *out = NULL;
     DIR *d = opendir(dir);
     if (!d)
         return 0;
-    size_t m = 0;
+    size_t m = 0, cap = 0;
     struct dirent *e;
+    uint64_t step;
     while ((e = readdir(d)) != NULL) {
-        const char *nm = e->d_name;
-        const size_t len = strlen(nm);
-        if (strncmp(nm, "ckpt-", 5) == 0 && len > 8 && strcmp(nm + len - 3, ".h5") == 0 &&
-            len < sizeof names[0] && m < MAX_LISTED)
-            snprintf(names[m++], sizeof names[0], "%.63s", nm);
+        if (!demq_checkpoint_step(e->d_name, &step) || strlen(e->d_name) >= sizeof(*out)->name)
+            continue;
+        if (m == cap) {
+            cap = cap ? 2 * cap : 8;
+            struct listed *l = realloc(*out, cap * sizeof *l);
+            if (!l) {
+                closedir(d);
+                free(*out);
+                *out = NULL;
+                return -1;
+            }
+            *out = l;
+        }
+        (*out)[m].step = step;
+        snprintf((*out)[m++].name, sizeof(*out)->name, "%s", e->d_name);
     }
     closedir(d);
-    for (size_t i = 1; i < m; i++)
-        for (size_t j = i; j > 0 && strcmp(names[j - 1], names[j]) < 0; j--) {
-            ckpt_name t;
-            memcpy(t, names[j], sizeof t);
-            memcpy(names[j], names[j - 1], sizeof t);
-            memcpy(names[j - 1], t, sizeof t);
-        }
-    return m;
+    if (m)
+        qsort(*out, m, sizeof **out, newest_first);
+    return (long)m;
 }
 
 /* Keeps the newest CKPT_KEEP checkpoints. */
 static void prune(const char *dir)
 {
-    ckpt_name names[MAX_LISTED];
-    const size_t m = list_checkpoints(dir, names);
-    char path[4400];
-    for (size_t i = CKPT_KEEP; i < m; i++) {
-        snprintf(path, sizeof path, "%s/%s", dir, names[i]);
-        unlink(path);
-    }
+    struct listed *l;
+    const long m = list_checkpoints(dir, &l);
+    char path[PATH_MAX];
+    for (long i = CKPT_KEEP; i < m; i++)
+        if (!demq_path_join(path, sizeof path, dir, l[i].name))
+            unlink(path);
+    free(l);
 }
 
 /* The user block of a finished image: magic, size and CRC-32 of the bytes after the block. */
@@ -316,88 +366,108 @@ static void fill_userblock(unsigned char *image, size_t size, void *ctx)
     memcpy(image, ub, sizeof ub);
 }
 
-int ckpt_write(struct run *r)
+/* The scratch copies of the state a checkpoint holds in other shapes. */
+static int gather(struct dem_job *r, struct scratch *c, struct sizes *z)
 {
-    char dir[2300], path[2400], tmp[2500], msg[512];
-    ckpt_dir(r, dir, sizeof dir);
-    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
-        fprintf(stderr, "demq-engine run: cannot make '%s': %s\n", dir, strerror(errno));
-        return -1;
+    memset(c, 0, sizeof *c);
+    *z = (struct sizes){.n = r->s.n,
+                        .n_boundary = r->sh.n_boundary,
+                        .strobe_pending = r->strobe.n_pending,
+                        .hires_pending = r->is_hires_open ? r->hires.n_pending : 0};
+    int rc = dem_history_collect(&r->s, &c->hist);
+    z->n_contacts = c->hist.n;
+    if (rc || scratch_alloc(c, z)) {
+        scratch_release(c);
+        return DEM_ENOMEM;
     }
-    snprintf(path, sizeof path, "%s/ckpt-%012llu.h5", dir, (unsigned long long)r->s.step);
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    c->hires_next = r->hires_next;
+    c->hires_open = (uint64_t)r->is_hires_open;
+    c->hires_stride = r->hires_stride;
+    c->strobe_committed = r->strobe.n_committed;
+    frames_to_columns(r->strobe.frames, z->strobe_pending, c->strobe_fu, c->strobe_ff);
+    memcpy(c->strobe_pos, r->strobe.pos, 2 * z->n * z->strobe_pending * sizeof(double));
+    if (z->hires_pending) {
+        frames_to_columns(r->hires.frames, z->hires_pending, c->hires_fu, c->hires_ff);
+        memcpy(c->hires_pos, r->hires.pos, 2 * z->n * z->hires_pending * sizeof(double));
+    }
+    return DEM_OK;
+}
 
-    struct scratch c;
-    memset(&c, 0, sizeof c);
-    struct sizes z = {.n = r->s.n,
-                      .n_boundary = r->sh.n_boundary,
-                      .strobe_pending = r->strobe.n_pending,
-                      .hires_pending = r->hires_open ? r->hires.n_pending : 0};
-    int rc = dem_history_collect(&r->s, &c.hist);
-    z.n_contacts = c.hist.n;
-    if (rc || scratch_alloc(&c, &z)) {
-        scratch_release(&c);
-        fprintf(stderr, "demq-engine run: out of memory for a checkpoint\n");
-        return -1;
-    }
-    c.hires_next = r->hires_next;
-    c.hires_open = (uint64_t)r->hires_open;
-    c.hires_stride = r->hires_stride;
-    c.strobe_committed = r->strobe.n_committed;
-    frames_to_columns(r->strobe.frames, z.strobe_pending, c.strobe_fu, c.strobe_ff);
-    memcpy(c.strobe_pos, r->strobe.pos, 2 * z.n * z.strobe_pending * sizeof(double));
-    if (z.hires_pending) {
-        frames_to_columns(r->hires.frames, z.hires_pending, c.hires_fu, c.hires_ff);
-        memcpy(c.hires_pos, r->hires.pos, 2 * z.n * z.hires_pending * sizeof(double));
-    }
-    struct field f[MAX_FIELDS];
-    const size_t nf = table(r, &c, &z, f);
-
+/* The checkpoint file tmp: root attributes, then the table under /state. */
+static int write_file(struct dem_job *r, const char *tmp, const struct sizes *z,
+                      const struct field *f, size_t nf, char *msg, size_t n_msg)
+{
     struct dem_h5 h;
     size_t bytes = 1u << 18; /* the state plus room for HDF5's metadata */
     for (size_t k = 0; k < nf; k++)
         bytes += f[k].count * kind_size(f[k].kind);
-    rc = dem_h5_create_userblock(&h, tmp, CKPT_USERBLOCK, bytes, msg, sizeof msg);
+    int rc = dem_h5_create_userblock(&h, tmp, CKPT_USERBLOCK, bytes, msg, n_msg);
+    if (rc)
+        return rc;
     h.fill = fill_userblock; /* the image gets its size and checksum before it is written */
-    if (!rc) {
-        char *pj =
-            json_dumps(r->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
-        dem_h5_attr_string(&h, "/", "format", CKPT_FORMAT);
-        dem_h5_attr_u64(&h, "/", "format_version", CKPT_VERSION);
-        dem_h5_attr_string(&h, "/", "engine_version", DEM_VERSION);
-        dem_h5_attr_string(&h, "/", "params", pj ? pj : "{}");
-        free(pj);
-        dem_h5_attr_u64(&h, "/", "n", z.n);
-        dem_h5_attr_u64(&h, "/", "n_boundary", z.n_boundary);
-        dem_h5_attr_u64(&h, "/", "n_contacts", z.n_contacts);
-        dem_h5_attr_u64(&h, "/", "strobe_pending", z.strobe_pending);
-        dem_h5_attr_u64(&h, "/", "hires_pending", z.hires_pending);
-        dem_h5_attr_u64(&h, "/", "state_crc32", (uint64_t)table_crc(f, nf));
-        dem_h5_group(&h, "/state");
-        for (size_t k = 0; k < nf; k++) {
-            char name[128];
-            snprintf(name, sizeof name, "/state/%s", f[k].name);
-            dem_h5_write(&h, name, kind_type(f[k].kind), f[k].count, 0, f[k].data);
-        }
-        rc = dem_h5_close(&h);
+    char *pj = json_dumps(r->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
+    dem_h5_attr_string(&h, "/", "format", CKPT_FORMAT);
+    dem_h5_attr_u64(&h, "/", "format_version", CKPT_VERSION);
+    dem_h5_attr_string(&h, "/", "engine_version", DEM_VERSION);
+    dem_h5_attr_string(&h, "/", "params", pj ? pj : "{}");
+    free(pj);
+    dem_h5_attr_u64(&h, "/", "n", z->n);
+    dem_h5_attr_u64(&h, "/", "n_boundary", z->n_boundary);
+    dem_h5_attr_u64(&h, "/", "n_contacts", z->n_contacts);
+    dem_h5_attr_u64(&h, "/", "strobe_pending", z->strobe_pending);
+    dem_h5_attr_u64(&h, "/", "hires_pending", z->hires_pending);
+    dem_h5_attr_u64(&h, "/", "state_crc32", (uint64_t)table_crc(f, nf));
+    dem_h5_group(&h, "/state");
+    for (size_t k = 0; k < nf; k++) {
+        char name[128];
+        snprintf(name, sizeof name, "/state/%s", f[k].name);
+        dem_h5_write(&h, name, kind_type(f[k].kind), f[k].count, 0, f[k].data);
+    }
+    return dem_h5_close(&h);
+}
+
+int dem_ckpt_write(struct dem_job *r)
+{
+    char dir[PATH_MAX], name[64], path[PATH_MAX], tmp[PATH_MAX], msg[512];
+    int rc = ckpt_dir(r, dir);
+    if (!rc && demq_checkpoint_name(name, sizeof name, r->s.step))
+        rc = DEM_EINVAL;
+    if (!rc)
+        rc = dem_jobdir_path(r, path, dir, name);
+    if (!rc && snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
+        rc = dem_jobdir_fail(r, DEM_EINVAL, "path too long: '%s.tmp'", path);
+    if (rc)
+        return rc;
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST)
+        return dem_jobdir_fail(r, DEM_EIO, "cannot make '%s': %s", dir, strerror(errno));
+    struct scratch c;
+    struct sizes z;
+    if (gather(r, &c, &z))
+        return dem_jobdir_fail(r, DEM_ENOMEM, "out of memory for a checkpoint");
+    struct field f[MAX_FIELDS];
+    const size_t nf = table(r, &c, &z, f);
+    if (nf > MAX_FIELDS) {
+        snprintf(msg, sizeof msg, "the field table has %zu fields, more than %d", nf, MAX_FIELDS);
+        rc = DEM_EINVAL;
+    } else {
+        rc = write_file(r, tmp, &z, f, nf, msg, sizeof msg);
     }
     scratch_release(&c);
     if (!rc && dem_file_commit_path(tmp, path, msg, sizeof msg) != DEM_OK)
-        rc = -1;
+        rc = DEM_EIO;
     if (rc) {
         unlink(tmp);
-        fprintf(stderr,
-                "demq-engine run: checkpoint at step %llu not written: %s; the "
-                "previous checkpoint is intact\n",
-                (unsigned long long)r->s.step, msg);
-        return -1;
+        return dem_jobdir_fail(r, rc == DEM_ENOMEM ? rc : DEM_EIO,
+                               "checkpoint at step %llu not written: %s; the previous "
+                               "checkpoint is intact",
+                               (unsigned long long)r->s.step, msg);
     }
     r->n_checkpoints++;
     struct stat st;
     if (stat(path, &st) == 0)
         r->checkpoint_bytes = (uint64_t)st.st_size;
     prune(dir);
-    return 0;
+    return DEM_OK;
 }
 
 /* Verifies the user block of path: 0, or -1 with the reason in why. */
@@ -445,56 +515,93 @@ static int set_pending(struct dem_traj *t, const double *pos, const uint64_t *fu
     return rc;
 }
 
-/* Loads one verified checkpoint into r (system, cell, pending output). */
-static int load(struct run *r, const char *path, char *why, size_t size)
+/* The root attributes: the sizes, and whether the file is a checkpoint of this job. */
+static int read_header(struct dem_job *r, struct dem_h5 *h, struct sizes *z, uint64_t *crc_want,
+                       char *why, size_t size)
 {
-    struct dem_h5 h;
-    char msg[512];
-    if (dem_h5_open(&h, path, msg, sizeof msg)) {
-        snprintf(why, size, "%s", msg);
-        return -1;
-    }
     char format[64] = "";
-    uint64_t version = 0, crc_want = 0;
-    struct sizes z;
-    dem_h5_get_string(&h, "/", "format", format, sizeof format);
-    dem_h5_get_u64(&h, "/", "format_version", &version);
-    dem_h5_get_u64(&h, "/", "n", &z.n);
-    dem_h5_get_u64(&h, "/", "n_boundary", &z.n_boundary);
-    dem_h5_get_u64(&h, "/", "n_contacts", &z.n_contacts);
-    dem_h5_get_u64(&h, "/", "strobe_pending", &z.strobe_pending);
-    dem_h5_get_u64(&h, "/", "hires_pending", &z.hires_pending);
-    dem_h5_get_u64(&h, "/", "state_crc32", &crc_want);
+    uint64_t version = 0;
+    dem_h5_get_string(h, "/", "format", format, sizeof format);
+    dem_h5_get_u64(h, "/", "format_version", &version);
+    dem_h5_get_u64(h, "/", "n", &z->n);
+    dem_h5_get_u64(h, "/", "n_boundary", &z->n_boundary);
+    dem_h5_get_u64(h, "/", "n_contacts", &z->n_contacts);
+    dem_h5_get_u64(h, "/", "strobe_pending", &z->strobe_pending);
+    dem_h5_get_u64(h, "/", "hires_pending", &z->hires_pending);
+    dem_h5_get_u64(h, "/", "state_crc32", crc_want);
     /* the job's parameters as the checkpoint recorded them must be this job's */
     char *pj = json_dumps(r->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
     char *stored = malloc(1 << 16);
-    const int same_job = pj && stored && !dem_h5_get_string(&h, "/", "params", stored, 1 << 16) &&
+    const int same_job = pj && stored && !dem_h5_get_string(h, "/", "params", stored, 1 << 16) &&
                          strcmp(pj, stored) == 0;
     free(pj);
     free(stored);
-    if (h.failed || strcmp(format, CKPT_FORMAT) != 0 || version != CKPT_VERSION ||
-        z.n != r->o->p.n || z.n_boundary > z.n || !same_job) {
-        snprintf(why, size, "%s",
-                 h.failed ? msg
-                          : "not a checkpoint of this job's parameters, format or engine version");
+    if (h->failed || strcmp(format, CKPT_FORMAT) != 0 || version != CKPT_VERSION ||
+        z->n != r->p.n || z->n_boundary > z->n || !same_job) {
+        if (!h->failed)
+            snprintf(why, size,
+                     "not a checkpoint of this job's parameters, format or engine "
+                     "version");
+        return -1;
+    }
+    return 0;
+}
+
+/* Room for the state of sizes z in r and c. */
+static int alloc_state(struct dem_job *r, struct scratch *c, const struct sizes *z)
+{
+    struct dem_shear *sh = &r->sh;
+    memset(sh, 0, sizeof *sh);
+    int rc = dem_system_init(&r->s, (size_t)z->n);
+    sh->n_boundary = (size_t)z->n_boundary;
+    sh->boundary = malloc((z->n_boundary + 1) * sizeof *sh->boundary);
+    sh->bx0 = malloc((z->n_boundary + 1) * sizeof *sh->bx0);
+    sh->bY = malloc((z->n_boundary + 1) * sizeof *sh->bY);
+    r->prev_x = malloc((z->n + 1) * sizeof *r->prev_x);
+    c->hist.n = (size_t)z->n_contacts;
+    c->hist.pair = malloc((2 * z->n_contacts + 1) * sizeof *c->hist.pair);
+    c->hist.spring = malloc((2 * z->n_contacts + 1) * sizeof *c->hist.spring);
+    return rc || !sh->boundary || !sh->bx0 || !sh->bY || !r->prev_x || !c->hist.pair ||
+                   !c->hist.spring || scratch_alloc(c, z)
+               ? -1
+               : 0;
+}
+
+/* The job's pending output as the checkpoint saved it: the trajectory writers. */
+static int restore_output(struct dem_job *r, const struct scratch *c, const struct sizes *z)
+{
+    if (dem_record_open_strobe(r))
+        return -1;
+    r->hires_next = (size_t)c->hires_next;
+    r->hires_stride = c->hires_stride;
+    r->strobe.n_committed = c->strobe_committed;
+    int rc = set_pending(&r->strobe, c->strobe_pos, c->strobe_fu, c->strobe_ff,
+                         (size_t)z->strobe_pending);
+    if (!rc && c->hires_open) {
+        rc = dem_record_open_hires(r);
+        if (!rc)
+            rc = set_pending(&r->hires, c->hires_pos, c->hires_fu, c->hires_ff,
+                             (size_t)z->hires_pending);
+    }
+    return rc;
+}
+
+/* Loads one verified checkpoint into r (system, cell, pending output): 0, or -1 with the
+ * reason in why. */
+static int load(struct dem_job *r, const char *path, char *why, size_t size)
+{
+    struct dem_h5 h;
+    if (dem_h5_open(&h, path, why, size))
+        return -1;
+    struct sizes z;
+    uint64_t crc_want = 0;
+    struct scratch c;
+    memset(&c, 0, sizeof c);
+    if (read_header(r, &h, &z, &crc_want, why, size)) {
         dem_h5_close(&h);
         return -1;
     }
-    struct scratch c;
-    memset(&c, 0, sizeof c);
-    struct dem_shear *sh = &r->sh;
-    memset(sh, 0, sizeof *sh);
-    int rc = dem_system_init(&r->s, (size_t)z.n);
-    sh->n_boundary = (size_t)z.n_boundary;
-    sh->boundary = malloc((z.n_boundary + 1) * sizeof *sh->boundary);
-    sh->bx0 = malloc((z.n_boundary + 1) * sizeof *sh->bx0);
-    sh->bY = malloc((z.n_boundary + 1) * sizeof *sh->bY);
-    r->prev_x = malloc((z.n + 1) * sizeof *r->prev_x);
-    c.hist.n = (size_t)z.n_contacts;
-    c.hist.pair = malloc((2 * z.n_contacts + 1) * sizeof *c.hist.pair);
-    c.hist.spring = malloc((2 * z.n_contacts + 1) * sizeof *c.hist.spring);
-    if (rc || !sh->boundary || !sh->bx0 || !sh->bY || !r->prev_x || !c.hist.pair ||
-        !c.hist.spring || scratch_alloc(&c, &z)) {
+    if (alloc_state(r, &c, &z)) {
         snprintf(why, size, "out of memory");
         dem_h5_close(&h);
         scratch_release(&c);
@@ -502,39 +609,30 @@ static int load(struct run *r, const char *path, char *why, size_t size)
     }
     struct field f[MAX_FIELDS];
     const size_t nf = table(r, &c, &z, f);
-    for (size_t k = 0; k < nf && !h.failed; k++) {
+    for (size_t k = 0; k < nf && k < MAX_FIELDS && !h.failed; k++) {
         char name[128];
         snprintf(name, sizeof name, "/state/%s", f[k].name);
         dem_h5_read(&h, name, kind_type(f[k].kind), f[k].count, 0, f[k].data);
     }
-    rc = dem_h5_close(&h);
+    int rc = dem_h5_close(&h);
     if (rc) {
-        snprintf(why, size, "%s", msg);
+        /* why holds the message */
+    } else if (nf > MAX_FIELDS) {
+        snprintf(why, size, "the field table has %zu fields, more than %d", nf, MAX_FIELDS);
+        rc = -1;
     } else if ((uint64_t)table_crc(f, nf) != crc_want) {
         snprintf(why, size, "the state read back does not match its checksum");
         rc = -1;
-    } else if ((rc = dem_system_restore(&r->s, r->o->p.skin, &c.hist)) != DEM_OK) {
+    } else if ((rc = dem_system_restore(&r->s, r->p.skin, &c.hist)) != DEM_OK) {
         snprintf(why, size, "%s", r->s.errmsg);
-    } else if ((rc = run_open_traj(r)) == 0) {
-        r->hires_next = (size_t)c.hires_next;
-        r->hires_stride = c.hires_stride;
-        r->strobe.n_committed = c.strobe_committed;
-        rc = set_pending(&r->strobe, c.strobe_pos, c.strobe_fu, c.strobe_ff, z.strobe_pending);
-        if (!rc && c.hires_open) {
-            rc = run_open_hires(r);
-            if (!rc)
-                rc = set_pending(&r->hires, c.hires_pos, c.hires_fu, c.hires_ff, z.hires_pending);
-        }
-        if (rc)
-            snprintf(why, size, "cannot restore the pending trajectory frames");
-    } else {
-        snprintf(why, size, "cannot open the trajectory");
+    } else if ((rc = restore_output(r, &c, &z)) != 0) {
+        snprintf(why, size, "cannot restore the pending trajectory frames: %s", r->errmsg);
     }
     scratch_release(&c);
     return rc ? -1 : 0;
 }
 
-static void unload(struct run *r)
+static void unload(struct dem_job *r)
 {
     if (r->s.n)
         dem_system_release(&r->s);
@@ -543,34 +641,47 @@ static void unload(struct run *r)
     free(r->prev_x);
     r->prev_x = NULL;
     dem_traj_release(&r->strobe);
-    if (r->hires_open)
+    if (r->is_hires_open)
         dem_traj_release(&r->hires);
-    r->hires_open = 0;
+    r->is_hires_open = 0;
 }
 
-int ckpt_resume(struct run *r)
+/* Tries one checkpoint: 1 loaded; 0 not usable (unloaded, set aside as .damaged, noted). */
+static int try_one(struct dem_job *r, const char *path, int is_last)
 {
-    char dir[2300], path[2400], why[600];
-    ckpt_dir(r, dir, sizeof dir);
-    ckpt_name names[MAX_LISTED];
-    const size_t m = list_checkpoints(dir, names);
-    for (size_t i = 0; i < m; i++) {
-        snprintf(path, sizeof path, "%s/%s", dir, names[i]);
-        if (verify_file(path, why, sizeof why) == 0 && load(r, path, why, sizeof why) == 0) {
-            fprintf(stderr, "demq-engine run: resuming from '%s' (cycle %llu, step %llu)\n", path,
-                    (unsigned long long)r->sh.cycle, (unsigned long long)r->s.step);
-            return 1;
-        }
-        unload(r);
-        /* set aside (kept for inspection, no longer counted among the newest two) */
-        char aside[2500];
-        snprintf(aside, sizeof aside, "%s.damaged", path);
-        const int moved = rename(path, aside) == 0;
-        fprintf(stderr, "demq-engine run: checkpoint '%s' is not usable (%s)%s%s\n", path, why,
-                moved ? ", set aside as .damaged" : "",
-                i + 1 < m ? "; trying the previous one" : "");
+    char why[PATH_MAX + 256], aside[PATH_MAX + 16];
+    if (verify_file(path, why, sizeof why) == 0 && load(r, path, why, sizeof why) == 0) {
+        dem_jobdir_note(r, "resuming from '%s' (cycle %llu, step %llu)", path,
+                        (unsigned long long)r->sh.cycle, (unsigned long long)r->s.step);
+        return 1;
     }
-    if (m)
-        fprintf(stderr, "demq-engine run: no valid checkpoint in '%s': starting over\n", dir);
+    unload(r);
+    /* set aside (kept for inspection, no longer counted among the newest two) */
+    snprintf(aside, sizeof aside, "%s.damaged", path);
+    const int moved = rename(path, aside) == 0;
+    dem_jobdir_note(r, "checkpoint '%s' is not usable (%s)%s%s", path, why,
+                    moved ? ", set aside as .damaged" : "",
+                    is_last ? "" : "; trying the previous one");
     return 0;
+}
+
+int dem_ckpt_resume(struct dem_job *r)
+{
+    char dir[PATH_MAX], path[PATH_MAX];
+    int rc = ckpt_dir(r, dir);
+    if (rc)
+        return rc;
+    struct listed *l;
+    const long m = list_checkpoints(dir, &l);
+    if (m < 0)
+        return dem_jobdir_fail(r, DEM_ENOMEM, "out of memory listing '%s'", dir);
+    for (long i = 0; i < m && rc == 0; i++) {
+        rc = dem_jobdir_path(r, path, dir, l[i].name);
+        if (!rc)
+            rc = try_one(r, path, i + 1 == m);
+    }
+    free(l);
+    if (rc == 0 && m)
+        dem_jobdir_note(r, "no valid checkpoint in '%s': starting over", dir);
+    return rc;
 }

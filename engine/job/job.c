@@ -1,348 +1,65 @@
-/* cmd_run.c - demq-engine run: one whole cyclic-shear job in a job directory (MODEL.md 5).
+/* job.c - one whole cyclic-shear job in its job directory (MODEL.md 5, schema/job.md):
  *
- * DIR/params.json   the job's parameters, written first (atomically)
- * DIR/packing.h5    the jammed start (made here from the seed, or a copy of --packing)
- * DIR/traj/         stroboscopic frames (strobe-FFFFFF.h5) and high-resolution cycles
- *                   (hires-cCCCCCC.h5), H5MD 1.1, schema/trajectory.md
+ * DIR/params.json   the job's parameters, written first (atomically), then only read
+ * DIR/packing.h5    the jammed start (made here from the seed, or a copy of the packing)
+ * DIR/traj/         stroboscopic frames and high-resolution cycles (record.c)
+ * DIR/checkpoints/  the whole state, the newest two (ckpt.c)
  * DIR/progress      one JSON object, replaced atomically every few seconds
  * DIR/result.json   written last: the job is finished and the directory is never rewritten
  *
- * The engine knows nothing of the daemon: --progress-fd gives it a descriptor for the same
- * progress records as JSON lines.
+ * The parameters, file names and progress record are the contract's (schema/contract/). The
+ * job knows nothing of options, signals or the daemon: it is given a descriptor for progress
+ * lines, a flag to stop at, and a function for its notes.
  */
-#include <dirent.h>
 #include <errno.h>
-#include <fcntl.h>
-#include <getopt.h>
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/types.h>
 #include <time.h>
 #include <unistd.h>
 
-#include "cli.h"
-#include "dem.h"
-#include "run.h"
+#include "job_internal.h"
 
-#define RUN_EXIT_INTERNAL 1
-#define RUN_EXIT_RESUME 75 /* EX_TEMPFAIL: checkpointed, resume me */
-#define MAX_CYCLES 10000
-
-static const char run_usage[] =
-    "usage: demq-engine run --job-dir DIR --mu MU --gamma G --seed S [options]\n"
-    "\n"
-    "Runs one quasi-static cyclic-shear job at constant pressure (MODEL.md section 5): jams N\n"
-    "disks from the seed (or reads --packing), makes the 4a boundary layers, and shears the\n"
-    "cell gamma = 0 -> G -> 0 -> -G -> 0 per cycle at |gammadot| = I sqrt(P), the barostat\n"
-    "holding the pressure of the mobile disks at P. Records one stroboscopic frame per cycle\n"
-    "(gamma = 0) under DIR/traj/ (H5MD), progress in DIR/progress, and DIR/result.json when\n"
-    "done. A finished job directory is never rewritten.\n"
-    "\n"
-    "  --job-dir DIR          job directory (created if missing; its parent must exist)\n"
-    "  --mu MU                friction coefficient (>= 0)\n"
-    "  --gamma G              strain amplitude Gamma, in (0, 1]\n"
-    "  --seed S               seed of the jammed packing (non-negative integer)\n"
-    "  --n N                  number of disks (default 5000; at least about 200 for the layers)\n"
-    "  --pressure P           target pressure in units of k_n (default 4e-3)\n"
-    "  --inertial-number I    I = gammadot a / sqrt(P / rho) (default 2e-4)\n"
-    "  --cycles C             number of cycles (at most 10000)\n"
-    "  --strain S             or: accumulated strain 4 G C (default 600; capped at 10000 cycles)\n"
-    "  --packing FILE         start from this packing (HDF5 from 'jam', or a LAMMPS data file)\n"
-    "  --hires-cycles LIST    cycles also recorded every delta gamma = 0.002, e.g. 10,100-102;\n"
-    "                         cycle c is the one from t_w = c to c + 1\n"
-    "  --barostat-time T      barostat response time (default sqrt(t_acoustic t_cycle))\n"
-    "  --progress-fd FD       also write progress records as JSON lines to descriptor FD\n"
-    "  --progress-interval S  seconds between progress records (default 2)\n"
-    "  --skin S               neighbour-list skin (default 0.3; results do not depend on it)\n"
-    "  --segment-frames F     stroboscopic frames per trajectory file (default: about 2 MiB of\n"
-    "                         positions, 512 frames at N = 256, 26 at N = 5000)\n"
-    "  --checkpoint-every K   checkpoint every K cycles (default 1), but not sooner than\n"
-    "  --checkpoint-min-wall S  S seconds of work after the last one (default 30; 0: every K\n"
-    "                         cycles whatever they cost), which keeps checkpoints under 0.1%\n"
-    "                         of the run when cycles are short\n"
-    "  --checkpoint-wall S    and at least every S seconds of work (default 600)\n"
-    "  --exit-after-steps N   checkpoint and exit 75 once the run reaches step N (tests,\n"
-    "                         scheduling)\n"
-    "  --threads T            threads of the DEM steps, jamming included (default 1; at most\n"
-    "                         one per 2500 disks): the same files bit for bit with any T,\n"
-    "                         also across a resume; worth it from about 10000 disks\n"
-    "\n"
-    "Checkpoints (DIR/checkpoints/, the newest two kept) hold the whole state; run again on the\n"
-    "same DIR (no other option needed) to resume from the newest valid one, bit for bit as if\n"
-    "never stopped. SIGTERM, SIGINT or SIGUSR1: checkpoint at the next step and exit 75.\n"
-    "\n"
-    "exit status: 0 finished (or already finished), 64 usage, 65 bad parameters or parameters\n"
-    "that conflict with the job's params.json, 66 --packing missing, 75 checkpointed (resume\n"
-    "me), 1 internal or I/O error (e.g. disk full: the previous checkpoint is intact).\n"
-    "\n"
-    "example: demq-engine run --job-dir runs/mu0.1-G0.05-s1 --mu 0.1 --gamma 0.05 --seed 1\n";
-
-/* A number; NaN and infinities parse here and are refused by check_params() with status 65
- * (bad parameter), text that is no number at all is a usage error. */
-static int parse_real(const char *opt, const char *text, double *out)
+void dem_job_opts_defaults(struct dem_job_opts *o)
 {
-    char *end;
-    *out = strtod(text, &end);
-    if (end == text || *end) {
-        fprintf(stderr, "demq-engine run: %s expects a number, got '%s'\n", opt, text);
-        return EX_USAGE;
-    }
-    return 0;
+    *o = (struct dem_job_opts){.progress_fd = -1,
+                               .progress_interval_s = 2.0,
+                               .checkpoint_every_cycles = 1,
+                               .checkpoint_min_wall_s = 30.0,
+                               .checkpoint_wall_s = 600.0,
+                               .threads = 1};
 }
 
-static int parse_hires(const char *text, struct job_params *p)
+/* DIR/name into out (PATH_MAX) */
+static int path_of(struct dem_job *j, const char *name, char *out)
 {
-    size_t cap = 8;
-    p->hires = malloc(cap * sizeof *p->hires);
-    p->n_hires = 0;
-    const char *c = text;
-    while (p->hires && *c) {
-        char *end;
-        errno = 0;
-        unsigned long long a = strtoull(c, &end, 10), b;
-        if (end == c || *c == '-' || errno)
-            goto bad;
-        b = a;
-        c = end;
-        if (*c == '-') {
-            c++;
-            b = strtoull(c, &end, 10);
-            if (end == c || errno || b < a || b - a > MAX_CYCLES)
-                goto bad;
-            c = end;
-        }
-        for (unsigned long long v = a; v <= b; v++) {
-            if (p->n_hires == cap) {
-                uint64_t *h = realloc(p->hires, 2 * cap * sizeof *h);
-                if (!h)
-                    goto bad;
-                p->hires = h;
-                cap *= 2;
-            }
-            p->hires[p->n_hires++] = v;
-        }
-        if (*c == ',')
-            c++;
-        else if (*c)
-            goto bad;
-    }
-    /* sort, unique */
-    for (size_t i = 1; i < p->n_hires; i++)
-        for (size_t j = i; j > 0 && p->hires[j - 1] > p->hires[j]; j--) {
-            uint64_t t = p->hires[j];
-            p->hires[j] = p->hires[j - 1];
-            p->hires[j - 1] = t;
-        }
-    size_t u = 0;
-    for (size_t i = 0; i < p->n_hires; i++)
-        if (u == 0 || p->hires[u - 1] != p->hires[i])
-            p->hires[u++] = p->hires[i];
-    p->n_hires = u;
-    return 0;
-bad:
-    fprintf(stderr,
-            "demq-engine run: --hires-cycles expects cycles and ranges like 10,100-102, "
-            "got '%s'\n",
-            text);
-    return EX_USAGE;
+    return dem_jobdir_path(j, out, j->dir, name);
 }
 
-static int parse(int argc, char **argv, struct run_opts *o)
+static int exists(const char *path)
 {
-    static const struct option longopts[] = {{"job-dir", required_argument, 0, 'J'},
-                                             {"mu", required_argument, 0, 'm'},
-                                             {"gamma", required_argument, 0, 'G'},
-                                             {"seed", required_argument, 0, 'S'},
-                                             {"n", required_argument, 0, 'n'},
-                                             {"pressure", required_argument, 0, 'p'},
-                                             {"inertial-number", required_argument, 0, 'I'},
-                                             {"cycles", required_argument, 0, 'c'},
-                                             {"strain", required_argument, 0, 'e'},
-                                             {"packing", required_argument, 0, 'P'},
-                                             {"hires-cycles", required_argument, 0, 'H'},
-                                             {"barostat-time", required_argument, 0, 'b'},
-                                             {"progress-fd", required_argument, 0, 'f'},
-                                             {"progress-interval", required_argument, 0, 'i'},
-                                             {"skin", required_argument, 0, 's'},
-                                             {"checkpoint-every", required_argument, 0, 'K'},
-                                             {"segment-frames", required_argument, 0, 'F'},
-                                             {"checkpoint-wall", required_argument, 0, 'W'},
-                                             {"checkpoint-min-wall", required_argument, 0, 'M'},
-                                             {"exit-after-steps", required_argument, 0, 'X'},
-                                             {"threads", required_argument, 0, 'T'},
-                                             {"help", no_argument, 0, 'h'},
-                                             {0, 0, 0, 0}};
-    memset(o, 0, sizeof *o);
-    o->p = (struct job_params){
-        .pressure = 4e-3, .inertial = 2e-4, .strain = 600.0, .skin = 0.3, .n = 5000};
-    o->progress_fd = -1;
-    o->progress_interval = 2.0;
-    o->checkpoint_every = 1;
-    o->checkpoint_wall = 600.0;
-    o->checkpoint_min_wall = 30.0;
-    int c, rc = 0;
-    uint64_t fd;
-    while (!rc && (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
-        switch (c) {
-        case 'J':
-            o->job_dir = optarg;
-            break;
-        case 'm':
-            rc = parse_real("--mu", optarg, &o->p.mu);
-            o->has_mu = 1;
-            break;
-        case 'G':
-            rc = parse_real("--gamma", optarg, &o->p.gamma);
-            o->has_gamma = 1;
-            break;
-        case 'S':
-            rc = dem_cli_parse_u64("--seed", optarg, &o->p.seed);
-            o->has_seed = 1;
-            break;
-        case 'n':
-            rc = dem_cli_parse_u64("--n", optarg, &o->p.n);
-            o->has_n = 1;
-            break;
-        case 'p':
-            rc = parse_real("--pressure", optarg, &o->p.pressure);
-            o->has_pressure = 1;
-            break;
-        case 'I':
-            rc = parse_real("--inertial-number", optarg, &o->p.inertial);
-            o->has_inertial = 1;
-            break;
-        case 'c':
-            rc = dem_cli_parse_u64("--cycles", optarg, &o->p.cycles);
-            o->has_cycles = 1;
-            break;
-        case 'e':
-            rc = parse_real("--strain", optarg, &o->p.strain);
-            o->has_strain = 1;
-            break;
-        case 'P':
-            if (snprintf(o->p.packing, sizeof o->p.packing, "%s", optarg) >=
-                (int)sizeof o->p.packing) {
-                fprintf(stderr, "demq-engine run: --packing path too long\n");
-                rc = EX_USAGE;
-            }
-            o->has_packing = 1;
-            break;
-        case 'H':
-            free(o->p.hires);
-            rc = parse_hires(optarg, &o->p);
-            o->has_hires = 1;
-            break;
-        case 'b':
-            rc = parse_real("--barostat-time", optarg, &o->p.barostat_time);
-            o->has_barostat = 1;
-            break;
-        case 'f':
-            rc = dem_cli_parse_u64("--progress-fd", optarg, &fd);
-            if (!rc && (fd > 1024 || fcntl((int)fd, F_GETFD) < 0)) {
-                fprintf(stderr, "demq-engine run: --progress-fd %llu is not an open descriptor\n",
-                        (unsigned long long)fd);
-                rc = EX_USAGE;
-            }
-            o->progress_fd = (int)fd;
-            break;
-        case 'i':
-            rc = dem_cli_parse_double("--progress-interval", optarg, &o->progress_interval);
-            if (!rc && !(o->progress_interval > 0.0)) {
-                fprintf(stderr, "demq-engine run: --progress-interval must be > 0\n");
-                rc = EX_USAGE;
-            }
-            break;
-        case 's':
-            rc = dem_cli_parse_double("--skin", optarg, &o->p.skin);
-            break;
-        case 'K':
-            rc = dem_cli_parse_u64("--checkpoint-every", optarg, &o->checkpoint_every);
-            if (!rc && o->checkpoint_every == 0) {
-                fprintf(stderr, "demq-engine run: --checkpoint-every must be at least 1\n");
-                rc = EX_USAGE;
-            }
-            break;
-        case 'W':
-            rc = dem_cli_parse_double("--checkpoint-wall", optarg, &o->checkpoint_wall);
-            if (!rc && !(o->checkpoint_wall > 0.0)) {
-                fprintf(stderr, "demq-engine run: --checkpoint-wall must be > 0\n");
-                rc = EX_USAGE;
-            }
-            break;
-        case 'M':
-            rc = dem_cli_parse_double("--checkpoint-min-wall", optarg, &o->checkpoint_min_wall);
-            if (!rc && !(o->checkpoint_min_wall >= 0.0)) {
-                fprintf(stderr, "demq-engine run: --checkpoint-min-wall must be >= 0\n");
-                rc = EX_USAGE;
-            }
-            break;
-        case 'X':
-            rc = dem_cli_parse_u64("--exit-after-steps", optarg, &o->exit_after_steps);
-            break;
-        case 'T':
-            rc = dem_cli_parse_threads(optarg, &o->threads);
-            break;
-        case 'F':
-            rc = dem_cli_parse_u64("--segment-frames", optarg, &o->p.segment_frames);
-            o->has_segment_frames = 1;
-            break;
-        case 'h':
-            fputs(run_usage, stdout);
-            return -1;
-        default:
-            rc = EX_USAGE;
-        }
-    }
-    if (!rc && optind < argc) {
-        fprintf(stderr, "demq-engine run: unexpected argument '%s'\n", argv[optind]);
-        rc = EX_USAGE;
-    }
-    if (!rc && !o->job_dir) {
-        fprintf(stderr, "demq-engine run: --job-dir is required; see 'demq-engine run --help'\n");
-        rc = EX_USAGE;
-    }
-    if (!rc && o->has_cycles && o->has_strain) {
-        fprintf(stderr, "demq-engine run: give --cycles or --strain, not both\n");
-        rc = EX_USAGE;
-    }
-    return rc;
+    struct stat st;
+    return stat(path, &st) == 0;
 }
 
-/* ---- params.json -------------------------------------------------------------------- */
-
-static json_t *params_json(const struct job_params *p)
+int dem_job_exists(const char *dir)
 {
-    json_t *h = json_array();
-    for (size_t k = 0; h && k < p->n_hires; k++)
-        json_array_append_new(h, json_integer((json_int_t)p->hires[k]));
-    json_t *o = json_pack("{s:s, s:i, s:s, s:f, s:f, s:I, s:I, s:f, s:f, s:I, s:o, s:f, s:f, s:o}",
-                          "format", "demq-job", "format_version", 1, "engine_version", DEM_VERSION,
-                          "mu", p->mu, "gamma", p->gamma, "seed", (json_int_t)p->seed, "n",
-                          (json_int_t)p->n, "pressure", p->pressure, "inertial_number", p->inertial,
-                          "cycles", (json_int_t)p->cycles, "hires_cycles", h, "barostat_time",
-                          p->barostat_time, "skin", p->skin, "packing",
-                          p->packing[0] ? json_string(p->packing) : json_null());
-    if (o && p->has_strain)
-        json_object_set_new(o, "strain", json_real(p->strain));
-    if (o)
-        json_object_set_new(o, "segment_frames", json_integer((json_int_t)p->segment_frames));
-    return o;
+    char path[PATH_MAX];
+    return !demq_path_join(path, sizeof path, dir, DEMQ_JOB_PARAMS) && exists(path);
 }
 
-/* Writes a JSON object to path atomically (tmp, fsync, rename, fsync the directory). */
-static int write_json_file(const char *path, json_t *obj, int durable)
+/* ---- JSON files ----------------------------------------------------------------------- */
+
+/* Writes obj to path as path.tmp renamed over it; durable: fsync'ed, and the directory too. */
+static int write_json_file(struct dem_job *j, const char *path, json_t *obj, int durable)
 {
-    char tmp[4200], msg[512];
+    char tmp[PATH_MAX + 8], msg[512];
     snprintf(tmp, sizeof tmp, "%s.tmp", path);
     FILE *fp = fopen(tmp, "w");
-    if (!fp) {
-        fprintf(stderr, "demq-engine run: cannot write '%s': %s\n", tmp, strerror(errno));
-        return RUN_EXIT_INTERNAL;
-    }
+    if (!fp)
+        return dem_jobdir_fail(j, DEM_EIO, "cannot write '%s': %s", tmp, strerror(errno));
     int bad = json_dumpf(obj, fp, JSON_INDENT(2) | JSON_REAL_PRECISION(17) | JSON_SORT_KEYS) != 0 ||
               fputc('\n', fp) == EOF;
     if (!durable) {
@@ -350,239 +67,220 @@ static int write_json_file(const char *path, json_t *obj, int durable)
         if (!bad && rename(tmp, path) != 0)
             bad = 1;
         if (bad) {
-            fprintf(stderr, "demq-engine run: cannot write '%s': %s\n", path, strerror(errno));
+            dem_jobdir_fail(j, DEM_EIO, "cannot write '%s': %s", path, strerror(errno));
             remove(tmp);
-            return RUN_EXIT_INTERNAL;
+            return DEM_EIO;
         }
-        return 0;
+        return DEM_OK;
     }
     if (bad) {
         fclose(fp);
         remove(tmp);
-        fprintf(stderr, "demq-engine run: cannot write '%s': %s\n", tmp, strerror(errno));
-        return RUN_EXIT_INTERNAL;
+        return dem_jobdir_fail(j, DEM_EIO, "cannot write '%s': %s", tmp, strerror(errno));
     }
-    if (dem_file_commit(fp, tmp, path, msg, sizeof msg)) {
-        fprintf(stderr, "demq-engine run: %s\n", msg);
-        return RUN_EXIT_INTERNAL;
-    }
-    return 0;
+    if (dem_file_commit(fp, tmp, path, msg, sizeof msg))
+        return dem_jobdir_fail(j, DEM_EIO, "%s", msg);
+    return DEM_OK;
 }
 
-/* Fills the options the command line did not give from params.json; refuses (65) the ones
- * that conflict with it. */
-static int merge_params(const char *path, struct run_opts *o)
+/* ---- opening: params.json --------------------------------------------------------------- */
+
+/* An existing job's parameters: params.json, with which what was given must agree. */
+static int read_params(struct dem_job *j, const char *path, const struct demq_job_params *given)
 {
     json_error_t jerr;
-    json_t *j = json_load_file(path, 0, &jerr);
-    if (!j || !json_is_object(j)) {
-        fprintf(stderr, "demq-engine run: '%s' is not a job parameter file: %s (line %d)\n", path,
-                jerr.text, jerr.line);
-        json_decref(j);
-        return EX_DATAERR;
-    }
-    struct job_params *p = &o->p;
-    int rc = 0;
-#define MERGE_REAL(key, field, given)                                                              \
-    do {                                                                                           \
-        json_t *v = json_object_get(j, key);                                                       \
-        if (!json_is_number(v)) {                                                                  \
-            fprintf(stderr, "demq-engine run: '%s' has no number '%s'\n", path, key);              \
-            rc = EX_DATAERR;                                                                       \
-        } else if (given && json_number_value(v) != p->field) {                                    \
-            fprintf(stderr,                                                                        \
-                    "demq-engine run: --%s %.17g conflicts with the job's %s = %.17g in '%s'\n",   \
-                    key, (double)p->field, key, json_number_value(v), path);                       \
-            rc = EX_DATAERR;                                                                       \
-        } else {                                                                                   \
-            p->field = json_number_value(v);                                                       \
-        }                                                                                          \
-    } while (0)
-#define MERGE_INT(key, field, given)                                                               \
-    do {                                                                                           \
-        json_t *v = json_object_get(j, key);                                                       \
-        if (!json_is_integer(v) || json_integer_value(v) < 0) {                                    \
-            fprintf(stderr, "demq-engine run: '%s' has no count '%s'\n", path, key);               \
-            rc = EX_DATAERR;                                                                       \
-        } else if (given && (uint64_t)json_integer_value(v) != p->field) {                         \
-            fprintf(                                                                               \
-                stderr, "demq-engine run: --%s %llu conflicts with the job's %s = %lld in '%s'\n", \
-                key, (unsigned long long)p->field, key, (long long)json_integer_value(v), path);   \
-            rc = EX_DATAERR;                                                                       \
-        } else {                                                                                   \
-            p->field = (uint64_t)json_integer_value(v);                                            \
-        }                                                                                          \
-    } while (0)
-    MERGE_REAL("mu", mu, o->has_mu);
-    MERGE_REAL("gamma", gamma, o->has_gamma);
-    MERGE_INT("seed", seed, o->has_seed);
-    MERGE_INT("n", n, o->has_n);
-    MERGE_REAL("pressure", pressure, o->has_pressure);
-    MERGE_REAL("inertial_number", inertial, o->has_inertial);
-    MERGE_INT("cycles", cycles, o->has_cycles);
-    MERGE_REAL("barostat_time", barostat_time, o->has_barostat);
-    MERGE_REAL("skin", skin, 0);
-    MERGE_INT("segment_frames", segment_frames, o->has_segment_frames);
-#undef MERGE_REAL
-#undef MERGE_INT
-    json_t *st = json_object_get(j, "strain");
-    if (!rc && o->has_strain && (!json_is_number(st) || json_number_value(st) != p->strain)) {
-        fprintf(stderr, "demq-engine run: --strain %g conflicts with the job in '%s'\n", p->strain,
-                path);
-        rc = EX_DATAERR;
-    }
-    p->has_strain = json_is_number(st);
-    if (p->has_strain)
-        p->strain = json_number_value(st);
-    json_t *pk = json_object_get(j, "packing");
-    const char *pks = json_is_string(pk) ? json_string_value(pk) : "";
-    if (!rc && o->has_packing && strcmp(pks, p->packing) != 0) {
-        fprintf(stderr, "demq-engine run: --packing '%s' conflicts with the job's '%s' in '%s'\n",
-                p->packing, pks, path);
-        rc = EX_DATAERR;
-    }
-    snprintf(p->packing, sizeof p->packing, "%s", pks);
-    json_t *h = json_object_get(j, "hires_cycles");
-    size_t nh = json_is_array(h) ? json_array_size(h) : 0;
-    int same = o->has_hires ? nh == p->n_hires : 1;
-    uint64_t *hires = malloc((nh + 1) * sizeof *hires);
-    for (size_t k = 0; hires && k < nh; k++) {
-        json_t *v = json_array_get(h, k);
-        hires[k] = json_is_integer(v) ? (uint64_t)json_integer_value(v) : 0;
-        if (o->has_hires && same && hires[k] != p->hires[k])
-            same = 0;
-    }
-    if (!rc && !same) {
-        fprintf(stderr, "demq-engine run: --hires-cycles conflicts with the job in '%s'\n", path);
-        rc = EX_DATAERR;
-    }
-    free(p->hires);
-    p->hires = hires;
-    p->n_hires = nh;
-    json_decref(j);
+    json_t *file = json_load_file(path, 0, &jerr);
+    char msg[512];
+    int rc = DEM_OK;
+    if (!file || !json_is_object(file))
+        rc = dem_jobdir_fail(j, DEM_EFORMAT, "'%s' is not a job parameter file: %s (line %d)", path,
+                             jerr.text, jerr.line);
+    else if (demq_job_params_from_file(&j->p, file, msg, sizeof msg))
+        rc = dem_jobdir_fail(j, DEM_EFORMAT, "'%s' %s", path, msg);
+    else if (demq_job_params_conflict(&j->p, given, msg, sizeof msg))
+        rc = dem_jobdir_fail(j, DEM_EINVAL, "%s in '%s'", msg, path);
+    json_decref(file);
     return rc;
 }
 
-/* Parameter checks (65) that do not need the packing. */
-static int check_params(struct run_opts *o)
+/* The number of disks of a new job's packing, before anything is written (params.json holds
+ * it). */
+static int peek_packing_size(struct dem_job *j, const struct demq_job_params *given)
 {
-    struct job_params *p = &o->p;
-    char msg[256];
+    struct dem_system s;
+    struct dem_history h;
+    memset(&s, 0, sizeof s);
+    int rc = dem_packing_load(&s, j->p.packing, &h);
+    if (rc)
+        return dem_jobdir_fail(j, rc == DEM_EIO ? DEM_ENOINPUT : rc, "%s", s.errmsg);
+    if ((given->given >> DEMQ_P_N & 1u) && s.n != j->p.n)
+        rc = dem_jobdir_fail(j, DEM_EINVAL, "--n %llu but the packing '%s' has %zu disks",
+                             (unsigned long long)j->p.n, j->p.packing, s.n);
+    j->p.n = s.n;
+    dem_history_release(&h);
+    dem_system_release(&s);
+    return rc;
+}
+
+/* The cell must hold the boundary layers: L - 2 (4a) >= 4 R_L at phi about 0.84 (the exact
+ * test is made on the packing). */
+static int check_size(struct dem_job *j)
+{
+    const uint64_t n = j->p.n;
+    const double disk = 0.5 * DEM_PI * (1.0 + 1.4 * 1.4), need = 2.0 * 4.0 + 4.0 * 1.4;
+    const double side = sqrt((double)n * disk / 0.84);
+    if (n < 2 || side < need)
+        return dem_jobdir_fail(
+            j, DEM_EINVAL,
+            "--n %llu disks make a cell of side about %.3g: too small for boundary "
+            "layers of 4a (the side must exceed %.3g: N >= %.0f)",
+            (unsigned long long)n, side, need, ceil(need * need * 0.84 / disk));
+    if (n > UINT32_MAX)
+        return dem_jobdir_fail(j, DEM_EINVAL, "--n %llu is too many disks", (unsigned long long)n);
+    return DEM_OK;
+}
+
+/* What the engine requires of any job, given or read (the contract's ranges apply to what is
+ * given on a command line or to the daemon); resolves the length in cycles. */
+static int check_params(struct dem_job *j)
+{
+    const struct demq_job_params *p = &j->p;
     struct dem_shear_params sp;
     dem_shear_defaults(&sp);
     sp.gamma_amp = p->gamma;
     sp.pressure = p->pressure;
-    sp.inertial = p->inertial;
+    sp.inertial = p->inertial_number;
     sp.barostat_time = p->barostat_time;
-    if (!(p->mu >= 0.0) || !isfinite(p->mu)) {
-        fprintf(stderr, "demq-engine run: friction mu must be >= 0, got %g\n", p->mu);
-        return EX_DATAERR;
-    }
-    if (dem_shear_check(&sp, msg, sizeof msg)) {
-        fprintf(stderr, "demq-engine run: %s\n", msg);
-        return EX_DATAERR;
-    }
-    if (!(p->skin > 0.0)) {
-        fprintf(stderr, "demq-engine run: --skin must be > 0, got %g\n", p->skin);
-        return EX_USAGE;
-    }
-    /* the cell must hold the boundary layers: L - 2 (4a) >= 4 R_L at phi about 0.84 (the
-     * exact test is made on the packing) */
-    const double disk = 0.5 * DEM_PI * (1.0 + 1.4 * 1.4), need = 2.0 * 4.0 + 4.0 * 1.4;
-    const double side = sqrt((double)p->n * disk / 0.84);
-    if (p->n < 2 || side < need) {
-        fprintf(stderr,
-                "demq-engine run: --n %llu disks make a cell of side about %.3g: too small for "
-                "boundary layers of 4a (the side must exceed %.3g: N >= %.0f)\n",
-                (unsigned long long)p->n, side, need, ceil(need * need * 0.84 / disk));
-        return EX_DATAERR;
-    }
-    if (p->n > UINT32_MAX) {
-        fprintf(stderr, "demq-engine run: --n %llu is too many disks\n", (unsigned long long)p->n);
-        return EX_DATAERR;
-    }
-    if (!p->cycles) {
-        if (!(p->strain > 0.0)) {
-            fprintf(stderr, "demq-engine run: --strain must be > 0, got %g\n", p->strain);
-            return EX_DATAERR;
-        }
-        double c = ceil(p->strain / (4.0 * p->gamma) - 1e-9);
-        if (c > MAX_CYCLES) {
-            fprintf(stderr,
-                    "demq-engine run: strain %g at Gamma = %g is %.0f cycles: capped at %d\n",
-                    p->strain, p->gamma, c, MAX_CYCLES);
-            c = MAX_CYCLES;
-        }
-        p->cycles = c < 1.0 ? 1 : (uint64_t)c;
-    }
-    if (p->cycles > MAX_CYCLES) {
-        fprintf(stderr, "demq-engine run: --cycles %llu is more than the cap of %d\n",
-                (unsigned long long)p->cycles, MAX_CYCLES);
-        return EX_DATAERR;
-    }
+    char msg[256];
+    if (!(p->mu >= 0.0) || !isfinite(p->mu))
+        return dem_jobdir_fail(j, DEM_EINVAL, "friction mu must be >= 0, got %g", p->mu);
+    if (dem_shear_check(&sp, msg, sizeof msg))
+        return dem_jobdir_fail(j, DEM_EINVAL, "%s", msg);
+    if (!(p->skin > 0.0))
+        return dem_jobdir_fail(j, DEM_EINVAL, "--skin must be > 0, got %g", p->skin);
+    int rc = check_size(j);
+    if (rc)
+        return rc;
+    if (!p->cycles && !(p->strain > 0.0))
+        return dem_jobdir_fail(j, DEM_EINVAL, "--strain must be > 0, got %g", p->strain);
+    int is_capped;
+    j->cycles = demq_job_params_cycles(p, &is_capped);
+    if (is_capped)
+        dem_jobdir_note(j, "strain %g at Gamma = %g is %.0f cycles: capped at %d", p->strain,
+                        p->gamma, ceil(p->strain / (4.0 * p->gamma) - 1e-9), DEMQ_CYCLES_MAX);
+    if (j->cycles > DEMQ_CYCLES_MAX)
+        return dem_jobdir_fail(j, DEM_EINVAL, "--cycles %llu is more than the cap of %d",
+                               (unsigned long long)j->cycles, DEMQ_CYCLES_MAX);
     for (size_t k = 0; k < p->n_hires; k++)
-        if (p->hires[k] >= p->cycles) {
-            fprintf(stderr,
-                    "demq-engine run: hires cycle %llu is not in the run (cycles 0 to %llu)\n",
-                    (unsigned long long)p->hires[k], (unsigned long long)p->cycles - 1);
-            return EX_DATAERR;
-        }
-    return 0;
+        if (p->hires[k] >= j->cycles)
+            return dem_jobdir_fail(
+                j, DEM_EINVAL, "hires cycle %llu is not in the run (cycles 0 to %llu)",
+                (unsigned long long)p->hires[k], (unsigned long long)j->cycles - 1);
+    return DEM_OK;
 }
 
-/* ---- progress ----------------------------------------------------------------------- */
-
-struct progress {
-    const char *path;
-    int fd;
-    double interval, t_last, t_start;
-    uint64_t step_last;
-};
-
-static void progress_emit(struct progress *pr, const char *state, json_t *extra)
+/* A new job's parameters: what was given, checked by the contract's rules. */
+static int new_params(struct dem_job *j, const struct demq_job_params *given)
 {
-    json_t *o = extra ? extra : json_object();
-    json_object_set_new(o, "state", json_string(state));
-    json_object_set_new(o, "unix_time", json_real((double)time(NULL)));
-    char *line = json_dumps(o, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(10));
-    if (line) {
-        if (pr->fd >= 0) {
-            size_t len = strlen(line), off = 0;
-            line[len] = '\n';
-            while (off < len + 1) {
-                ssize_t w = write(pr->fd, line + off, len + 1 - off);
-                if (w < 0 && errno == EINTR)
-                    continue;
-                if (w <= 0) {
-                    pr->fd = -1; /* the reader went away: the run goes on */
-                    break;
-                }
-                off += (size_t)w;
+    char msg[512];
+    if (demq_job_params_copy(&j->p, given))
+        return dem_jobdir_fail(j, DEM_ENOMEM, "out of memory");
+    if (demq_job_params_check(&j->p, 1, msg, sizeof msg))
+        return dem_jobdir_fail(j, DEM_EINVAL, "%s", msg);
+    return j->p.packing ? peek_packing_size(j, given) : DEM_OK;
+}
+
+int dem_job_open(struct dem_job *j, const char *dir, const struct demq_job_params *given,
+                 const struct dem_job_opts *o)
+{
+    memset(j, 0, sizeof *j);
+    demq_job_params_init(&j->p);
+    if (o)
+        j->o = *o;
+    else
+        dem_job_opts_defaults(&j->o);
+    char params[PATH_MAX], result[PATH_MAX];
+    if (!(j->dir = strdup(dir)))
+        return dem_jobdir_fail(j, DEM_ENOMEM, "out of memory");
+    int rc = path_of(j, DEMQ_JOB_PARAMS, params);
+    if (!rc)
+        rc = path_of(j, DEMQ_JOB_RESULT, result);
+    if (rc)
+        return rc;
+    j->is_existing = exists(params);
+    j->is_finished = exists(result);
+    rc = j->is_existing ? read_params(j, params, given) : new_params(j, given);
+    if (!rc)
+        rc = check_params(j);
+    if (rc || j->is_finished)
+        return rc;
+    rc = dem_jobdir_mkdir(j, j->dir);
+    if (rc)
+        return rc;
+    /* before the length is resolved: a length given as a strain is recorded as one */
+    j->params_json = demq_job_params_file(&j->p, DEM_VERSION);
+    if (!j->params_json)
+        return dem_jobdir_fail(j, DEM_ENOMEM, "out of memory");
+    return j->is_existing ? DEM_OK : write_json_file(j, params, j->params_json, 1);
+}
+
+/* ---- progress --------------------------------------------------------------------------- */
+
+/* DIR/progress, and a JSON line on the progress descriptor (the daemon's pipe); a failure to
+ * write either is noted, and the job goes on. */
+static void emit(struct dem_job *j, const char *state, int has_shear)
+{
+    const uint64_t per_cycle = 4 * j->sh.n_quarter;
+    const double left = (double)(j->cycles - j->sh.cycle) * (double)per_cycle - (double)j->sh.k;
+    const struct demq_progress pr = {.state = state,
+                                     .cycle = j->sh.cycle,
+                                     .cycles = j->cycles,
+                                     .step = j->s.step,
+                                     .steps_total = j->cycles * per_cycle,
+                                     .gamma = j->sh.gamma,
+                                     .phi = has_shear ? dem_shear_phi(&j->sh) : 0.0,
+                                     .pressure = j->sh.p_mobile,
+                                     .H = j->sh.H,
+                                     .steps_per_s = j->rate,
+                                     .eta_s = j->rate > 0.0 ? left / j->rate : -1.0,
+                                     .unix_time = (double)time(NULL)};
+    json_t *o = demq_progress_json(&pr, has_shear);
+    char *line = o ? json_dumps(o, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(10)) : NULL;
+    if (line && j->o.progress_fd >= 0) {
+        size_t len = strlen(line), off = 0;
+        line[len] = '\n';
+        while (off < len + 1) {
+            ssize_t w = write(j->o.progress_fd, line + off, len + 1 - off);
+            if (w < 0 && errno == EINTR)
+                continue;
+            if (w <= 0) {
+                j->o.progress_fd = -1; /* the reader went away: the job goes on */
+                break;
             }
-            line[len] = '\0';
+            off += (size_t)w;
         }
-        free(line);
     }
-    write_json_file(pr->path, o, 0);
+    free(line);
+    char path[PATH_MAX];
+    if (o && (path_of(j, DEMQ_JOB_PROGRESS, path) || write_json_file(j, path, o, 0)))
+        dem_jobdir_note(j, "%s", j->errmsg);
     json_decref(o);
 }
 
-/* ---- the run ------------------------------------------------------------------------ */
+/* ---- starting: the packing, the cell, frame 0 -------------------------------------------- */
 
-static int copy_file(const char *from, const char *to)
+static int copy_file(struct dem_job *j, const char *from, const char *to)
 {
-    char tmp[4200], msg[512];
+    char tmp[PATH_MAX + 8], msg[512];
     snprintf(tmp, sizeof tmp, "%s.tmp", to);
     FILE *in = fopen(from, "rb");
-    if (!in) {
-        fprintf(stderr, "demq-engine run: cannot open packing '%s': %s\n", from, strerror(errno));
-        return EX_NOINPUT;
-    }
+    if (!in)
+        return dem_jobdir_fail(j, DEM_ENOINPUT, "cannot open packing '%s': %s", from,
+                               strerror(errno));
     FILE *out = fopen(tmp, "wb");
     if (!out) {
-        fprintf(stderr, "demq-engine run: cannot write '%s': %s\n", tmp, strerror(errno));
         fclose(in);
-        return RUN_EXIT_INTERNAL;
+        return dem_jobdir_fail(j, DEM_EIO, "cannot write '%s': %s", tmp, strerror(errno));
     }
     char buf[65536];
     size_t got;
@@ -595,606 +293,337 @@ static int copy_file(const char *from, const char *to)
     if (bad) {
         fclose(out);
         remove(tmp);
-        fprintf(stderr, "demq-engine run: cannot copy '%s' to '%s'\n", from, to);
-        return RUN_EXIT_INTERNAL;
+        return dem_jobdir_fail(j, DEM_EIO, "cannot copy '%s' to '%s'", from, to);
     }
-    if (dem_file_commit(out, tmp, to, msg, sizeof msg)) {
-        fprintf(stderr, "demq-engine run: %s\n", msg);
-        return RUN_EXIT_INTERNAL;
-    }
-    return 0;
-}
-
-static int make_dir(const char *path)
-{
-    if (mkdir(path, 0777) == 0 || errno == EEXIST) {
-        struct stat st;
-        if (stat(path, &st) == 0 && S_ISDIR(st.st_mode))
-            return 0;
-        errno = ENOTDIR;
-    }
-    fprintf(stderr, "demq-engine run: cannot make directory '%s': %s\n", path, strerror(errno));
-    return RUN_EXIT_INTERNAL;
-}
-
-/* Removes trajectory files the run does not (yet) have: stroboscopic segments whose first
- * frame is >= first_frame, high-resolution cycles >= cycle, and any .tmp (an unfinished
- * write). Only our own names are touched. */
-static int clean_traj(const char *traj, uint64_t first_frame, uint64_t cycle)
-{
-    DIR *d = opendir(traj);
-    if (!d)
-        return errno == ENOENT ? 0 : -1;
-    struct dirent *e;
-    char path[4400];
-    int rc = 0;
-    while ((e = readdir(d)) != NULL) {
-        const char *nm = e->d_name;
-        const size_t len = strlen(nm);
-        unsigned long long v;
-        int go;
-        if (strncmp(nm, "strobe-", 7) == 0)
-            go = (len > 4 && strcmp(nm + len - 4, ".tmp") == 0) ||
-                 sscanf(nm + 7, "%llu", &v) != 1 || v >= first_frame;
-        else if (strncmp(nm, "hires-c", 7) == 0)
-            go = (len > 4 && strcmp(nm + len - 4, ".tmp") == 0) ||
-                 sscanf(nm + 7, "%llu", &v) != 1 || v >= cycle;
-        else
-            continue;
-        if (!go)
-            continue;
-        snprintf(path, sizeof path, "%s/%s", traj, nm);
-        if (unlink(path) != 0)
-            rc = -1;
-    }
-    closedir(d);
-    return rc;
-}
-
-static const char *jpath(struct run *r, const char *name)
-{
-    snprintf(r->path, sizeof r->path, "%s/%s", r->dir, name);
-    return r->path;
-}
-
-static double unwrapped_x(const struct dem_system *s, size_t i)
-{
-    return s->x[i] + (double)s->ix[i] * s->box.lx;
-}
-
-/* The observables of the current state as a frame. */
-static int frame_of(struct run *r, struct dem_frame *f, double dx2)
-{
-    struct dem_coordination c;
-    int rc = dem_shear_coordination(&r->sh, &r->s, &c);
-    if (rc)
-        return rc;
-    *f = (struct dem_frame){.step = r->s.step,
-                            .cycle = r->sh.cycle,
-                            .time = (double)r->s.step * r->s.law.dt,
-                            .gamma = r->sh.gamma,
-                            .L = r->sh.L,
-                            .H = r->sh.H,
-                            .phi = dem_shear_phi(&r->sh),
-                            .pressure = r->sh.p_mobile,
-                            .pressure_mean =
-                                r->p_count ? r->p_sum / (double)r->p_count : r->sh.p_mobile,
-                            .sigma_xy = r->sh.sxy_mobile,
-                            .z = c.z,
-                            .rattler_fraction = c.rattler_fraction,
-                            .dx2 = dx2};
+    if (dem_file_commit(out, tmp, to, msg, sizeof msg))
+        return dem_jobdir_fail(j, DEM_EIO, "%s", msg);
     return DEM_OK;
 }
 
-/* Dx2(1) of the mobile disks since the last stroboscopic frame; remembers this one. */
-static double one_cycle_dx2(struct run *r)
+/* Reads the packing into j->s and j->hist. */
+static int load_packing(struct dem_job *j, const char *path)
 {
-    double sum = 0.0;
-    size_t count = 0;
-    for (size_t i = 0; i < r->s.n; i++) {
-        const double x = unwrapped_x(&r->s, i);
-        if (!r->s.is_driven[i]) {
-            const double d = x - r->prev_x[i];
-            sum += d * d;
-            count++;
-        }
-        r->prev_x[i] = x;
-    }
-    return count ? sum / (double)count : 0.0;
-}
-
-static int traj_fail(struct dem_traj *t)
-{
-    fprintf(stderr, "demq-engine run: trajectory: %s\n", t->errmsg);
-    return RUN_EXIT_INTERNAL;
-}
-
-/* Steps k into a high-resolution cycle that are recorded: every hires_stride steps (delta
- * gamma = 0.002) and the turning points. */
-static int hires_due(const struct run *r, uint64_t k)
-{
-    const uint64_t q = r->sh.n_quarter;
-    return k % r->hires_stride == 0 || k % q == 0;
-}
-
-static int hires_frame(struct run *r)
-{
-    struct dem_frame f;
-    if (frame_of(r, &f, NAN))
-        return RUN_EXIT_INTERNAL;
-    return dem_traj_add(&r->hires, &r->s, &f) ? traj_fail(&r->hires) : 0;
-}
-
-int run_open_hires(struct run *r)
-{
-    char name[64], traj[2200];
-    snprintf(name, sizeof name, "hires-c%06llu", (unsigned long long)r->sh.cycle);
-    snprintf(traj, sizeof traj, "%s/traj", r->dir);
-    if (dem_traj_open(&r->hires, traj, name, &r->s, 0))
-        return traj_fail(&r->hires);
-    r->hires.n_params = r->strobe.n_params;
-    r->hires.param_names = r->strobe.param_names;
-    r->hires.param_values = r->strobe.param_values;
-    r->hires_open = 1;
-    return 0;
-}
-
-static int hires_begin(struct run *r)
-{
-    int rc = run_open_hires(r);
-    return rc ? rc : hires_frame(r);
-}
-
-static json_t *progress_record(struct run *r, double rate)
-{
-    const struct job_params *p = &r->o->p;
-    const uint64_t per_cycle = 4 * r->sh.n_quarter;
-    const double left = (double)(p->cycles - r->sh.cycle) * (double)per_cycle - (double)r->sh.k;
-    return json_pack("{s:I, s:I, s:I, s:I, s:f, s:f, s:f, s:f, s:f, s:f}", "cycle",
-                     (json_int_t)r->sh.cycle, "cycles", (json_int_t)p->cycles, "step",
-                     (json_int_t)r->s.step, "steps_total", (json_int_t)(p->cycles * per_cycle),
-                     "gamma", r->sh.gamma, "phi", dem_shear_phi(&r->sh), "pressure", r->sh.p_mobile,
-                     "H", r->sh.H, "steps_per_s", rate, "eta_s", rate > 0.0 ? left / rate : -1.0);
-}
-
-/* Reads the packing into r->s and r->hist. */
-static int load_packing(struct run *r, const char *path)
-{
-    int rc = dem_cli_read_configuration("run", path, &r->s, &r->hist);
+    int rc = dem_packing_load(&j->s, path, &j->hist);
     if (rc)
-        return rc;
-    if (r->o->has_n && r->s.n != r->o->p.n) {
-        fprintf(stderr, "demq-engine run: --n %llu but the packing '%s' has %zu disks\n",
-                (unsigned long long)r->o->p.n, path, r->s.n);
-        return EX_DATAERR;
-    }
-    r->o->p.n = r->s.n;
-    return 0;
+        return dem_jobdir_fail(j, rc == DEM_EIO ? DEM_ENOINPUT : rc, "%s", j->s.errmsg);
+    if (j->s.n != j->p.n)
+        return dem_jobdir_fail(j, DEM_EINVAL, "--n %llu but the packing '%s' has %zu disks",
+                               (unsigned long long)j->p.n, path, j->s.n);
+    return DEM_OK;
 }
 
-/* The number of disks of --packing, before anything is written (params.json holds it). */
-static int peek_packing_size(struct run_opts *o)
+/* The jammed packing of the seed, written to path. */
+static int jam(struct dem_job *j, const char *path)
 {
-    struct dem_system s;
-    struct dem_history h;
-    memset(&s, 0, sizeof s);
-    int rc = dem_cli_read_configuration("run", o->p.packing, &s, &h);
-    if (rc)
-        return rc;
-    if (o->has_n && s.n != o->p.n) {
-        fprintf(stderr, "demq-engine run: --n %llu but the packing '%s' has %zu disks\n",
-                (unsigned long long)o->p.n, o->p.packing, s.n);
-        rc = EX_DATAERR;
-    }
-    o->p.n = s.n;
-    o->has_n = 1;
-    dem_history_release(&h);
-    dem_system_release(&s);
-    return rc;
-}
-
-/* The jammed start: DIR/packing.h5 (or .data), made or copied once and then always read. */
-static int prepare_packing(struct run *r, char *used, size_t size)
-{
-    struct job_params *p = &r->o->p;
-    struct stat st;
-    if (p->packing[0]) {
-        int is_h5 = dem_file_is_hdf5(p->packing);
-        if (is_h5 < 0) {
-            fprintf(stderr, "demq-engine run: cannot open packing '%s': %s\n", p->packing,
-                    strerror(errno));
-            return EX_NOINPUT;
-        }
-        snprintf(used, size, "%s/%s", r->dir, is_h5 ? "packing.h5" : "packing.data");
-        if (stat(used, &st) != 0) {
-            int rc = copy_file(p->packing, used);
-            if (rc)
-                return rc;
-        }
-        return load_packing(r, used);
-    }
-    snprintf(used, size, "%s/packing.h5", r->dir);
-    if (stat(used, &st) == 0)
-        return load_packing(r, used);
     struct dem_jam_params jp;
     dem_jam_defaults(&jp);
-    jp.threads = r->o->threads;
-    jp.n = (size_t)p->n;
-    jp.mu = p->mu;
-    jp.seed = p->seed;
-    jp.pressure = p->pressure;
-    jp.skin = p->skin;
+    jp.threads = j->o.threads;
+    jp.n = (size_t)j->p.n;
+    jp.mu = j->p.mu;
+    jp.seed = j->p.seed;
+    jp.pressure = j->p.pressure;
+    jp.skin = j->p.skin;
     char msg[256];
-    if (dem_jam_check(&jp, msg, sizeof msg)) {
-        fprintf(stderr, "demq-engine run: %s\n", msg);
-        return EX_DATAERR;
-    }
+    if (dem_jam_check(&jp, msg, sizeof msg))
+        return dem_jobdir_fail(j, DEM_EINVAL, "%s", msg);
     struct dem_system js;
     struct dem_jam_result jr;
     int err = dem_jam(&jp, &js, &jr);
-    if (err) {
-        fprintf(stderr, "demq-engine run: jamming: %s\n", js.errmsg);
-        return err == DEM_EINVAL ? EX_DATAERR : RUN_EXIT_INTERNAL;
-    }
-    struct dem_packing_info info = {.has_jam = 1, .jam = jp, .result = jr, .law = js.law};
-    err = dem_packing_write(&js, used, &info);
     if (err)
-        fprintf(stderr, "demq-engine run: %s\n", js.errmsg);
+        return dem_jobdir_fail(j, err == DEM_EINVAL ? DEM_EINVAL : DEM_EIO, "jamming: %s",
+                               js.errmsg);
+    struct dem_packing_info info = {.has_jam = 1, .jam = jp, .result = jr, .law = js.law};
+    err = dem_packing_write(&js, path, &info);
+    if (err)
+        dem_jobdir_fail(j, DEM_EIO, "%s", js.errmsg);
     dem_system_release(&js);
-    return err ? RUN_EXIT_INTERNAL : load_packing(r, used);
+    return err ? DEM_EIO : DEM_OK;
 }
 
-int run_open_traj(struct run *r)
+/* The jammed start: DIR/packing.h5 (or .data), made or copied once and then always read. */
+static int prepare_packing(struct dem_job *j)
 {
-    const struct job_params *p = &r->o->p;
-    char traj[2200];
-    snprintf(traj, sizeof traj, "%s/traj", r->dir);
-    if (make_dir(traj))
-        return RUN_EXIT_INTERNAL;
-    /* segments of about 2 MiB of positions: a bounded number of frames waits in memory (and
-     * in each checkpoint); a function of N only, so a resumed run cuts the same segments */
-    size_t per_segment = (size_t)(2u << 20) / (16 * r->s.n);
-    per_segment = per_segment < 1 ? 1 : (per_segment > 1000 ? 1000 : per_segment);
-    if (p->segment_frames)
-        per_segment = (size_t)p->segment_frames;
-    if (dem_traj_open(&r->strobe, traj, "strobe", &r->s, per_segment))
-        return traj_fail(&r->strobe);
-    const char *names[] = {
-        "mu",         "gamma", "seed", "n",         "pressure", "inertial_number", "cycles",
-        "L",          "H0",    "dt",   "n_quarter", "dgamma",   "barostat_time",   "layer",
-        "n_boundary", "xc",    "yc"};
-    const double values[] = {p->mu,       p->gamma,      (double)p->seed,          (double)p->n,
-                             p->pressure, p->inertial,   (double)p->cycles,        r->sh.L,
-                             r->sh.H0,    r->s.law.dt,   (double)r->sh.n_quarter,  r->sh.dgamma,
-                             r->sh.tau_p, r->sh.p.layer, (double)r->sh.n_boundary, r->sh.xc,
-                             r->sh.yc};
-    const size_t np = sizeof values / sizeof values[0];
-    for (size_t k = 0; k < np; k++) {
-        r->param_names[k] = names[k];
-        r->param_values[k] = values[k];
+    char used[PATH_MAX];
+    const char *p = j->p.packing;
+    if (p) {
+        const int is_h5 = dem_file_is_hdf5(p);
+        if (is_h5 < 0)
+            return dem_jobdir_fail(j, DEM_ENOINPUT, "cannot open packing '%s': %s", p,
+                                   strerror(errno));
+        int rc = path_of(j, is_h5 ? DEMQ_JOB_PACKING_H5 : DEMQ_JOB_PACKING_DATA, used);
+        if (!rc && !exists(used))
+            rc = copy_file(j, p, used);
+        return rc ? rc : load_packing(j, used);
     }
-    r->strobe.n_params = np;
-    r->strobe.param_names = r->param_names;
-    r->strobe.param_values = r->param_values;
-    return 0;
+    int rc = path_of(j, DEMQ_JOB_PACKING_H5, used);
+    if (!rc && !exists(used))
+        rc = jam(j, used);
+    return rc ? rc : load_packing(j, used);
 }
 
 /* A fresh start: the packing, the cell, frame 0. */
-static int start_fresh(struct run *r)
+static int start_fresh(struct dem_job *j)
 {
-    struct job_params *p = &r->o->p;
-    char packing[2200];
-    int rc = prepare_packing(r, packing, sizeof packing);
+    int rc = prepare_packing(j);
     if (rc)
         return rc;
     struct dem_shear_params sp;
     dem_shear_defaults(&sp);
-    sp.gamma_amp = p->gamma;
-    sp.pressure = p->pressure;
-    sp.inertial = p->inertial;
-    sp.barostat_time = p->barostat_time;
-    dem_law_paper(&r->s.law, p->mu);
-    int err = dem_shear_prepare(&r->sh, &r->s, &sp);
+    sp.gamma_amp = j->p.gamma;
+    sp.pressure = j->p.pressure;
+    sp.inertial = j->p.inertial_number;
+    sp.barostat_time = j->p.barostat_time;
+    dem_law_paper(&j->s.law, j->p.mu);
+    int err = dem_shear_prepare(&j->sh, &j->s, &sp);
     if (!err)
-        err = dem_system_setup_history(&r->s, p->skin, &r->hist);
+        err = dem_system_setup_history(&j->s, j->p.skin, &j->hist);
     if (!err)
-        err = dem_shear_start(&r->sh, &r->s);
-    if (err) {
-        fprintf(stderr, "demq-engine run: %s\n", r->s.errmsg);
-        return err == DEM_EINVAL || err == DEM_EFORMAT ? EX_DATAERR : RUN_EXIT_INTERNAL;
-    }
-    r->hires_stride = (uint64_t)llround(0.002 / r->sh.dgamma);
-    if (r->hires_stride < 1)
-        r->hires_stride = 1;
-    char traj[2200];
-    snprintf(traj, sizeof traj, "%s/traj", r->dir);
-    if (clean_traj(traj, UINT64_MAX, UINT64_MAX)) {
-        fprintf(stderr, "demq-engine run: cannot clean '%s': %s\n", traj, strerror(errno));
-        return RUN_EXIT_INTERNAL;
-    }
-    rc = run_open_traj(r);
-    if (rc)
-        return rc;
-    r->prev_x = malloc((r->s.n + 1) * sizeof *r->prev_x);
-    if (!r->prev_x) {
-        fprintf(stderr, "demq-engine run: out of memory\n");
-        return RUN_EXIT_INTERNAL;
-    }
-    for (size_t i = 0; i < r->s.n; i++)
-        r->prev_x[i] = unwrapped_x(&r->s, i);
-    struct dem_frame f;
-    if (frame_of(r, &f, NAN) || dem_traj_add(&r->strobe, &r->s, &f))
-        return traj_fail(&r->strobe);
-    return 0;
+        err = dem_shear_start(&j->sh, &j->s);
+    if (err)
+        return dem_jobdir_fail(j, err == DEM_EINVAL || err == DEM_EFORMAT ? err : DEM_EIO, "%s",
+                               j->s.errmsg);
+    j->hires_stride = (uint64_t)llround(0.002 / j->sh.dgamma);
+    if (j->hires_stride < 1)
+        j->hires_stride = 1;
+    rc = dem_record_clean(j, UINT64_MAX, UINT64_MAX);
+    if (!rc)
+        rc = dem_record_open_strobe(j);
+    return rc ? rc : dem_record_strobe_frame(j);
 }
 
-/* Signals: SIGTERM, SIGINT and SIGUSR1 ask for a checkpoint at the next step and exit 75.
- * Before the shear loop (jamming, loading) there is nothing to save: exit 75 at once (every
- * file is written atomically, so nothing is half-done). */
-static volatile sig_atomic_t stop_requested, in_loop;
-
-static void on_stop(int sig)
+int dem_job_start(struct dem_job *j)
 {
-    (void)sig;
-    if (!in_loop)
-        _exit(RUN_EXIT_RESUME);
-    stop_requested = 1;
-}
-
-static void install_signals(void)
-{
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_stop;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGTERM, &sa, NULL);
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGUSR1, &sa, NULL);
-    signal(SIGPIPE, SIG_IGN);
-}
-
-static int checkpoint(struct run *r)
-{
-    const double t0 = dem_wall_s();
-    if (ckpt_write(r))
-        return RUN_EXIT_INTERNAL;
-    r->t_checkpoint = dem_wall_s();
-    r->checkpoint_s += r->t_checkpoint - t0;
-    return 0;
-}
-
-static int run_job(struct run *r)
-{
-    struct run_opts *o = r->o;
-    struct job_params *p = &o->p;
-    struct progress pr = {.path = NULL, .fd = o->progress_fd, .interval = o->progress_interval};
-    char progress_path[2200];
-    snprintf(progress_path, sizeof progress_path, "%s/progress", r->dir);
-    pr.path = progress_path;
-    r->wall_start = dem_wall_s();
-    progress_emit(&pr, "starting", NULL);
-
-    int rc = ckpt_resume(r);
+    j->wall_start = dem_wall_s();
+    emit(j, DEMQ_PROGRESS_STARTING, 0);
+    int rc = dem_ckpt_resume(j);
     if (rc == 1) {
-        char traj[2200];
-        snprintf(traj, sizeof traj, "%s/traj", r->dir);
         /* the trajectory as the checkpoint knows it: later segments and hires cycles go */
-        if (clean_traj(traj, r->strobe.n_committed, r->sh.cycle)) {
-            fprintf(stderr, "demq-engine run: cannot clean '%s': %s\n", traj, strerror(errno));
-            return RUN_EXIT_INTERNAL;
-        }
-        rc = 0;
+        rc = dem_record_clean(j, j->strobe.n_committed, j->sh.cycle);
     } else if (rc == 0) {
-        if (r->resumable)
-            fprintf(stderr,
-                    "demq-engine run: job '%s' has no usable checkpoint: starting it "
-                    "over\n",
-                    r->dir);
-        rc = start_fresh(r);
+        if (j->is_existing)
+            dem_jobdir_note(j, "job '%s' has no usable checkpoint: starting it over", j->dir);
+        rc = start_fresh(j);
         if (!rc)
-            rc = checkpoint(r); /* the start itself: a crash now resumes without re-jamming */
-    } else {
-        rc = RUN_EXIT_INTERNAL;
+            rc = dem_job_checkpoint(j); /* the start itself: a crash now resumes without
+                                         * re-jamming */
     }
     if (rc)
         return rc;
-
-    const uint64_t q = r->sh.n_quarter;
-    const double t_loop = dem_wall_s();
-    const uint64_t step_loop = r->s.step;
-    double t_last = t_loop;
-    uint64_t step_last = r->s.step;
-    double rate = 0.0;
-    struct dem_frame f;
-    memset(&f, 0, sizeof f);
-    r->t_checkpoint = t_loop;
+    j->t_loop = j->t_last_progress = j->t_checkpoint = dem_wall_s();
+    j->step_loop = j->step_last_progress = j->s.step;
+    j->rate = 0.0;
     /* the cost split of result.json: the steps (of which neighbour list and forces, timed in
      * dem_system_forces) and everything else in the loop (frames, checkpoints, progress) */
-    double t_steps = 0.0;
-    r->s.timing.on = 1;
-    r->s.n_threads = o->threads;
-    r->s.timing.neigh_s = r->s.timing.forces_s = 0.0;
-    in_loop = 1;
-    progress_emit(&pr, "running", progress_record(r, rate));
-    while (r->sh.cycle < p->cycles) {
-        if (stop_requested || (o->exit_after_steps && r->s.step >= o->exit_after_steps)) {
-            rc = checkpoint(r);
-            if (!rc) {
-                progress_emit(&pr, "checkpointed", progress_record(r, rate));
-                fprintf(stderr,
-                        "demq-engine run: checkpointed at cycle %llu, step %llu; "
-                        "exit %d (resume me)\n",
-                        (unsigned long long)r->sh.cycle, (unsigned long long)r->s.step,
-                        RUN_EXIT_RESUME);
-            }
-            return rc ? rc : RUN_EXIT_RESUME;
-        }
-        if (r->sh.k == 0 && r->hires_next < p->n_hires && p->hires[r->hires_next] == r->sh.cycle &&
-            !r->hires_open) {
-            rc = hires_begin(r);
-            if (rc)
-                return rc;
-        }
-        const double t_step0 = dem_wall_s();
-        int done = dem_shear_step(&r->sh, &r->s);
-        t_steps += dem_wall_s() - t_step0;
-        if (done < 0) {
-            fprintf(stderr, "demq-engine run: %s\n", r->s.errmsg);
-            return RUN_EXIT_INTERNAL;
-        }
-        r->p_sum += r->sh.p_mobile;
-        r->p_count++;
-        if (r->hires_open && (done || hires_due(r, r->sh.k))) {
-            rc = hires_frame(r);
-            if (rc)
-                return rc;
-            if (done) {
-                if (dem_traj_flush(&r->hires))
-                    return traj_fail(&r->hires);
-                dem_traj_release(&r->hires);
-                r->hires_open = 0;
-                r->hires_next++;
-            }
-        }
-        int want_checkpoint = 0;
-        if (done) {
-            const int esc = dem_shear_escaped(&r->sh, &r->s);
-            if (esc >= 0) {
-                fprintf(stderr,
-                        "demq-engine run: mobile disk %d left the cell at cycle %llu (the "
-                        "boundary layers opened; Gamma = %g is too large for them)\n",
-                        esc, (unsigned long long)r->sh.cycle, p->gamma);
-                return RUN_EXIT_INTERNAL;
-            }
-            if (frame_of(r, &f, one_cycle_dx2(r)) || dem_traj_add(&r->strobe, &r->s, &f))
-                return traj_fail(&r->strobe);
-            r->last_p_mean = f.pressure_mean;
-            r->p_sum = 0.0;
-            r->p_count = 0;
-            want_checkpoint = r->sh.cycle % o->checkpoint_every == 0 && r->sh.cycle < p->cycles &&
-                              dem_wall_s() - r->t_checkpoint >= o->checkpoint_min_wall;
-        }
-        if ((r->s.step & 1023) == 0 || done) {
-            const double now = dem_wall_s();
-            if (now - t_last >= pr.interval) {
-                rate = (double)(r->s.step - step_last) / (now - t_last);
-                t_last = now;
-                step_last = r->s.step;
-                progress_emit(&pr, "running", progress_record(r, rate));
-            }
-            if (now - r->t_checkpoint >= o->checkpoint_wall)
-                want_checkpoint = 1;
-        }
-        if (want_checkpoint) {
-            rc = checkpoint(r);
-            if (rc)
-                return rc;
-        }
-    }
-    in_loop = 0;
-    if (dem_traj_flush(&r->strobe))
-        return traj_fail(&r->strobe);
-    rc = checkpoint(r); /* the final state */
+    j->t_steps = 0.0;
+    j->s.timing.on = 1;
+    j->s.n_threads = j->o.threads;
+    j->s.timing.neigh_s = j->s.timing.forces_s = 0.0;
+    emit(j, DEMQ_PROGRESS_RUNNING, 1);
+    return DEM_OK;
+}
+
+/* ---- stepping ---------------------------------------------------------------------------- */
+
+/* The hires frame after a step, and the file's end with its cycle. */
+static int hires_after(struct dem_job *j, int is_cycle_end)
+{
+    if (!j->is_hires_open || !(is_cycle_end || dem_record_hires_due(j, j->sh.k)))
+        return DEM_OK;
+    int rc = dem_record_hires_frame(j);
+    if (rc || !is_cycle_end)
+        return rc;
+    if (dem_traj_flush(&j->hires))
+        return dem_jobdir_fail(j, DEM_EIO, "trajectory: %s", j->hires.errmsg);
+    dem_traj_release(&j->hires);
+    j->is_hires_open = 0;
+    j->hires_next++;
+    return DEM_OK;
+}
+
+/* A cycle's end: the stroboscopic frame; 1 if a checkpoint is due by the cycle count. */
+static int cycle_end(struct dem_job *j)
+{
+    const int esc = dem_shear_escaped(&j->sh, &j->s);
+    if (esc >= 0)
+        return dem_jobdir_fail(
+            j, DEM_EFAIL,
+            "mobile disk %d left the cell at cycle %llu (the boundary layers opened; "
+            "Gamma = %g is too large for them)",
+            esc, (unsigned long long)j->sh.cycle, j->p.gamma);
+    int rc = dem_record_strobe_frame(j);
     if (rc)
         return rc;
+    j->p_sum = 0.0;
+    j->p_count = 0;
+    return j->sh.cycle % j->o.checkpoint_every_cycles == 0 && j->sh.cycle < j->cycles &&
+           dem_wall_s() - j->t_checkpoint >= j->o.checkpoint_min_wall_s;
+}
 
-    const double now = dem_wall_s(), wall = now - r->wall_start, loop = now - t_loop;
-    const double steps = (double)(r->s.step - step_loop);
-    const double per = steps > 0 ? 1e9 / (steps * (double)r->s.n) : 0.0;
-    rate = loop > 0.0 ? steps / loop : 0.0;
+/* Every 1024 steps and at a cycle's end: a progress record if one is due; 1 if a checkpoint
+ * is due by the wall clock. */
+static int clock_due(struct dem_job *j)
+{
+    const double now = dem_wall_s();
+    if (now - j->t_last_progress >= j->o.progress_interval_s) {
+        j->rate = (double)(j->s.step - j->step_last_progress) / (now - j->t_last_progress);
+        j->t_last_progress = now;
+        j->step_last_progress = j->s.step;
+        emit(j, DEMQ_PROGRESS_RUNNING, 1);
+    }
+    return now - j->t_checkpoint >= j->o.checkpoint_wall_s;
+}
+
+/* One step of the protocol with what falls due at it. */
+static int step_once(struct dem_job *j)
+{
+    int rc;
+    if (j->sh.k == 0 && j->hires_next < j->p.n_hires && j->p.hires[j->hires_next] == j->sh.cycle &&
+        !j->is_hires_open) {
+        rc = dem_record_open_hires(j);
+        if (!rc)
+            rc = dem_record_hires_frame(j);
+        if (rc)
+            return rc;
+    }
+    const double t0 = dem_wall_s();
+    const int done = dem_shear_step(&j->sh, &j->s);
+    j->t_steps += dem_wall_s() - t0;
+    if (done < 0)
+        return dem_jobdir_fail(j, done == DEM_ENOMEM ? done : DEM_EFAIL, "%s", j->s.errmsg);
+    j->p_sum += j->sh.p_mobile;
+    j->p_count++;
+    rc = hires_after(j, done);
+    if (rc)
+        return rc;
+    int want_checkpoint = 0;
+    if (done && (want_checkpoint = cycle_end(j)) < 0)
+        return want_checkpoint;
+    if ((j->s.step & 1023) == 0 || done)
+        want_checkpoint |= clock_due(j);
+    return want_checkpoint ? dem_job_checkpoint(j) : DEM_OK;
+}
+
+int dem_job_step(struct dem_job *j, uint64_t n_steps)
+{
+    for (uint64_t i = 0; i < n_steps && !dem_job_is_done(j); i++) {
+        if (j->o.stop && *j->o.stop)
+            break;
+        int rc = step_once(j);
+        if (rc)
+            return rc;
+    }
+    return DEM_OK;
+}
+
+int dem_job_cycle(struct dem_job *j)
+{
+    return dem_job_step(j, 4 * j->sh.n_quarter - j->sh.k);
+}
+
+int dem_job_is_done(const struct dem_job *j)
+{
+    return j->sh.cycle >= j->cycles;
+}
+
+int dem_job_checkpoint(struct dem_job *j)
+{
+    const double t0 = dem_wall_s();
+    int rc = dem_ckpt_write(j);
+    if (rc)
+        return rc;
+    j->t_checkpoint = dem_wall_s();
+    j->checkpoint_s += j->t_checkpoint - t0;
+    return DEM_OK;
+}
+
+int dem_job_suspend(struct dem_job *j)
+{
+    int rc = dem_job_checkpoint(j);
+    if (!rc)
+        emit(j, DEMQ_PROGRESS_CHECKPOINTED, 1);
+    return rc;
+}
+
+/* ---- finishing: result.json --------------------------------------------------------------- */
+
+/* result.json: what the job ended at, and this process's share and costs. */
+static json_t *result_json(struct dem_job *j, const char *packing, double wall, double loop)
+{
+    const double steps = (double)(j->s.step - j->step_loop);
+    const double per = steps > 0 ? 1e9 / (steps * (double)j->s.n) : 0.0;
     struct dem_coordination cz;
-    if (dem_shear_coordination(&r->sh, &r->s, &cz))
-        return RUN_EXIT_INTERNAL;
-    char packing[2200];
-    snprintf(packing, sizeof packing, "%s/%s", r->dir,
-             p->packing[0] && !dem_file_is_hdf5(p->packing) ? "packing.data" : "packing.h5");
+    if (dem_shear_coordination(&j->sh, &j->s, &cz))
+        return NULL;
+    const struct dem_shear *sh = &j->sh;
     json_t *res = json_pack(
         "{s:s, s:i, s:I, s:I, s:f, s:f, s:f, s:f, s:f, s:I, s:f, s:f, s:f, s:f, s:I, s:f, s:s}",
-        "format", "demq-result", "format_version", 1, "cycles", (json_int_t)r->sh.cycle, "steps",
-        (json_int_t)r->s.step, "phi", dem_shear_phi(&r->sh), "pressure_cycle_mean", r->last_p_mean,
-        "z", cz.z, "H", r->sh.H, "L", r->sh.L, "n_quarter", (json_int_t)q, "dgamma", r->sh.dgamma,
-        "barostat_time", r->sh.tau_p, "t_acoustic", r->sh.t_acoustic, "t_cycle", r->sh.t_cycle,
-        "n_boundary", (json_int_t)r->sh.n_boundary, "wall_s", wall, "packing", packing);
-    if (res) {
-        /* this process's share: a resumed job reports the part it ran */
-        json_object_set_new(res, "steps_this_process", json_integer((json_int_t)steps));
-        json_object_set_new(res, "checkpoints_this_process",
-                            json_integer((json_int_t)r->n_checkpoints));
-        json_object_set_new(res, "checkpoint_s_this_process", json_real(r->checkpoint_s));
-        json_object_set_new(res, "checkpoint_bytes_last",
-                            json_integer((json_int_t)r->checkpoint_bytes));
-        json_object_set_new(res, "ns_per_particle_step", json_real(per * loop));
-        json_object_set_new(res, "threads", json_integer(dem_system_threads(&r->s)));
-        json_object_set_new(
-            res, "split_ns_per_particle_step",
-            json_pack("{s:f, s:f, s:f, s:f}", "neighbour_list", per * r->s.timing.neigh_s,
-                      "forces", per * r->s.timing.forces_s, "integration_and_protocol",
-                      per * (t_steps - r->s.timing.neigh_s - r->s.timing.forces_s), "output",
-                      per * (loop - t_steps)));
-    }
-    rc = res ? write_json_file(jpath(r, "result.json"), res, 1) : RUN_EXIT_INTERNAL;
+        "format", "demq-result", "format_version", 1, "cycles", (json_int_t)sh->cycle, "steps",
+        (json_int_t)j->s.step, "phi", dem_shear_phi(sh), "pressure_cycle_mean", j->last_p_mean, "z",
+        cz.z, "H", sh->H, "L", sh->L, "n_quarter", (json_int_t)sh->n_quarter, "dgamma", sh->dgamma,
+        "barostat_time", sh->tau_p, "t_acoustic", sh->t_acoustic, "t_cycle", sh->t_cycle,
+        "n_boundary", (json_int_t)sh->n_boundary, "wall_s", wall, "packing", packing);
+    if (!res)
+        return NULL;
+    /* this process's share: a resumed job reports the part it ran */
+    json_object_set_new(res, "steps_this_process", json_integer((json_int_t)steps));
+    json_object_set_new(res, "checkpoints_this_process",
+                        json_integer((json_int_t)j->n_checkpoints));
+    json_object_set_new(res, "checkpoint_s_this_process", json_real(j->checkpoint_s));
+    json_object_set_new(res, "checkpoint_bytes_last",
+                        json_integer((json_int_t)j->checkpoint_bytes));
+    json_object_set_new(res, "ns_per_particle_step", json_real(per * loop));
+    json_object_set_new(res, "threads", json_integer(dem_system_threads(&j->s)));
+    const double neigh = j->s.timing.neigh_s, forces = j->s.timing.forces_s;
+    json_object_set_new(res, "split_ns_per_particle_step",
+                        json_pack("{s:f, s:f, s:f, s:f}", "neighbour_list", per * neigh, "forces",
+                                  per * forces, "integration_and_protocol",
+                                  per * (j->t_steps - neigh - forces), "output",
+                                  per * (loop - j->t_steps)));
+    return res;
+}
+
+int dem_job_finish(struct dem_job *j, json_t **result)
+{
+    if (result)
+        *result = NULL;
+    if (dem_traj_flush(&j->strobe))
+        return dem_jobdir_fail(j, DEM_EIO, "trajectory: %s", j->strobe.errmsg);
+    int rc = dem_job_checkpoint(j); /* the final state */
+    if (rc)
+        return rc;
+    const double now = dem_wall_s(), loop = now - j->t_loop;
+    const double steps = (double)(j->s.step - j->step_loop);
+    j->rate = loop > 0.0 ? steps / loop : 0.0;
+    char packing[PATH_MAX], path[PATH_MAX];
+    const int is_data = j->p.packing && !dem_file_is_hdf5(j->p.packing);
+    rc = path_of(j, is_data ? DEMQ_JOB_PACKING_DATA : DEMQ_JOB_PACKING_H5, packing);
+    if (!rc)
+        rc = path_of(j, DEMQ_JOB_RESULT, path);
+    if (rc)
+        return rc;
+    json_t *res = result_json(j, packing, now - j->wall_start, loop);
+    rc = res ? write_json_file(j, path, res, 1) : dem_jobdir_fail(j, DEM_ENOMEM, "out of memory");
     if (!rc) {
-        json_t *fin = progress_record(r, rate);
-        progress_emit(&pr, "finished", fin);
-        rc = dem_cli_print_json(json_incref(res));
+        emit(j, DEMQ_PROGRESS_FINISHED, 1);
+        if (result)
+            *result = json_incref(res);
     }
     json_decref(res);
     return rc;
 }
 
-int cmd_run(int argc, char **argv)
+void dem_job_release(struct dem_job *j)
 {
-    struct run_opts o;
-    int rc = parse(argc, argv, &o);
-    if (rc) {
-        free(o.p.hires);
-        return rc < 0 ? 0 : rc;
-    }
-    struct run *r = calloc(1, sizeof *r);
-    if (!r)
-        return RUN_EXIT_INTERNAL;
-    r->o = &o;
-    snprintf(r->dir, sizeof r->dir, "%s", o.job_dir);
-    struct stat st;
-    const int has_params = stat(jpath(r, "params.json"), &st) == 0;
-    const int finished = stat(jpath(r, "result.json"), &st) == 0;
-    if (has_params)
-        rc = merge_params(jpath(r, "params.json"), &o);
-    else if (!o.has_mu || !o.has_gamma || !o.has_seed) {
-        fprintf(stderr, "demq-engine run: a new job needs --mu, --gamma and --seed; see "
-                        "'demq-engine run --help'\n");
-        rc = EX_USAGE;
-    }
-    if (!rc && !has_params && o.p.packing[0])
-        rc = peek_packing_size(&o);
-    if (!rc)
-        rc = check_params(&o);
-    if (!rc && finished) {
-        fprintf(stderr, "demq-engine run: job '%s' is finished (result.json); nothing to do\n",
-                r->dir);
-    } else if (!rc) {
-        r->resumable = has_params;
-        rc = make_dir(r->dir);
-        r->params_json = rc ? NULL : params_json(&o.p);
-        if (!rc && !r->params_json)
-            rc = RUN_EXIT_INTERNAL;
-        if (!rc && !has_params)
-            rc = write_json_file(jpath(r, "params.json"), r->params_json, 1);
-        if (!rc) {
-            install_signals();
-            rc = run_job(r);
-        }
-        json_decref(r->params_json);
-    }
-    dem_traj_release(&r->strobe);
-    if (r->hires_open)
-        dem_traj_release(&r->hires);
-    dem_shear_release(&r->sh);
-    dem_history_release(&r->hist);
-    if (r->s.n)
-        dem_system_release(&r->s);
-    free(r->prev_x);
-    free(o.p.hires);
-    free(r);
-    return rc;
+    dem_traj_release(&j->strobe);
+    if (j->is_hires_open)
+        dem_traj_release(&j->hires);
+    dem_shear_release(&j->sh);
+    dem_history_release(&j->hist);
+    if (j->s.n)
+        dem_system_release(&j->s);
+    free(j->prev_x);
+    json_decref(j->params_json);
+    demq_job_params_release(&j->p);
+    free(j->dir);
+    memset(j, 0, sizeof *j);
 }

@@ -3,8 +3,8 @@
 # protocol). N = 256 disks at I = 2e-3 (five times the paper's rate ... a hundred times, see
 # docs/shear.md): a jammed packing, a small-Gamma job with a high-resolution cycle and a
 # progress descriptor, a large-Gamma job, a dilute cell; then the checks of shear_check.py on
-# the files (h5py), the exit statuses of bad parameters, and a finished directory that is
-# never rewritten.
+# the files (h5py), the exit statuses of bad parameters, a finished directory that is never
+# rewritten, and a strain-length job resumed with its --strain.
 # usage: shear_run.sh DEMQ_ENGINE
 set -uo pipefail
 engine=$(readlink -f "$1")
@@ -90,5 +90,14 @@ expect 0 "finished" -- "$engine" run --job-dir small --mu 0.1 --gamma 0.02
 expect 65 "conflicts" -- "$engine" run --job-dir small --gamma 0.05
 expect 65 "conflicts" -- "$engine" run --job-dir small --cycles 31
 [ "$before" = "$(sum)" ] && ok || bad "a finished job directory was rewritten"
+
+# a strain-length job records its strain in params.json, so that a resume told --strain again
+# (as every attempt the daemon starts is) is the same job; another strain conflicts
+expect 75 "checkpointed" -- "$engine" run --job-dir strain "${common[@]}" --gamma 0.1 \
+  --strain 0.8 --exit-after-steps 3000
+grep -q '"strain": 0.80000000000000004' strain/params.json && ok || bad "no strain in params.json"
+expect 0 "resuming from" -- "$engine" run --job-dir strain "${common[@]}" --gamma 0.1 --strain 0.8
+expect 65 "conflicts" -- "$engine" run --job-dir strain --strain 0.9
+expect 0 "finished" -- "$engine" run --job-dir strain --strain 0.8
 
 summary
