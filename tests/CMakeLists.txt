@@ -28,6 +28,13 @@ demq_unit_test(test_cluster)
 demq_unit_test(test_sweep)
 demq_unit_test(test_threads)
 demq_unit_test(test_job)
+demq_unit_test(test_ckpt)
+target_link_libraries(test_ckpt PRIVATE ZLIB::ZLIB) # reseals the checkpoints it alters
+demq_unit_test(test_traj)
+demq_unit_test(test_h5)
+# minutes each (test_jam 286 s, test_threads 102 s under ASan): also slow, which the sanitizer
+# build of scripts/test leaves out; the release build runs every test
+set_tests_properties(test_jam test_threads PROPERTIES LABELS "unit;slow")
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/unit/contact_tests.cmake)
