@@ -14,6 +14,7 @@
  * cycle t - t_f, MSDs ending at t, the Voronoi cells of t.
  */
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -783,8 +784,8 @@ static void write_settings(const struct dem_analysis *a, struct dem_h5 *h)
 int dem_analysis_write(struct dem_analysis *a, const char *path, const double *param,
                        int is_complete)
 {
-    char tmp[4200];
-    if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
+    char tmp[PATH_MAX];
+    if (dem_file_name(tmp, sizeof tmp, "%s.tmp", path))
         return an_fail(a, DEM_EINVAL, "output path too long");
     struct dem_h5 h;
     const size_t T = (size_t)a->n_seen;
@@ -838,8 +839,8 @@ static void csv_value(FILE *fp, double v)
 
 int dem_analysis_write_csv(struct dem_analysis *a, const char *path)
 {
-    char tmp[4200];
-    if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
+    char tmp[PATH_MAX];
+    if (dem_file_name(tmp, sizeof tmp, "%s.tmp", path))
         return an_fail(a, DEM_EINVAL, "output path too long");
     FILE *fp = fopen(tmp, "w");
     if (!fp) {

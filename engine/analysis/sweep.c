@@ -4,6 +4,7 @@
  * in dem.h and docs/analysis.md. It reads analysis.h5 files (analysis.c) and writes sweep.h5;
  * it never reads a trajectory.
  */
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -344,8 +345,11 @@ int dem_sweep_write(const char *path, const struct dem_sweep_point *p, size_t n_
                     const struct dem_sweep_rules *r, const char *const *job_dirs, size_t n_jobs,
                     char *errmsg, size_t size)
 {
-    char tmp[4200];
-    snprintf(tmp, sizeof tmp, "%.4000s.tmp", path);
+    char tmp[PATH_MAX];
+    if (dem_file_name(tmp, sizeof tmp, "%s.tmp", path)) {
+        snprintf(errmsg, size, "path too long: '%.300s'", path);
+        return DEM_EINVAL;
+    }
     const size_t nmax = (n_points > n_states ? n_points : n_states) + 1;
     double *buf = malloc(nmax * sizeof *buf);
     int32_t *flag = malloc(nmax * sizeof *flag);
@@ -407,8 +411,11 @@ static void csv_num(FILE *fp, double v, int first)
 int dem_sweep_write_csv(const char *path, const struct dem_sweep_point *p, size_t n_points,
                         const struct dem_sweep_state *s, size_t n_states, char *errmsg, size_t size)
 {
-    char tmp[4200];
-    snprintf(tmp, sizeof tmp, "%.4000s.tmp", path);
+    char tmp[PATH_MAX];
+    if (dem_file_name(tmp, sizeof tmp, "%s.tmp", path)) {
+        snprintf(errmsg, size, "path too long: '%.300s'", path);
+        return DEM_EINVAL;
+    }
     FILE *fp = fopen(tmp, "w");
     if (!fp) {
         snprintf(errmsg, size, "cannot create '%.400s'", tmp);

@@ -6,6 +6,7 @@
  */
 #include <dirent.h>
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,6 +14,7 @@
 #include <sys/stat.h>
 
 #include "cli.h"
+#include "contract.h"
 #include "dem.h"
 
 #define ANALYZE_EXIT_INTERNAL 1
@@ -121,9 +123,12 @@ static int analyze_hires(struct dem_analysis *a, const char *traj)
     }
     int rc = 0;
     for (size_t k = 0; !rc && k < n; k++) {
-        char path[4300]; /* the name run writes (cmd_run.c): six digits */
-        snprintf(path, sizeof path, "%.4000s/hires-c%06llu.h5", traj,
-                 (unsigned long long)cycles[k]);
+        char name[32], path[PATH_MAX]; /* the name the job writes (job/record.c): six digits */
+        snprintf(name, sizeof name, "hires-c%06llu.h5", (unsigned long long)cycles[k]);
+        if (demq_path_join(path, sizeof path, traj, name)) {
+            rc = dem_cli_fail(EX_USAGE, "analyze", "path too long: '%s'", traj);
+            break;
+        }
         struct dem_trajread r;
         int err = dem_trajread_open_file(&r, path);
         if (err) {
@@ -196,14 +201,26 @@ static json_t *summary(const struct dem_analysis *a, const char *dir, int is_com
         notes);
 }
 
-static int run(const struct analyze_opts *o, struct dem_trajread *r)
+/* The files of the job directory analyze reads and writes (schema/job.md). */
+struct analyze_paths {
+    char traj[PATH_MAX], out[PATH_MAX], csv[PATH_MAX], done[PATH_MAX];
+};
+
+static int make_paths(const char *dir, struct analyze_paths *p)
 {
-    const char *dir = o->job_dir;
-    char traj[4200], out[4200], csv[4200], done[4200];
-    snprintf(traj, sizeof traj, "%s/traj", dir);
-    snprintf(out, sizeof out, "%s/analysis.h5", dir);
-    snprintf(csv, sizeof csv, "%s/analysis-cycles.csv", dir);
-    snprintf(done, sizeof done, "%s/result.json", dir);
+    if (demq_path_join(p->traj, PATH_MAX, dir, DEMQ_JOB_TRAJ) ||
+        demq_path_join(p->out, PATH_MAX, dir, DEMQ_JOB_ANALYSIS) ||
+        demq_path_join(p->csv, PATH_MAX, dir, DEMQ_JOB_ANALYSIS_CSV) ||
+        demq_path_join(p->done, PATH_MAX, dir, DEMQ_JOB_RESULT))
+        return dem_cli_fail(EX_USAGE, "analyze", "path too long: '%s'", dir);
+    return 0;
+}
+
+static int run(const struct analyze_opts *o, const struct analyze_paths *paths,
+               struct dem_trajread *r)
+{
+    const char *dir = o->job_dir, *traj = paths->traj, *out = paths->out, *csv = paths->csv,
+               *done = paths->done;
     const double t0 = dem_wall_s();
     const double gamma = r->param[DEM_TRAJ_GAMMA], L = r->param[DEM_TRAJ_L],
                  xc = r->param[DEM_TRAJ_XC];
@@ -244,8 +261,11 @@ int cmd_analyze(int argc, char **argv)
         fprintf(stderr, "demq-engine analyze: no job directory '%s'\n", o.job_dir);
         return EX_NOINPUT;
     }
-    char traj[4200];
-    snprintf(traj, sizeof traj, "%s/traj", o.job_dir);
+    static struct analyze_paths paths;
+    rc = make_paths(o.job_dir, &paths);
+    if (rc)
+        return rc;
+    const char *traj = paths.traj;
     struct dem_trajread r;
     int err = dem_trajread_open(&r, traj, "strobe");
     if (err) {
@@ -261,7 +281,7 @@ int cmd_analyze(int argc, char **argv)
         dem_trajread_close(&r);
         return EX_DATAERR;
     }
-    rc = run(&o, &r);
+    rc = run(&o, &paths, &r);
     dem_trajread_close(&r);
     return rc;
 }

@@ -4,6 +4,7 @@
  * analysis.h5 only (its parameters are there). Prints one JSON object.
  */
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -11,6 +12,7 @@
 #include <sys/stat.h>
 
 #include "cli.h"
+#include "contract.h"
 #include "dem.h"
 
 #define SWEEP_EXIT_INTERNAL 1
@@ -78,8 +80,9 @@ static int cmp_job(const void *a, const void *b)
 static int read_jobs(const struct sweep_opts *o, struct dem_sweep_job *jobs)
 {
     for (int k = 0; k < o->n_jobs; k++) {
-        char path[4200], msg[512];
-        snprintf(path, sizeof path, "%.4000s/analysis.h5", o->jobs[k]);
+        char path[PATH_MAX], msg[512];
+        if (demq_path_join(path, sizeof path, o->jobs[k], DEMQ_JOB_ANALYSIS))
+            return dem_cli_fail(EX_USAGE, "analyze-sweep", "path too long: '%s'", o->jobs[k]);
         struct stat st;
         if (stat(path, &st) != 0) {
             fprintf(stderr,
@@ -150,9 +153,10 @@ static json_t *summary(const struct sweep_opts *o, const struct dem_sweep_state 
 static int write_outputs(const struct sweep_opts *o, const struct dem_sweep_point *pts,
                          size_t n_pts, const struct dem_sweep_state *sts, size_t n_sts)
 {
-    char h5[4200], csv[4200], msg[512];
-    snprintf(h5, sizeof h5, "%.4000s/sweep.h5", o->output);
-    snprintf(csv, sizeof csv, "%.4000s/sweep.csv", o->output);
+    char h5[PATH_MAX], csv[PATH_MAX], msg[512];
+    if (demq_path_join(h5, sizeof h5, o->output, "sweep.h5") ||
+        demq_path_join(csv, sizeof csv, o->output, "sweep.csv"))
+        return dem_cli_fail(EX_USAGE, "analyze-sweep", "path too long: '%s'", o->output);
     if (mkdir(o->output, 0777) != 0 && errno != EEXIST) {
         fprintf(stderr, "demq-engine analyze-sweep: cannot create '%s': %s\n", o->output,
                 strerror(errno));

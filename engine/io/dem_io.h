@@ -142,5 +142,9 @@ int dem_file_commit(FILE *tmp_fp, const char *tmp_path, const char *path, char *
                     size_t errmsg_size);
 /* The same for a file already written and closed by another library (HDF5). */
 int dem_file_commit_path(const char *tmp_path, const char *path, char *errmsg, size_t size);
+/* A file name made by printf ("%s.tmp", path): DEM_OK, or DEM_EINVAL (out "") if it does not
+ * fit in size bytes; a path is never silently cut short. */
+int dem_file_name(char *out, size_t size, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
 
 #endif

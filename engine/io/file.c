@@ -3,10 +3,13 @@
  * Write-new-then-rename (redis rdbSave, git lockfiles): the caller writes everything to
  * X.tmp; here we flush, fsync and close it, rename it over X, and fsync the directory so the
  * rename itself survives a power loss. A reader sees either the old X or the complete new one,
- * never a mixture. On any failure the temporary file is removed and X is untouched.
+ * never a mixture. On any failure the temporary file is removed and X is untouched. And the
+ * one way it names a file: a path that does not fit its buffer is an error, never cut short.
  */
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 #include <unistd.h>
@@ -15,7 +18,7 @@
 
 static int fsync_parent_dir(const char *path)
 {
-    char dir[4096];
+    char dir[PATH_MAX];
     const char *slash = strrchr(path, '/');
     if (!slash) {
         strcpy(dir, ".");
@@ -103,4 +106,18 @@ int dem_file_is_hdf5(const char *path)
     size_t got = fread(buf, 1, sizeof buf, fp);
     fclose(fp);
     return got == sizeof buf && memcmp(buf, sig, sizeof sig) == 0;
+}
+
+int dem_file_name(char *out, size_t size, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    const int len = vsnprintf(out, size, fmt, ap);
+    va_end(ap);
+    if (len < 0 || (size_t)len >= size) {
+        if (size)
+            out[0] = '\0';
+        return DEM_EINVAL;
+    }
+    return DEM_OK;
 }

@@ -6,6 +6,7 @@
  */
 #include <ctype.h>
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -371,8 +372,8 @@ static void write_body(FILE *fp, const struct dem_system *s)
 
 int dem_lammps_write(struct dem_system *s, const char *path)
 {
-    char tmp[4096];
-    if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp) {
+    char tmp[PATH_MAX];
+    if (dem_file_name(tmp, sizeof tmp, "%s.tmp", path)) {
         snprintf(s->errmsg, sizeof s->errmsg, "path too long: '%s'", path);
         return DEM_EINVAL;
     }

@@ -2,6 +2,7 @@
  * parameter used to make them (schema/packing.md). What `demq-engine jam` writes and
  * `integrate` and the shear protocol read. Not a checkpoint: forces are recomputed on load. */
 #include <errno.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -127,8 +128,8 @@ static int write_contacts(struct dem_h5 *h, const struct dem_system *s)
 
 int dem_packing_write(struct dem_system *s, const char *path, const struct dem_packing_info *info)
 {
-    char tmp[4096];
-    if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp) {
+    char tmp[PATH_MAX];
+    if (dem_file_name(tmp, sizeof tmp, "%s.tmp", path)) {
         snprintf(s->errmsg, sizeof s->errmsg, "path too long: '%.300s'", path);
         return DEM_EINVAL;
     }

@@ -8,6 +8,7 @@
  * segment is a self-contained H5MD file whose arrays h5py reads as plain arrays.
  */
 #include <errno.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -234,14 +235,17 @@ int dem_traj_flush(struct dem_traj *t)
 {
     if (t->n_pending == 0)
         return DEM_OK;
-    char path[2400], tmp[2500];
-    if (t->per_segment)
-        snprintf(path, sizeof path, "%s/%s-%06llu.h5", t->dir, t->prefix,
-                 (unsigned long long)t->n_committed);
-    else
-        snprintf(path, sizeof path, "%s/%s.h5", t->dir, t->prefix);
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    int rc = write_segment(t, tmp);
+    char path[PATH_MAX], tmp[PATH_MAX];
+    int rc = t->per_segment ? dem_file_name(path, sizeof path, "%s/%s-%06llu.h5", t->dir, t->prefix,
+                                            (unsigned long long)t->n_committed)
+                            : dem_file_name(path, sizeof path, "%s/%s.h5", t->dir, t->prefix);
+    if (!rc)
+        rc = dem_file_name(tmp, sizeof tmp, "%s.tmp", path);
+    if (rc) {
+        snprintf(t->errmsg, sizeof t->errmsg, "trajectory path too long");
+        return rc;
+    }
+    rc = write_segment(t, tmp);
     if (!rc)
         rc = dem_file_commit_path(tmp, path, t->errmsg, sizeof t->errmsg);
     if (rc) {
