@@ -54,7 +54,8 @@ void dem_traj_release(struct dem_traj *t);
  * one file. Opening checks every file (format, the same disks, contiguous frames); a frame is
  * then read on demand, one segment open at a time. */
 #define DEM_TRAJ_N_PARAMS 17
-/* The /parameters attributes of schema/trajectory.md, in this order in param[] (NaN if absent) */
+/* The /parameters attributes of schema/trajectory.md (traj.c), in this order in param[] (NaN
+ * if absent) and in what the job writes */
 extern const char *const dem_traj_param_names[DEM_TRAJ_N_PARAMS];
 enum {
     DEM_TRAJ_MU,

@@ -19,6 +19,11 @@
 #define TRAJ_FORMAT "demq-trajectory"
 #define TRAJ_VERSION 1
 
+const char *const dem_traj_param_names[DEM_TRAJ_N_PARAMS] = {
+    "mu",         "gamma", "seed", "n",         "pressure", "inertial_number", "cycles",
+    "L",          "H0",    "dt",   "n_quarter", "dgamma",   "barostat_time",   "layer",
+    "n_boundary", "xc",    "yc"};
+
 void dem_traj_release(struct dem_traj *t)
 {
     free(t->radius);

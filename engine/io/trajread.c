@@ -15,11 +15,6 @@
 #include "dem_h5.h"
 #include "dem_io.h"
 
-const char *const dem_traj_param_names[DEM_TRAJ_N_PARAMS] = {
-    "mu",         "gamma", "seed", "n",         "pressure", "inertial_number", "cycles",
-    "L",          "H0",    "dt",   "n_quarter", "dgamma",   "barostat_time",   "layer",
-    "n_boundary", "xc",    "yc"};
-
 struct dem_trajread_seg {
     char name[64];
     uint64_t first, n_frames;
