@@ -10,7 +10,6 @@
 #include <unistd.h>
 
 #include "cli.h"
-#include "contract.h"
 
 int dem_cli_fail(int status, const char *cmd, const char *fmt, ...)
 {
@@ -27,7 +26,7 @@ int dem_cli_parse_double(const char *opt, const char *text, double *out)
 {
     if (demq_parse_real(text, out)) {
         fprintf(stderr, "demq-engine: %s expects a finite number, got '%s'\n", opt, text);
-        return EX_USAGE;
+        return DEMQ_EXIT_USAGE;
     }
     return 0;
 }
@@ -36,7 +35,7 @@ int dem_cli_parse_u64(const char *opt, const char *text, uint64_t *out)
 {
     if (demq_parse_u64(text, out)) {
         fprintf(stderr, "demq-engine: %s expects a non-negative integer, got '%s'\n", opt, text);
-        return EX_USAGE;
+        return DEMQ_EXIT_USAGE;
     }
     return 0;
 }
@@ -45,10 +44,10 @@ int dem_cli_parse_threads(const char *text, int *out)
 {
     uint64_t v;
     if (dem_cli_parse_u64("--threads", text, &v))
-        return EX_USAGE;
+        return DEMQ_EXIT_USAGE;
     if (v < 1 || v > 256) {
         fprintf(stderr, "demq-engine: --threads must be 1 to 256, got %s\n", text);
-        return EX_USAGE;
+        return DEMQ_EXIT_USAGE;
     }
     *out = (int)v;
     return 0;
@@ -71,7 +70,7 @@ static const struct dem_cli_opt *find_opt(const char *cmd, const struct dem_cli_
     }
     if (n_hits == 1)
         return hit;
-    dem_cli_fail(EX_USAGE, cmd, "%s option '--%.*s'; see 'demq-engine %s --help'",
+    dem_cli_fail(DEMQ_EXIT_USAGE, cmd, "%s option '--%.*s'; see 'demq-engine %s --help'",
                  n_hits ? "ambiguous" : "unknown", (int)len, name, cmd);
     return NULL;
 }
@@ -96,7 +95,7 @@ static int set_opt(const struct dem_cli_opt *o, const char *text)
     case DEM_CLI_CALL:
         return o->set(o, text);
     }
-    return EX_SOFTWARE;
+    return DEMQ_EXIT_SOFTWARE;
 }
 
 int dem_cli_parse(const char *cmd, const char *usage, int argc, char **argv,
@@ -113,16 +112,16 @@ int dem_cli_parse(const char *cmd, const char *usage, int argc, char **argv,
             is_positional_only = 1;
         } else if (is_positional_only || strncmp(a, "--", 2) != 0) {
             if (!n_pos)
-                return dem_cli_fail(EX_USAGE, cmd, "unexpected argument '%s'", a);
+                return dem_cli_fail(DEMQ_EXIT_USAGE, cmd, "unexpected argument '%s'", a);
             argv[1 + n++] = a; /* never ahead of i: nothing unread is overwritten */
         } else {
             const char *eq = strchr(a + 2, '=');
             const struct dem_cli_opt *o =
                 find_opt(cmd, opts, a + 2, eq ? (size_t)(eq - a - 2) : strlen(a + 2));
             if (!o)
-                return EX_USAGE;
+                return DEMQ_EXIT_USAGE;
             if (!eq && i + 1 >= argc)
-                return dem_cli_fail(EX_USAGE, cmd, "option '--%s' needs a value", o->name);
+                return dem_cli_fail(DEMQ_EXIT_USAGE, cmd, "option '--%s' needs a value", o->name);
             int rc = set_opt(o, eq ? eq + 1 : argv[++i]);
             if (rc)
                 return rc;
@@ -140,11 +139,11 @@ int dem_cli_check_writable(const char *cmd, const char *path)
                 : slash       ? strndup(path, (size_t)(slash - path))
                               : strdup(".");
     if (!dir)
-        return dem_cli_fail(EX_SOFTWARE, cmd, "out of memory");
+        return dem_cli_fail(DEMQ_EXIT_SOFTWARE, cmd, "out of memory");
     int rc = 0;
     if (access(dir, W_OK | X_OK) != 0)
-        rc = dem_cli_fail(EX_CANTCREAT, cmd, "cannot write '%s': directory '%s': %s", path, dir,
-                          strerror(errno));
+        rc = dem_cli_fail(DEMQ_EXIT_CANTCREAT, cmd, "cannot write '%s': directory '%s': %s", path,
+                          dir, strerror(errno));
     free(dir);
     return rc;
 }
@@ -154,18 +153,19 @@ int dem_cli_read_configuration(const char *cmd, const char *path, struct dem_sys
 {
     int err = dem_packing_load(s, path, hist);
     if (err)
-        return dem_cli_fail(err == DEM_EIO ? EX_NOINPUT : EX_DATAERR, cmd, "%s", s->errmsg);
+        return dem_cli_fail(err == DEM_EIO ? DEMQ_EXIT_NOINPUT : DEMQ_EXIT_DATAERR, cmd, "%s",
+                            s->errmsg);
     return 0;
 }
 
 int dem_cli_print_json(json_t *obj)
 {
     if (!obj)
-        return EX_SOFTWARE;
+        return DEMQ_EXIT_SOFTWARE;
     char *text = json_dumps(obj, JSON_COMPACT | JSON_REAL_PRECISION(17));
     json_decref(obj);
     if (!text)
-        return EX_SOFTWARE;
+        return DEMQ_EXIT_SOFTWARE;
     puts(text);
     free(text);
     return fflush(stdout) ? EX_IOERR : 0;
@@ -183,10 +183,10 @@ int dem_cli_exit_for(int dem_code)
         return 0;
     case DEM_EFORMAT:
     case DEM_EINVAL:
-        return EX_DATAERR;
+        return DEMQ_EXIT_DATAERR;
     case DEM_EIO:
         return EX_IOERR;
     default:
-        return EX_SOFTWARE;
+        return DEMQ_EXIT_SOFTWARE;
     }
 }

@@ -9,11 +9,12 @@
 #include <stdint.h>
 #include <sysexits.h>
 
+#include "contract.h"
 #include "dem.h"
 
-/* Exit codes (sysexits.h, also DEMQ_EXIT_* of the contract): 0 done, EX_USAGE 64 bad command
- * line, EX_DATAERR 65 bad input data or parameters, EX_NOINPUT 66 input file missing,
- * EX_CANTCREAT 73 output not written, EX_SOFTWARE 70 internal error. */
+/* Exit codes: the contract's DEMQ_EXIT_* (sysexits values): 0 done, 64 bad command line, 65
+ * bad input data or parameters, 66 input file missing, 73 output not written, 70 internal
+ * error; run: 75 checkpointed, 1 internal or I/O error. EX_IOERR (74) when stdout fails. */
 
 /* One option of a command's table: --name VALUE or --name=VALUE (a unique prefix of the name
  * will do, as with getopt_long). A table ends with a NULL name; --help and -h are implied. */

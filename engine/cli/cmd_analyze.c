@@ -14,10 +14,7 @@
 #include <sys/stat.h>
 
 #include "cli.h"
-#include "contract.h"
 #include "dem.h"
-
-#define ANALYZE_EXIT_INTERNAL 1
 
 static const char analyze_usage[] =
     "usage: demq-engine analyze --job-dir DIR [options]\n"
@@ -63,12 +60,12 @@ static int parse(int argc, char **argv, struct analyze_opts *o)
         {NULL, 0, NULL, NULL, NULL, NULL}};
     int rc = dem_cli_parse("analyze", analyze_usage, argc, argv, opts, NULL);
     if (!rc && o->a.transient < 0.0)
-        rc = dem_cli_fail(EX_USAGE, "analyze", "--transient must be >= 0");
+        rc = dem_cli_fail(DEMQ_EXIT_USAGE, "analyze", "--transient must be >= 0");
     if (!rc && !o->job_dir)
-        rc = dem_cli_fail(EX_USAGE, "analyze",
+        rc = dem_cli_fail(DEMQ_EXIT_USAGE, "analyze",
                           "--job-dir is required; see 'demq-engine analyze --help'");
     if (!rc && o->a.cluster_window == 0)
-        rc = dem_cli_fail(EX_USAGE, "analyze", "--cluster-window must be at least 1");
+        rc = dem_cli_fail(DEMQ_EXIT_USAGE, "analyze", "--cluster-window must be at least 1");
     return rc;
 }
 
@@ -119,28 +116,28 @@ static int analyze_hires(struct dem_analysis *a, const char *traj)
     size_t n;
     if (list_hires(traj, &cycles, &n)) {
         fprintf(stderr, "demq-engine analyze: cannot list '%s': %s\n", traj, strerror(errno));
-        return ANALYZE_EXIT_INTERNAL;
+        return DEMQ_EXIT_INTERNAL;
     }
     int rc = 0;
     for (size_t k = 0; !rc && k < n; k++) {
         char name[32], path[PATH_MAX]; /* the name the job writes (job/record.c): six digits */
         snprintf(name, sizeof name, "hires-c%06llu.h5", (unsigned long long)cycles[k]);
         if (demq_path_join(path, sizeof path, traj, name)) {
-            rc = dem_cli_fail(EX_USAGE, "analyze", "path too long: '%s'", traj);
+            rc = dem_cli_fail(DEMQ_EXIT_USAGE, "analyze", "path too long: '%s'", traj);
             break;
         }
         struct dem_trajread r;
         int err = dem_trajread_open_file(&r, path);
         if (err) {
             fprintf(stderr, "demq-engine analyze: %s\n", r.errmsg);
-            rc = err == DEM_ENOMEM ? ANALYZE_EXIT_INTERNAL : EX_DATAERR;
+            rc = err == DEM_ENOMEM ? DEMQ_EXIT_INTERNAL : DEMQ_EXIT_DATAERR;
             break;
         }
         err = dem_analysis_hires(a, &r, cycles[k]);
         dem_trajread_close(&r);
         if (err) {
             fprintf(stderr, "demq-engine analyze: '%s': %s\n", path, a->errmsg);
-            rc = err == DEM_ENOMEM ? ANALYZE_EXIT_INTERNAL : EX_DATAERR;
+            rc = err == DEM_ENOMEM ? DEMQ_EXIT_INTERNAL : DEMQ_EXIT_DATAERR;
         }
     }
     free(cycles);
@@ -153,7 +150,7 @@ static int analyze_strobe(struct dem_analysis *a, struct dem_trajread *r)
     double *pos = malloc(2 * r->n * sizeof *pos);
     if (!pos) {
         fprintf(stderr, "demq-engine analyze: out of memory\n");
-        return ANALYZE_EXIT_INTERNAL;
+        return DEMQ_EXIT_INTERNAL;
     }
     int rc = 0;
     for (uint64_t t = 0; !rc && t < r->n_frames; t++) {
@@ -161,15 +158,15 @@ static int analyze_strobe(struct dem_analysis *a, struct dem_trajread *r)
         int err = dem_trajread_frame(r, t, pos, &f);
         if (err) {
             fprintf(stderr, "demq-engine analyze: %s\n", r->errmsg);
-            rc = err == DEM_ENOMEM ? ANALYZE_EXIT_INTERNAL : EX_DATAERR;
+            rc = err == DEM_ENOMEM ? DEMQ_EXIT_INTERNAL : DEMQ_EXIT_DATAERR;
         } else if (f.cycle != t) {
             fprintf(stderr, "demq-engine analyze: frame %llu of the trajectory is cycle %llu\n",
                     (unsigned long long)t, (unsigned long long)f.cycle);
-            rc = EX_DATAERR;
+            rc = DEMQ_EXIT_DATAERR;
         } else if ((err = dem_analysis_frame(a, t, pos, &f))) {
             fprintf(stderr, "demq-engine analyze: frame %llu: %s\n", (unsigned long long)t,
                     a->errmsg);
-            rc = err == DEM_ENOMEM ? ANALYZE_EXIT_INTERNAL : EX_DATAERR;
+            rc = err == DEM_ENOMEM ? DEMQ_EXIT_INTERNAL : DEMQ_EXIT_DATAERR;
         }
     }
     free(pos);
@@ -212,7 +209,7 @@ static int make_paths(const char *dir, struct analyze_paths *p)
         demq_path_join(p->out, PATH_MAX, dir, DEMQ_JOB_ANALYSIS) ||
         demq_path_join(p->csv, PATH_MAX, dir, DEMQ_JOB_ANALYSIS_CSV) ||
         demq_path_join(p->done, PATH_MAX, dir, DEMQ_JOB_RESULT))
-        return dem_cli_fail(EX_USAGE, "analyze", "path too long: '%s'", dir);
+        return dem_cli_fail(DEMQ_EXIT_USAGE, "analyze", "path too long: '%s'", dir);
     return 0;
 }
 
@@ -228,21 +225,21 @@ static int run(const struct analyze_opts *o, const struct analyze_paths *paths,
     int err = dem_analysis_init(&a, &o->a, r->n, r->radius, r->boundary, r->n_frames, gamma, L, xc);
     if (err) {
         fprintf(stderr, "demq-engine analyze: '%s': %s\n", traj, a.errmsg);
-        return err == DEM_ENOMEM ? ANALYZE_EXIT_INTERNAL : EX_DATAERR;
+        return err == DEM_ENOMEM ? DEMQ_EXIT_INTERNAL : DEMQ_EXIT_DATAERR;
     }
     int rc = analyze_strobe(&a, r);
     if (!rc)
         rc = analyze_hires(&a, traj);
     if (!rc && (err = dem_analysis_finish(&a))) {
         fprintf(stderr, "demq-engine analyze: %s\n", a.errmsg);
-        rc = ANALYZE_EXIT_INTERNAL;
+        rc = DEMQ_EXIT_INTERNAL;
     }
     struct stat st;
     const int is_complete = stat(done, &st) == 0;
     if (!rc && ((err = dem_analysis_write(&a, out, r->param, is_complete)) ||
                 (err = dem_analysis_write_csv(&a, csv)))) {
         fprintf(stderr, "demq-engine analyze: %s\n", a.errmsg);
-        rc = ANALYZE_EXIT_INTERNAL;
+        rc = DEMQ_EXIT_INTERNAL;
     }
     if (!rc)
         rc = dem_cli_print_json(summary(&a, dir, is_complete, dem_wall_s() - t0));
@@ -259,7 +256,7 @@ int cmd_analyze(int argc, char **argv)
     struct stat st;
     if (stat(o.job_dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
         fprintf(stderr, "demq-engine analyze: no job directory '%s'\n", o.job_dir);
-        return EX_NOINPUT;
+        return DEMQ_EXIT_NOINPUT;
     }
     static struct analyze_paths paths;
     rc = make_paths(o.job_dir, &paths);
@@ -270,7 +267,9 @@ int cmd_analyze(int argc, char **argv)
     int err = dem_trajread_open(&r, traj, "strobe");
     if (err) {
         fprintf(stderr, "demq-engine analyze: %s\n", r.errmsg);
-        return r.is_missing ? EX_NOINPUT : err == DEM_ENOMEM ? ANALYZE_EXIT_INTERNAL : EX_DATAERR;
+        return r.is_missing        ? DEMQ_EXIT_NOINPUT
+               : err == DEM_ENOMEM ? DEMQ_EXIT_INTERNAL
+                                   : DEMQ_EXIT_DATAERR;
     }
     if (!(r.param[DEM_TRAJ_GAMMA] > 0.0) || !(r.param[DEM_TRAJ_L] > 0.0) ||
         !isfinite(r.param[DEM_TRAJ_XC])) {
@@ -279,7 +278,7 @@ int cmd_analyze(int argc, char **argv)
                 "and xc\n",
                 traj);
         dem_trajread_close(&r);
-        return EX_DATAERR;
+        return DEMQ_EXIT_DATAERR;
     }
     rc = run(&o, &paths, &r);
     dem_trajread_close(&r);

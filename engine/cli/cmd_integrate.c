@@ -47,13 +47,13 @@ static int parse(int argc, char **argv, struct integrate_opts *o)
         {NULL, 0, NULL, NULL, NULL, NULL}};
     int rc = dem_cli_parse("integrate", integrate_usage, argc, argv, opts, NULL);
     if (!rc && (!o->input || !o->output || !o->has_steps || !o->has_mu))
-        rc = dem_cli_fail(EX_USAGE, "integrate",
+        rc = dem_cli_fail(DEMQ_EXIT_USAGE, "integrate",
                           "--input, --output, --steps and --mu are required; see 'demq-engine "
                           "integrate --help'");
     if (!rc && !(o->mu >= 0.0))
-        rc = dem_cli_fail(EX_DATAERR, "integrate", "--mu must be >= 0, got %g", o->mu);
+        rc = dem_cli_fail(DEMQ_EXIT_DATAERR, "integrate", "--mu must be >= 0, got %g", o->mu);
     if (!rc && !(o->skin > 0.0))
-        rc = dem_cli_fail(EX_DATAERR, "integrate", "--skin must be > 0, got %g", o->skin);
+        rc = dem_cli_fail(DEMQ_EXIT_DATAERR, "integrate", "--skin must be > 0, got %g", o->skin);
     return rc;
 }
 
@@ -77,7 +77,7 @@ int cmd_integrate(int argc, char **argv)
     if (err) {
         fprintf(stderr, "demq-engine integrate: '%s': %s\n", o.input, s.errmsg);
         dem_system_release(&s);
-        return EX_DATAERR;
+        return DEMQ_EXIT_DATAERR;
     }
     const double t0 = dem_wall_s();
     err = dem_system_run(&s, o.steps);
@@ -85,7 +85,7 @@ int cmd_integrate(int argc, char **argv)
     if (err) {
         fprintf(stderr, "demq-engine integrate: %s\n", dem_strerror(err));
         dem_system_release(&s);
-        return EX_SOFTWARE;
+        return DEMQ_EXIT_SOFTWARE;
     }
     const size_t len = strlen(o.output);
     if (len > 3 && !strcmp(o.output + len - 3, ".h5")) {
@@ -97,7 +97,7 @@ int cmd_integrate(int argc, char **argv)
     if (err) {
         fprintf(stderr, "demq-engine integrate: %s\n", s.errmsg);
         dem_system_release(&s);
-        return EX_CANTCREAT;
+        return DEMQ_EXIT_CANTCREAT;
     }
     json_t *out =
         json_pack("{s:s, s:s, s:s, s:I, s:I, s:f, s:f, s:f, s:f, s:f, s:I}", "command", "integrate",

@@ -52,12 +52,12 @@ static int parse(int argc, char **argv, struct dem_jam_params *p, const char **o
                                        {NULL, 0, NULL, NULL, NULL, NULL}};
     int rc = dem_cli_parse("jam", jam_usage, argc, argv, opts, NULL);
     if (!rc && (!has_mu || !has_seed || !*output))
-        rc = dem_cli_fail(EX_USAGE, "jam",
+        rc = dem_cli_fail(DEMQ_EXIT_USAGE, "jam",
                           "--mu, --seed and --output are required; see 'demq-engine jam --help'");
     p->n = n > SIZE_MAX ? SIZE_MAX : (size_t)n;
     char msg[256];
     if (!rc && dem_jam_check(p, msg, sizeof msg))
-        rc = dem_cli_fail(EX_DATAERR, "jam", "%s", msg);
+        rc = dem_cli_fail(DEMQ_EXIT_DATAERR, "jam", "%s", msg);
     return rc;
 }
 
@@ -81,7 +81,7 @@ int cmd_jam(int argc, char **argv)
     const double wall = dem_wall_s() - t0;
     if (err) {
         fprintf(stderr, "demq-engine jam: %s\n", s.errmsg);
-        return err == DEM_EINVAL ? EX_DATAERR : EX_SOFTWARE;
+        return err == DEM_EINVAL ? DEMQ_EXIT_DATAERR : DEMQ_EXIT_SOFTWARE;
     }
     struct dem_packing_info info = {.has_jam = 1, .jam = p, .result = r, .law = s.law};
     err = dem_packing_write(&s, output, &info);
@@ -90,7 +90,7 @@ int cmd_jam(int argc, char **argv)
     if (err) {
         fprintf(stderr, "demq-engine jam: %s\n", s.errmsg);
         dem_system_release(&s);
-        return EX_CANTCREAT;
+        return DEMQ_EXIT_CANTCREAT;
     }
     json_t *out = json_pack(
         "{s:s, s:s, s:I, s:f, s:I, s:f, s:f, s:f, s:f, s:f, s:f, s:I, s:I, s:I, s:I, s:I, s:f}",

@@ -93,10 +93,10 @@ static int set_param(const struct dem_cli_opt *opt, const char *text)
     char err[512];
     int rc = demq_job_params_set_text(opt->value, def, def->option, text, err, sizeof err);
     if (rc == -EDOM)
-        return dem_cli_fail(EX_DATAERR, "run", "%s%s", err, range_reason(def, text));
+        return dem_cli_fail(DEMQ_EXIT_DATAERR, "run", "%s%s", err, range_reason(def, text));
     if (rc == -ENOMEM)
         return dem_cli_fail(DEMQ_EXIT_INTERNAL, "run", "out of memory");
-    return rc ? dem_cli_fail(EX_USAGE, "run", "%s", err) : 0;
+    return rc ? dem_cli_fail(DEMQ_EXIT_USAGE, "run", "%s", err) : 0;
 }
 
 static int set_progress_fd(const struct dem_cli_opt *opt, const char *text)
@@ -104,7 +104,7 @@ static int set_progress_fd(const struct dem_cli_opt *opt, const char *text)
     uint64_t fd;
     int rc = dem_cli_parse_u64("--progress-fd", text, &fd);
     if (!rc && (fd > 1024 || fcntl((int)fd, F_GETFD) < 0))
-        rc = dem_cli_fail(EX_USAGE, "run", "--progress-fd %llu is not an open descriptor",
+        rc = dem_cli_fail(DEMQ_EXIT_USAGE, "run", "--progress-fd %llu is not an open descriptor",
                           (unsigned long long)fd);
     *(int *)opt->value = (int)fd;
     return rc;
@@ -115,18 +115,19 @@ static int check_opts(const struct run_opts *o)
 {
     const struct dem_job_opts *j = &o->j;
     if (!(j->progress_interval_s > 0.0))
-        return dem_cli_fail(EX_USAGE, "run", "--progress-interval must be > 0");
+        return dem_cli_fail(DEMQ_EXIT_USAGE, "run", "--progress-interval must be > 0");
     if (j->checkpoint_every_cycles == 0)
-        return dem_cli_fail(EX_USAGE, "run", "--checkpoint-every must be at least 1");
+        return dem_cli_fail(DEMQ_EXIT_USAGE, "run", "--checkpoint-every must be at least 1");
     if (!(j->checkpoint_wall_s > 0.0))
-        return dem_cli_fail(EX_USAGE, "run", "--checkpoint-wall must be > 0");
+        return dem_cli_fail(DEMQ_EXIT_USAGE, "run", "--checkpoint-wall must be > 0");
     if (!(j->checkpoint_min_wall_s >= 0.0))
-        return dem_cli_fail(EX_USAGE, "run", "--checkpoint-min-wall must be >= 0");
+        return dem_cli_fail(DEMQ_EXIT_USAGE, "run", "--checkpoint-min-wall must be >= 0");
     if (!o->job_dir)
-        return dem_cli_fail(EX_USAGE, "run", "--job-dir is required; see 'demq-engine run --help'");
+        return dem_cli_fail(DEMQ_EXIT_USAGE, "run",
+                            "--job-dir is required; see 'demq-engine run --help'");
     const unsigned both = 1u << DEMQ_P_CYCLES | 1u << DEMQ_P_STRAIN;
     if ((o->p.given & both) == both)
-        return dem_cli_fail(EX_USAGE, "run", "give --cycles or --strain, not both");
+        return dem_cli_fail(DEMQ_EXIT_USAGE, "run", "give --cycles or --strain, not both");
     return 0;
 }
 
@@ -230,7 +231,7 @@ int cmd_run(int argc, char **argv)
     int rc = parse(argc, argv, &o);
     const unsigned required = 1u << DEMQ_P_MU | 1u << DEMQ_P_GAMMA | 1u << DEMQ_P_SEED;
     if (!rc && !dem_job_exists(o.job_dir) && (o.p.given & required) != required)
-        rc = dem_cli_fail(EX_USAGE, "run",
+        rc = dem_cli_fail(DEMQ_EXIT_USAGE, "run",
                           "a new job needs --mu, --gamma and --seed; see 'demq-engine run "
                           "--help'");
     if (rc) {

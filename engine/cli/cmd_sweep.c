@@ -12,10 +12,7 @@
 #include <sys/stat.h>
 
 #include "cli.h"
-#include "contract.h"
 #include "dem.h"
-
-#define SWEEP_EXIT_INTERNAL 1
 
 static const char sweep_usage[] =
     "usage: demq-engine analyze-sweep --output OUTDIR [options] JOBDIR...\n"
@@ -59,7 +56,7 @@ static int parse(int argc, char **argv, struct sweep_opts *o)
     int n_jobs = 0;
     int rc = dem_cli_parse("analyze-sweep", sweep_usage, argc, argv, opts, &n_jobs);
     if (!rc && (!o->output || n_jobs == 0))
-        rc = dem_cli_fail(EX_USAGE, "analyze-sweep",
+        rc = dem_cli_fail(DEMQ_EXIT_USAGE, "analyze-sweep",
                           "--output and at least one job directory are required; see "
                           "'demq-engine analyze-sweep --help'");
     o->n_jobs = n_jobs;
@@ -82,19 +79,20 @@ static int read_jobs(const struct sweep_opts *o, struct dem_sweep_job *jobs)
     for (int k = 0; k < o->n_jobs; k++) {
         char path[PATH_MAX], msg[512];
         if (demq_path_join(path, sizeof path, o->jobs[k], DEMQ_JOB_ANALYSIS))
-            return dem_cli_fail(EX_USAGE, "analyze-sweep", "path too long: '%s'", o->jobs[k]);
+            return dem_cli_fail(DEMQ_EXIT_USAGE, "analyze-sweep", "path too long: '%s'",
+                                o->jobs[k]);
         struct stat st;
         if (stat(path, &st) != 0) {
             fprintf(stderr,
                     "demq-engine analyze-sweep: no '%s' (run 'demq-engine analyze --job-dir %s' "
                     "first)\n",
                     path, o->jobs[k]);
-            return EX_NOINPUT;
+            return DEMQ_EXIT_NOINPUT;
         }
         int err = dem_sweep_read_job(path, &jobs[k], msg, sizeof msg);
         if (err) {
             fprintf(stderr, "demq-engine analyze-sweep: %s\n", msg);
-            return err == DEM_ENOMEM ? SWEEP_EXIT_INTERNAL : EX_DATAERR;
+            return err == DEM_ENOMEM ? DEMQ_EXIT_INTERNAL : DEMQ_EXIT_DATAERR;
         }
     }
     return 0;
@@ -156,11 +154,11 @@ static int write_outputs(const struct sweep_opts *o, const struct dem_sweep_poin
     char h5[PATH_MAX], csv[PATH_MAX], msg[512];
     if (demq_path_join(h5, sizeof h5, o->output, "sweep.h5") ||
         demq_path_join(csv, sizeof csv, o->output, "sweep.csv"))
-        return dem_cli_fail(EX_USAGE, "analyze-sweep", "path too long: '%s'", o->output);
+        return dem_cli_fail(DEMQ_EXIT_USAGE, "analyze-sweep", "path too long: '%s'", o->output);
     if (mkdir(o->output, 0777) != 0 && errno != EEXIST) {
         fprintf(stderr, "demq-engine analyze-sweep: cannot create '%s': %s\n", o->output,
                 strerror(errno));
-        return SWEEP_EXIT_INTERNAL;
+        return DEMQ_EXIT_INTERNAL;
     }
     int err = dem_sweep_write(h5, pts, n_pts, sts, n_sts, &o->r, (const char *const *)o->jobs,
                               (size_t)o->n_jobs, msg, sizeof msg);
@@ -168,7 +166,7 @@ static int write_outputs(const struct sweep_opts *o, const struct dem_sweep_poin
         err = dem_sweep_write_csv(csv, pts, n_pts, sts, n_sts, msg, sizeof msg);
     if (err) {
         fprintf(stderr, "demq-engine analyze-sweep: %s\n", msg);
-        return SWEEP_EXIT_INTERNAL;
+        return DEMQ_EXIT_INTERNAL;
     }
     return 0;
 }
@@ -186,7 +184,7 @@ int cmd_analyze_sweep(int argc, char **argv)
     size_t n_pts = 0, n_sts = 0;
     if (!jobs || !pts || !sts) {
         fprintf(stderr, "demq-engine analyze-sweep: out of memory\n");
-        rc = SWEEP_EXIT_INTERNAL;
+        rc = DEMQ_EXIT_INTERNAL;
     }
     if (!rc)
         rc = read_jobs(&o, jobs);
@@ -197,7 +195,7 @@ int cmd_analyze_sweep(int argc, char **argv)
             fprintf(stderr, "demq-engine analyze-sweep: %s\n",
                     err == DEM_ENOMEM ? "out of memory"
                                       : "the jobs of one point have different G_s bins");
-            rc = err == DEM_ENOMEM ? SWEEP_EXIT_INTERNAL : EX_DATAERR;
+            rc = err == DEM_ENOMEM ? DEMQ_EXIT_INTERNAL : DEMQ_EXIT_DATAERR;
         }
     }
     if (!rc)

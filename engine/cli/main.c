@@ -36,7 +36,7 @@ int main(int argc, char **argv)
 {
     if (argc < 2) {
         usage(stderr);
-        return EX_USAGE;
+        return DEMQ_EXIT_USAGE;
     }
     if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
         usage(stdout);
@@ -50,5 +50,5 @@ int main(int argc, char **argv)
         if (!strcmp(argv[1], commands[k].name))
             return commands[k].run(argc - 1, argv + 1);
     fprintf(stderr, "demq-engine: '%s' is not a command; see 'demq-engine --help'\n", argv[1]);
-    return EX_USAGE;
+    return DEMQ_EXIT_USAGE;
 }
