@@ -22,7 +22,7 @@ static char root[64], notes[16384]; /* what the jobs noted since it was last cle
 static void on_note(const char *msg)
 {
     const size_t len = strlen(notes);
-    snprintf(notes + len, sizeof notes - len, "%s\n", msg);
+    snprintf(notes + len, sizeof notes - len, "%s%s", len ? "; " : "", msg);
 }
 
 static void set(struct demq_job_params *p, enum demq_param_id id, const char *text)
