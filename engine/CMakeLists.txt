@@ -16,8 +16,9 @@ function(demq_engine_layer layer)
   target_compile_options(demq-${layer} PRIVATE ${DEMQ_ENGINE_FLAGS})
 endfunction()
 
-demq_engine_layer(core core/error.c core/law.c core/rng.c core/system.c core/neigh.c
-  core/contact.c core/contact_avx512.c core/integrate.c core/observe.c core/pack.c)
+demq_engine_layer(core core/strerror.c core/law.c core/rng.c core/clock.c core/system.c
+  core/history.c core/neigh.c core/contact.c core/contact_avx512.c core/integrate.c
+  core/observe.c core/pack.c)
 target_link_libraries(demq-core PUBLIC OpenMP::OpenMP_C m)
 # The AVX-512 contact kernel is compiled for AVX-512 (F, DQ, BW, VL) and chosen at run time
 # from the CPU (contact.c); everything else stays x86-64 baseline.

@@ -497,7 +497,7 @@ int dem_analysis_hires(struct dem_analysis *a, struct dem_trajread *r, uint64_t 
         h.d2min[k] = mean;
         h.d2min_fl[k] = mean_fl;
     }
-    dem_pairs_release(&pairs);
+    dem_cluster_pairs_release(&pairs);
     free(p0);
     free(p);
     free(x0);

@@ -115,7 +115,7 @@ int dem_cluster_level(size_t n, const double *x, const double *y, const double *
     return DEM_OK;
 }
 
-void dem_pairs_release(struct dem_pairs *p)
+void dem_cluster_pairs_release(struct dem_pairs *p)
 {
     free(p->i);
     free(p->j);
@@ -181,6 +181,6 @@ int dem_cluster_contacts(size_t n, const double *x, const double *y, const doubl
     free(head);
     free(next);
     if (rc)
-        dem_pairs_release(out);
+        dem_cluster_pairs_release(out);
     return rc;
 }

@@ -158,7 +158,7 @@ struct dem_pairs {
     size_t n, cap;
     uint32_t *i, *j;
 };
-void dem_pairs_release(struct dem_pairs *p);
+void dem_cluster_pairs_release(struct dem_pairs *p);
 /* Every pair of disks in contact, r_ij < R_i + R_j, from positions and radii (open geometry,
  * no periodic images), by binning; out is initialised here. DEM_EINVAL for non-finite input or
  * a set so sparse its bounding box would need more than about 4 bins per disk. */

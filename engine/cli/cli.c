@@ -173,7 +173,7 @@ int dem_cli_print_json(json_t *obj)
 
 double dem_cli_now_s(void)
 {
-    return dem_wall_s();
+    return dem_clock_wall_s();
 }
 
 int dem_cli_exit_for(int dem_code)

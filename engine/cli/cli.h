@@ -64,13 +64,13 @@ int dem_cli_read_configuration(const char *cmd, const char *path, struct dem_sys
 /* Prints the object as one line on stdout and frees it; returns 0 or EX_SOFTWARE. */
 int dem_cli_print_json(json_t *obj);
 int dem_cli_exit_for(int dem_code);
-double dem_cli_now_s(void); /* dem_wall_s() */
+double dem_cli_now_s(void); /* dem_clock_wall_s() */
 
-int cmd_integrate(int argc, char **argv);
-int cmd_bench(int argc, char **argv);
-int cmd_jam(int argc, char **argv);
-int cmd_run(int argc, char **argv);
-int cmd_analyze(int argc, char **argv);
-int cmd_analyze_sweep(int argc, char **argv);
+int dem_cmd_integrate(int argc, char **argv);
+int dem_cmd_bench(int argc, char **argv);
+int dem_cmd_jam(int argc, char **argv);
+int dem_cmd_run(int argc, char **argv);
+int dem_cmd_analyze(int argc, char **argv);
+int dem_cmd_sweep(int argc, char **argv);
 
 #endif

@@ -218,7 +218,7 @@ static int run(const struct analyze_opts *o, const struct analyze_paths *paths,
 {
     const char *dir = o->job_dir, *traj = paths->traj, *out = paths->out, *csv = paths->csv,
                *done = paths->done;
-    const double t0 = dem_wall_s();
+    const double t0 = dem_clock_wall_s();
     const double gamma = r->param[DEM_TRAJ_GAMMA], L = r->param[DEM_TRAJ_L],
                  xc = r->param[DEM_TRAJ_XC];
     struct dem_analysis a;
@@ -242,12 +242,12 @@ static int run(const struct analyze_opts *o, const struct analyze_paths *paths,
         rc = DEMQ_EXIT_INTERNAL;
     }
     if (!rc)
-        rc = dem_cli_print_json(summary(&a, dir, is_complete, dem_wall_s() - t0));
+        rc = dem_cli_print_json(summary(&a, dir, is_complete, dem_clock_wall_s() - t0));
     dem_analysis_release(&a);
     return rc;
 }
 
-int cmd_analyze(int argc, char **argv)
+int dem_cmd_analyze(int argc, char **argv)
 {
     struct analyze_opts o;
     int rc = parse(argc, argv, &o);

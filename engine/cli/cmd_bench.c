@@ -264,7 +264,7 @@ static int time_phases(struct dem_system *s, uint64_t steps, double out_ns[4])
     return DEM_OK;
 }
 
-int cmd_bench(int argc, char **argv)
+int dem_cmd_bench(int argc, char **argv)
 {
     struct bench_opts o;
     int rc = parse(argc, argv, &o);

@@ -57,7 +57,7 @@ static int parse(int argc, char **argv, struct integrate_opts *o)
     return rc;
 }
 
-int cmd_integrate(int argc, char **argv)
+int dem_cmd_integrate(int argc, char **argv)
 {
     struct integrate_opts o;
     int rc = parse(argc, argv, &o);
@@ -79,9 +79,9 @@ int cmd_integrate(int argc, char **argv)
         dem_system_release(&s);
         return DEMQ_EXIT_DATAERR;
     }
-    const double t0 = dem_wall_s();
+    const double t0 = dem_clock_wall_s();
     err = dem_system_run(&s, o.steps);
-    const double wall = dem_wall_s() - t0;
+    const double wall = dem_clock_wall_s() - t0;
     if (err) {
         fprintf(stderr, "demq-engine integrate: %s\n", dem_strerror(err));
         dem_system_release(&s);

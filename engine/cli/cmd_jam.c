@@ -61,7 +61,7 @@ static int parse(int argc, char **argv, struct dem_jam_params *p, const char **o
     return rc;
 }
 
-int cmd_jam(int argc, char **argv)
+int dem_cmd_jam(int argc, char **argv)
 {
     struct dem_jam_params p;
     const char *output, *data;
@@ -76,9 +76,9 @@ int cmd_jam(int argc, char **argv)
         return rc;
     struct dem_system s;
     struct dem_jam_result r;
-    const double t0 = dem_wall_s();
+    const double t0 = dem_clock_wall_s();
     int err = dem_jam(&p, &s, &r);
-    const double wall = dem_wall_s() - t0;
+    const double wall = dem_clock_wall_s() - t0;
     if (err) {
         fprintf(stderr, "demq-engine jam: %s\n", s.errmsg);
         return err == DEM_EINVAL ? DEMQ_EXIT_DATAERR : DEMQ_EXIT_SOFTWARE;

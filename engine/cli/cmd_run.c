@@ -225,7 +225,7 @@ static int run(struct dem_job *j, uint64_t exit_after_steps)
     return err ? job_fail(j, err) : dem_cli_print_json(result);
 }
 
-int cmd_run(int argc, char **argv)
+int dem_cmd_run(int argc, char **argv)
 {
     struct run_opts o;
     int rc = parse(argc, argv, &o);

@@ -104,6 +104,7 @@ static int reduce(const struct sweep_opts *o, struct dem_sweep_job *jobs,
                   size_t *n_sts)
 {
     const size_t n = (size_t)o->n_jobs;
+    /* NOLINTNEXTLINE(bugprone-sizeof-expression): an array of pointers, one per job */
     const struct dem_sweep_job **group = malloc(n * sizeof *group);
     if (!group)
         return DEM_ENOMEM;
@@ -171,7 +172,7 @@ static int write_outputs(const struct sweep_opts *o, const struct dem_sweep_poin
     return 0;
 }
 
-int cmd_analyze_sweep(int argc, char **argv)
+int dem_cmd_sweep(int argc, char **argv)
 {
     struct sweep_opts o;
     int rc = parse(argc, argv, &o);

@@ -14,12 +14,12 @@ struct command {
 };
 
 static const struct command commands[] = {
-    {"integrate", cmd_integrate, "plain DEM steps on a packing or LAMMPS data file"},
-    {"jam", cmd_jam, "a jammed packing by quasi-static compression"},
-    {"bench", cmd_bench, "time the force + integrate loop"},
-    {"run", cmd_run, "a whole cyclic-shear job in a job directory"},
-    {"analyze", cmd_analyze, "the observables of a job's trajectory (analysis.h5)"},
-    {"analyze-sweep", cmd_analyze_sweep, "phi_f and the state diagram over analysed jobs"},
+    {"integrate", dem_cmd_integrate, "plain DEM steps on a packing or LAMMPS data file"},
+    {"jam", dem_cmd_jam, "a jammed packing by quasi-static compression"},
+    {"bench", dem_cmd_bench, "time the force + integrate loop"},
+    {"run", dem_cmd_run, "a whole cyclic-shear job in a job directory"},
+    {"analyze", dem_cmd_analyze, "the observables of a job's trajectory (analysis.h5)"},
+    {"analyze-sweep", dem_cmd_sweep, "phi_f and the state diagram over analysed jobs"},
 };
 
 static void usage(FILE *fp)

@@ -27,7 +27,7 @@
 
 /* 64-byte aligned memory (free() releases it), rounded up to whole 64-byte lines: the arrays
  * the AVX-512 kernel loads whole vectors from. */
-void *dem_alloc64(size_t bytes);
+void *dem_neigh_alloc64(size_t bytes);
 
 /* Morton (Z-order) key of cell (a, b): interleaved bits, 16 per coordinate (the order in which
  * jamming places its disks). */

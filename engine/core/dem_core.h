@@ -36,7 +36,7 @@ const char *dem_strerror(int code);
 /* Collision time of two small disks, t_col = pi / sqrt(2 k_n / m_S - gamma^2 / 4), with the
  * damping chosen so that e = exp(-gamma t_col / 2) = e_n: closed form
  * t_col = sqrt((pi^2 + ln(e)^2) m_S / (2 k_n)). */
-double dem_model_tcol(double kn, double restitution);
+double dem_law_tcol(double kn, double restitution);
 
 /* Parameters of the contact law. gamma_n and gamma_t are damping rates (1/time): the damping
  * force is m_eff * gamma * v, as in LAMMPS. */
@@ -204,7 +204,7 @@ int dem_neigh_build(struct dem_system *s);
 int dem_neigh_update(struct dem_system *s);
 void dem_neigh_release(struct dem_neigh *nl);
 /* Seconds on the monotonic clock (the engine's one clock). */
-double dem_wall_s(void);
+double dem_clock_wall_s(void);
 
 /* ---- forces ------------------------------------------------------------------------- */
 
@@ -262,7 +262,7 @@ int dem_observe_coordination(const struct dem_system *s, int min_contacts,
 int dem_observe_coordination_fixed(const struct dem_system *s, int min_contacts,
                                    const uint8_t *fixed, struct dem_coordination *out);
 /* The rattler rule of MODEL.md section 4 for friction mu. */
-int dem_rattler_min_contacts(double mu);
+int dem_observe_rattler_min_contacts(double mu);
 
 /* ---- random numbers (xoshiro256**, seeded by splitmix64) ----------------------------- */
 

@@ -4,7 +4,7 @@
 
 #include "dem_core.h"
 
-double dem_model_tcol(double kn, double restitution)
+double dem_law_tcol(double kn, double restitution)
 {
     /* gamma = -2 ln(e) / t_col and t_col = pi / sqrt(2 kn / m - gamma^2 / 4) give
      * t_col^2 (2 kn / m) = pi^2 + ln(e)^2. The mass is the small disk's, pi R_S^2. */
@@ -16,7 +16,7 @@ double dem_model_tcol(double kn, double restitution)
 void dem_law_paper(struct dem_law *law, double mu)
 {
     const double e = 0.5;
-    const double tcol = dem_model_tcol(1.0, e);
+    const double tcol = dem_law_tcol(1.0, e);
     law->kn = 1.0;
     law->kt = 2.0 / 7.0;
     law->gamma_n = -2.0 * log(e) / tcol;

@@ -234,7 +234,7 @@ static void take_list(struct dem_neigh *nl, const struct dem_neigh *t)
     nl->n_slices = t->n_slices;
 }
 
-void *dem_alloc64(size_t bytes)
+void *dem_neigh_alloc64(size_t bytes)
 {
     size_t r = (bytes + 63) / 64 * 64;
     return aligned_alloc(64, r ? r : 64);
@@ -270,13 +270,13 @@ static int layout(struct dem_neigh *nl, const struct rows *p, size_t n)
     t.n_slices = nsl;
     t.n_pairs = p->n;
     const size_t m = t.n_slots ? t.n_slots : 1;
-    t.j = dem_alloc64(m * sizeof *t.j);
-    t.is_touching = dem_alloc64(m);
-    t.sx = dem_alloc64(m * sizeof *t.sx);
-    t.sy = dem_alloc64(m * sizeof *t.sy);
-    t.pf1 = dem_alloc64(m * sizeof *t.pf1);
-    t.pf2 = dem_alloc64(m * sizeof *t.pf2);
-    t.ptj = dem_alloc64(m * sizeof *t.ptj);
+    t.j = dem_neigh_alloc64(m * sizeof *t.j);
+    t.is_touching = dem_neigh_alloc64(m);
+    t.sx = dem_neigh_alloc64(m * sizeof *t.sx);
+    t.sy = dem_neigh_alloc64(m * sizeof *t.sy);
+    t.pf1 = dem_neigh_alloc64(m * sizeof *t.pf1);
+    t.pf2 = dem_neigh_alloc64(m * sizeof *t.pf2);
+    t.ptj = dem_neigh_alloc64(m * sizeof *t.ptj);
     if (!t.j || !t.is_touching || !t.sx || !t.sy || !t.pf1 || !t.pf2 || !t.ptj)
         goto fail;
     memset(t.is_touching, 0, t.n_slots);
@@ -330,7 +330,7 @@ static int ensure_scratch(struct dem_system *s)
         nl->cell_next = malloc(s->n * sizeof *nl->cell_next);
         nl->x0 = malloc(s->n * sizeof *nl->x0);
         nl->y0 = malloc(s->n * sizeof *nl->y0);
-        nl->rec = dem_alloc64(8 * sizeof(double) * (s->n + DEM_NL_W));
+        nl->rec = dem_neigh_alloc64(8 * sizeof(double) * (s->n + DEM_NL_W));
         nl->vblk = malloc(64 * sizeof(double) * (s->n / DEM_NL_VBLOCK_DISKS + 1));
         if (!nl->cell_next || !nl->x0 || !nl->y0 || !nl->rec || !nl->vblk)
             return DEM_ENOMEM;

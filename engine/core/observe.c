@@ -55,7 +55,7 @@ double dem_observe_packing_fraction(const struct dem_system *s)
     return a / (s->box.lx * s->box.ly);
 }
 
-int dem_rattler_min_contacts(double mu)
+int dem_observe_rattler_min_contacts(double mu)
 {
     return mu > 0.0 ? 2 : 3;
 }

@@ -24,14 +24,14 @@ static inline int dem_threads(const struct dem_system *s)
 }
 /* Runs CALL (a function that takes its share with dem_par_range) on s's threads; with one
  * thread it is a plain call: an OpenMP region, even of one thread, costs microseconds. */
-#define DEM_RUN(s, CALL)                                                                      \
-    do {                                                                                      \
-        const int nt_ = dem_threads(s);                                                       \
-        if (nt_ > 1) {                                                                        \
-            _Pragma("omp parallel num_threads(nt_)") CALL;                                    \
-        } else {                                                                              \
-            CALL;                                                                             \
-        }                                                                                     \
+#define DEM_RUN(s, CALL)                                                                           \
+    do {                                                                                           \
+        const int nt_ = dem_threads(s);                                                            \
+        if (nt_ > 1) {                                                                             \
+            _Pragma("omp parallel num_threads(nt_)") CALL;                                         \
+        } else {                                                                                   \
+            CALL;                                                                                  \
+        }                                                                                          \
     } while (0)
 /* inside such a function: every thread waits here (a no-op on one thread) */
 #define DEM_BARRIER _Pragma("omp barrier")

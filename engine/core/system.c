@@ -5,7 +5,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "core_internal.h"
 #include "par.h"
@@ -146,13 +145,6 @@ int dem_system_setup(struct dem_system *s, double skin)
     return dem_system_setup_history(s, skin, NULL);
 }
 
-double dem_wall_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
 int dem_system_forces(struct dem_system *s, int update_history)
 {
     if (!s->timing.on) {
@@ -162,13 +154,13 @@ int dem_system_forces(struct dem_system *s, int update_history)
         dem_contact_forces(s, update_history);
         return DEM_OK;
     }
-    const double t0 = dem_wall_s();
+    const double t0 = dem_clock_wall_s();
     int rc = dem_neigh_update(s);
     if (rc)
         return rc;
-    const double t1 = dem_wall_s();
+    const double t1 = dem_clock_wall_s();
     dem_contact_forces(s, update_history);
-    const double t2 = dem_wall_s();
+    const double t2 = dem_clock_wall_s();
     s->timing.neigh_s += t1 - t0;
     s->timing.forces_s += t2 - t1;
     return DEM_OK;
@@ -192,38 +184,6 @@ int dem_system_run(struct dem_system *s, uint64_t n_steps)
         if (rc)
             return rc;
     }
-    return DEM_OK;
-}
-
-void dem_history_release(struct dem_history *h)
-{
-    free(h->pair);
-    free(h->spring);
-    memset(h, 0, sizeof *h);
-}
-
-int dem_history_collect(const struct dem_system *s, struct dem_history *h)
-{
-    memset(h, 0, sizeof *h);
-    const struct dem_neigh *nl = &s->nl;
-    size_t m = dem_observe_n_contacts(s);
-    h->pair = malloc((2 * m + 1) * sizeof *h->pair);
-    h->spring = malloc((2 * m + 1) * sizeof *h->spring);
-    if (!h->pair || !h->spring) {
-        dem_history_release(h);
-        return DEM_ENOMEM;
-    }
-    for (size_t i = 0; i < s->n; i++)
-        DEM_NL_ROW(nl, i, k)
-        {
-            if (!nl->is_touching[k])
-                continue;
-            h->pair[2 * h->n] = (uint32_t)i;
-            h->pair[2 * h->n + 1] = nl->j[k];
-            h->spring[2 * h->n] = nl->sx[k];
-            h->spring[2 * h->n + 1] = nl->sy[k];
-            h->n++;
-        }
     return DEM_OK;
 }
 
@@ -344,14 +304,14 @@ int dem_system_clone(struct dem_system *dst, const struct dem_system *src)
     b->scratch = malloc(n * sizeof *b->scratch);
     /* the arrays the kernels load whole vectors from are 64-byte aligned */
     const size_t mb = (m ? m : 1) * sizeof(double);
-    b->j = dem_alloc64((m ? m : 1) * sizeof *b->j);
-    b->is_touching = dem_alloc64(m ? m : 1);
-    b->sx = dem_alloc64(mb);
-    b->sy = dem_alloc64(mb);
-    b->pf1 = dem_alloc64(mb);
-    b->pf2 = dem_alloc64(mb);
-    b->ptj = dem_alloc64(mb);
-    b->rec = dem_alloc64(8 * sizeof(double) * (n + DEM_NL_W));
+    b->j = dem_neigh_alloc64((m ? m : 1) * sizeof *b->j);
+    b->is_touching = dem_neigh_alloc64(m ? m : 1);
+    b->sx = dem_neigh_alloc64(mb);
+    b->sy = dem_neigh_alloc64(mb);
+    b->pf1 = dem_neigh_alloc64(mb);
+    b->pf2 = dem_neigh_alloc64(mb);
+    b->ptj = dem_neigh_alloc64(mb);
+    b->rec = dem_neigh_alloc64(8 * sizeof(double) * (n + DEM_NL_W));
     b->vblk = malloc(64 * sizeof(double) * (n / DEM_NL_VBLOCK_DISKS + 1));
     b->n_pairs = a->n_pairs;
     b->n_slots = b->cap_slots = m;

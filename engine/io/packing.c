@@ -53,7 +53,7 @@ static void write_jam(struct dem_h5 *h, const struct dem_jam_params *p,
 static int write_observables(struct dem_h5 *h, struct dem_system *s, double mu)
 {
     struct dem_coordination c;
-    int rc = dem_observe_coordination(s, dem_rattler_min_contacts(mu), &c);
+    int rc = dem_observe_coordination(s, dem_observe_rattler_min_contacts(mu), &c);
     if (rc)
         return rc;
     double sigma[4];

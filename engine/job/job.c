@@ -393,7 +393,7 @@ static int start_fresh(struct dem_job *j)
 
 int dem_job_start(struct dem_job *j)
 {
-    j->wall_start = dem_wall_s();
+    j->wall_start = dem_clock_wall_s();
     emit(j, DEMQ_PROGRESS_STARTING, 0);
     int rc = dem_ckpt_resume(j);
     if (rc == 1) {
@@ -409,7 +409,7 @@ int dem_job_start(struct dem_job *j)
     }
     if (rc)
         return rc;
-    j->t_loop = j->t_last_progress = j->t_checkpoint = dem_wall_s();
+    j->t_loop = j->t_last_progress = j->t_checkpoint = dem_clock_wall_s();
     j->step_loop = j->step_last_progress = j->s.step;
     j->rate = 0.0;
     /* the cost split of result.json: the steps (of which neighbour list and forces, timed in
@@ -456,14 +456,14 @@ static int cycle_end(struct dem_job *j)
     j->p_sum = 0.0;
     j->p_count = 0;
     return j->sh.cycle % j->o.checkpoint_every_cycles == 0 && j->sh.cycle < j->cycles &&
-           dem_wall_s() - j->t_checkpoint >= j->o.checkpoint_min_wall_s;
+           dem_clock_wall_s() - j->t_checkpoint >= j->o.checkpoint_min_wall_s;
 }
 
 /* Every 1024 steps and at a cycle's end: a progress record if one is due; 1 if a checkpoint
  * is due by the wall clock. */
 static int clock_due(struct dem_job *j)
 {
-    const double now = dem_wall_s();
+    const double now = dem_clock_wall_s();
     if (now - j->t_last_progress >= j->o.progress_interval_s) {
         j->rate = (double)(j->s.step - j->step_last_progress) / (now - j->t_last_progress);
         j->t_last_progress = now;
@@ -485,9 +485,9 @@ static int step_once(struct dem_job *j)
         if (rc)
             return rc;
     }
-    const double t0 = dem_wall_s();
+    const double t0 = dem_clock_wall_s();
     const int done = dem_shear_step(&j->sh, &j->s);
-    j->t_steps += dem_wall_s() - t0;
+    j->t_steps += dem_clock_wall_s() - t0;
     if (done < 0)
         return dem_jobdir_fail(j, done == DEM_ENOMEM ? done : DEM_EFAIL, "%s", j->s.errmsg);
     j->p_sum += j->sh.p_mobile;
@@ -527,11 +527,11 @@ int dem_job_is_done(const struct dem_job *j)
 
 int dem_job_checkpoint(struct dem_job *j)
 {
-    const double t0 = dem_wall_s();
+    const double t0 = dem_clock_wall_s();
     int rc = dem_ckpt_write(j);
     if (rc)
         return rc;
-    j->t_checkpoint = dem_wall_s();
+    j->t_checkpoint = dem_clock_wall_s();
     j->checkpoint_s += j->t_checkpoint - t0;
     return DEM_OK;
 }
@@ -591,7 +591,7 @@ int dem_job_finish(struct dem_job *j, json_t **result)
     int rc = dem_job_checkpoint(j); /* the final state */
     if (rc)
         return rc;
-    const double now = dem_wall_s(), loop = now - j->t_loop;
+    const double now = dem_clock_wall_s(), loop = now - j->t_loop;
     const double steps = (double)(j->s.step - j->step_loop);
     j->rate = loop > 0.0 ? steps / loop : 0.0;
     char packing[PATH_MAX], path[PATH_MAX];

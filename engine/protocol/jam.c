@@ -458,5 +458,5 @@ int dem_jam(const struct dem_jam_params *p, struct dem_system *s, struct dem_jam
     r->phi = dem_observe_packing_fraction(s);
     r->pressure = contact_pressure(s);
     dem_observe_stress(s, r->sigma);
-    return dem_observe_coordination(s, dem_rattler_min_contacts(p->mu), &r->coord);
+    return dem_observe_coordination(s, dem_observe_rattler_min_contacts(p->mu), &r->coord);
 }

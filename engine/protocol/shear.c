@@ -289,8 +289,8 @@ int dem_shear_coordination(const struct dem_shear *sh, const struct dem_system *
                            struct dem_coordination *out)
 {
     (void)sh;
-    return dem_observe_coordination_fixed(s, dem_rattler_min_contacts(s->law.mu), s->is_driven,
-                                          out);
+    return dem_observe_coordination_fixed(s, dem_observe_rattler_min_contacts(s->law.mu),
+                                          s->is_driven, out);
 }
 
 /* Index of a mobile disk that left the cell (reduced coordinates outside it, or wrapped by

@@ -90,7 +90,7 @@ static void test_contacts(void)
     CHECK_EQ_INT(p.n, brute);
     CHECK_EQ_INT(found, brute);
     CHECK(brute > s.n / 2);
-    dem_pairs_release(&p);
+    dem_cluster_pairs_release(&p);
     dem_system_release(&s);
 }
 

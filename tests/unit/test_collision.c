@@ -133,7 +133,7 @@ static void test_law_constants(void)
     CHECK_REL(law.gamma_t, GAMMA, 1e-12);
     CHECK_REL(law.dt, DT_PAPER, 1e-12);
     CHECK_REL(law.mu, 0.3, 1e-12);
-    CHECK_REL(dem_model_tcol(1.0, 0.5), T_COL, 1e-12);
+    CHECK_REL(dem_law_tcol(1.0, 0.5), T_COL, 1e-12);
 }
 
 /* C1: small-small, v_n0 = 1e-3, mu = 0. */

@@ -7,7 +7,7 @@ int main(void)
 {
     struct dem_law law;
     dem_law_paper(&law, 0.3);
-    const double tcol = dem_model_tcol(1.0, 0.5);
+    const double tcol = dem_law_tcol(1.0, 0.5);
     CHECK_REL(tcol, 4.032100218200207, 1e-12);
     CHECK_REL(law.gamma_n, 0.3438144604795278, 1e-12);
     CHECK(law.gamma_t == law.gamma_n);

@@ -3,8 +3,8 @@
  * displacements. */
 #include <stdlib.h>
 
-#include "dem.h"
 #include "check.h"
+#include "dem.h"
 
 static double gauss(struct dem_rng *g)
 {

@@ -10,8 +10,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem.h"
 #include "check.h"
+#include "dem.h"
 
 static double max_abs_dev(const double *a, size_t n, double want)
 {

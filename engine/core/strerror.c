@@ -1,4 +1,4 @@
-/* error.c - the engine's error codes and their messages. */
+/* strerror.c - the engine's error codes and their messages. */
 #include "dem_core.h"
 
 const char *dem_strerror(int code)
