@@ -33,7 +33,7 @@ done
 expect 2 "usage: demq COMMAND" -- "$demq"
 expect 2 "'frobnicate' is not a command" -- "$demq" frobnicate
 expect 2 "are required" -- "$demq" submit --gamma 0.05 --seed 1
-expect 2 "'x' is not a number" -- "$demq" submit --mu x --gamma 0.05 --seed 1
+expect 2 "--mu expects a number, got 'x'" -- "$demq" submit --mu x --gamma 0.05 --seed 1
 expect 2 "unknown option '--colour'" -- "$demq" ls --colour red
 expect 2 "needs a value" -- "$demq" ls --state
 expect 2 "not a range" -- "$demq" sweep --name s --mu 0 --gamma 0.05 --seeds 5-1
@@ -77,7 +77,7 @@ expect 0 "" -- "$demq" submit --mu 0.1 --gamma 0.05 --seed 1 $J --json
 check jsonok
 check [ "$(jget 'j["created"], j["job"]["id"]')" = "False 1" ]
 key=$(jget 'j["job"]["key"]')
-expect 1 "'mu' must be >= 0" -- "$demq" submit --mu -1 --gamma 0.05 --seed 1
+expect 1 "--mu must be >= 0" -- "$demq" submit --mu -1 --gamma 0.05 --seed 1
 expect 1 "gamma" -- "$demq" submit --mu 0.1 --gamma 2 --seed 1
 expect 0 "" -- "$demq" sweep --name s --mu 0.1,1 --gamma 0.05 --seeds 1-2 $J
 check grep -q "^sweep s: 4 jobs, 3 new, 1 already existed" out.txt

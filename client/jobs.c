@@ -1,0 +1,322 @@
+/* jobs.c - submit, sweep, ls and show: putting jobs into the queue and looking at them. The
+ * parameters are checked by the contract before they are sent; demqd checks them again. */
+#include "demq.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#define JOB_OPTS(jo)                                                                               \
+    {"priority", DEMQ_OPT_STR, &(jo).priority},                                                    \
+    {                                                                                              \
+        "<job>", DEMQ_OPT_JOB, &(jo)                                                               \
+    }
+
+static void print_submitted(json_t *r)
+{
+    json_t *j = json_object_get(r, "job");
+    printf("%s job %lld (key %s): mu %g, Gamma %g, seed %lld, %s\n",
+           json_is_true(json_object_get(r, "created")) ? "submitted" : "already exists:",
+           demq_int(j, "id"), demq_str(j, "key"), demq_num(j, "mu"), demq_num(j, "gamma"),
+           demq_int(j, "seed"), demq_str(j, "state"));
+}
+
+static int post(struct demq_ctx *ctx, const char *path, json_t *req, void (*print)(json_t *))
+{
+    json_t *r;
+    int rc = demq_api(ctx, "POST", path, req, &r);
+    if (rc)
+        return rc;
+    if (ctx->is_json)
+        demq_print_json(r);
+    else
+        print(r);
+    json_decref(r);
+    return 0;
+}
+
+static int submit(struct demq_ctx *ctx, const struct demq_job_opts *jo, const char *sweep)
+{
+    struct demq_job_params p;
+    demq_job_params_init(&p);
+    json_t *req = json_object();
+    int rc = demq_job_opts_apply(ctx, jo, &p, req);
+    if (!rc)
+        rc = demq_job_params_usable(ctx, &p);
+    demq_job_params_release(&p);
+    if (rc) {
+        json_decref(req);
+        return rc;
+    }
+    if (sweep)
+        json_object_set_new(req, "sweep", json_string(sweep));
+    return post(ctx, "/v1/jobs", req, print_submitted);
+}
+
+int demq_cmd_submit(struct demq_ctx *ctx, int argc, char **argv)
+{
+    struct demq_job_opts jo = {.priority = NULL};
+    const char *sweep = NULL;
+    const struct demq_opt opts[] = {{"mu", DEMQ_OPT_STR, &jo.text[DEMQ_P_MU]},
+                                    {"gamma", DEMQ_OPT_STR, &jo.text[DEMQ_P_GAMMA]},
+                                    {"seed", DEMQ_OPT_STR, &jo.text[DEMQ_P_SEED]},
+                                    {"sweep", DEMQ_OPT_STR, &sweep},
+                                    JOB_OPTS(jo),
+                                    DEMQ_OPT_END};
+    char **pos;
+    int n_pos, rc = demq_parse_opts(ctx, argc, argv, opts, 0, &pos, &n_pos);
+    if (rc)
+        return demq_parsed(rc);
+    if (!jo.text[DEMQ_P_MU] || !jo.text[DEMQ_P_GAMMA] || !jo.text[DEMQ_P_SEED])
+        return demq_usage_error(ctx, "--mu, --gamma and --seed are required");
+    return submit(ctx, &jo, sweep);
+}
+
+/* one value of a list into p (the contract's checks) and onto the array */
+static int list_value(struct demq_ctx *ctx, struct demq_job_params *p, enum demq_param_id id,
+                      const char *label, const char *text, json_t *values)
+{
+    int rc = demq_job_param_text(ctx, p, id, label, text);
+    if (!rc)
+        json_array_append_new(values, demq_job_param_json(p, id));
+    return rc;
+}
+
+/* "a-b" of seeds: a <= b, at most 100000 of them */
+static int seed_range(struct demq_ctx *ctx, struct demq_job_params *p, const char *label, char *t,
+                      char *dash, json_t *values)
+{
+    *dash = 0;
+    int rc = demq_job_param_text(ctx, p, DEMQ_P_SEED, label, t);
+    uint64_t a = p->seed;
+    if (!rc)
+        rc = demq_job_param_text(ctx, p, DEMQ_P_SEED, label, dash + 1);
+    if (rc)
+        return rc;
+    if (p->seed < a || p->seed - a >= 100000)
+        return demq_usage_error(ctx, "%s: '%s-%s' is not a range a-b with a <= b", label, t,
+                                dash + 1);
+    for (uint64_t x = a; x <= p->seed; x++)
+        json_array_append_new(values, json_integer((json_int_t)x));
+    return 0;
+}
+
+/* "0,0.1,1" or, for seeds, "1-5,7": each value checked by the contract */
+static int parse_list(struct demq_ctx *ctx, struct demq_job_params *p, enum demq_param_id id,
+                      const char *label, const char *s, json_t **out)
+{
+    *out = json_array();
+    char *copy = strdup(s), *save = NULL;
+    int rc = copy ? 0 : DEMQ_RC_FAILED;
+    for (char *t = copy ? strtok_r(copy, ",", &save) : NULL; t && !rc;
+         t = strtok_r(NULL, ",", &save)) {
+        char *dash = id == DEMQ_P_SEED ? strchr(t + 1, '-') : NULL;
+        rc = dash ? seed_range(ctx, p, label, t, dash, *out)
+                  : list_value(ctx, p, id, label, t, *out);
+    }
+    free(copy);
+    if (!rc && !json_array_size(*out))
+        rc = demq_usage_error(ctx, "%s: an empty list", label);
+    if (rc) {
+        json_decref(*out);
+        *out = NULL;
+    }
+    return rc;
+}
+
+/* the contract's checks across parameters hold for every Gamma of the grid (the number of
+ * cycles of a strain-length job depends on it) */
+static int grid_usable(struct demq_ctx *ctx, struct demq_job_params *p, json_t *gammas)
+{
+    size_t i;
+    json_t *g;
+    json_array_foreach(gammas, i, g)
+    {
+        p->gamma = json_real_value(g);
+        int rc = demq_job_params_usable(ctx, p);
+        if (rc)
+            return rc;
+    }
+    return 0;
+}
+
+static void print_sweep(json_t *r)
+{
+    long long n = demq_int(r, "jobs"), c = demq_int(r, "created");
+    printf("sweep %s: %lld jobs, %lld new, %lld already existed\n", demq_str(r, "sweep"), n, c,
+           n - c);
+}
+
+static int sweep_request(struct demq_ctx *ctx, const char *const lists[3],
+                         const struct demq_job_opts *jo, struct demq_job_params *p, json_t *req)
+{
+    static const enum demq_param_id ids[3] = {DEMQ_P_MU, DEMQ_P_GAMMA, DEMQ_P_SEED};
+    static const char *const fields[3] = {"mu", "gamma", "seeds"};
+    for (int k = 0; k < 3; k++) {
+        char label[16];
+        json_t *values;
+        snprintf(label, sizeof label, "--%s", fields[k]);
+        int rc = parse_list(ctx, p, ids[k], label, lists[k], &values);
+        if (rc)
+            return rc;
+        json_object_set_new(req, fields[k], values);
+    }
+    int rc = demq_job_opts_apply(ctx, jo, p, req);
+    return rc ? rc : grid_usable(ctx, p, json_object_get(req, "gamma"));
+}
+
+int demq_cmd_sweep(struct demq_ctx *ctx, int argc, char **argv)
+{
+    struct demq_job_opts jo = {.priority = NULL};
+    const char *name = NULL, *lists[3] = {NULL, NULL, NULL}; /* mu, gamma, seeds */
+    const struct demq_opt opts[] = {{"name", DEMQ_OPT_STR, &name},
+                                    {"mu", DEMQ_OPT_STR, &lists[0]},
+                                    {"gamma", DEMQ_OPT_STR, &lists[1]},
+                                    {"seeds", DEMQ_OPT_STR, &lists[2]},
+                                    JOB_OPTS(jo),
+                                    DEMQ_OPT_END};
+    char **pos;
+    int n_pos, rc = demq_parse_opts(ctx, argc, argv, opts, 0, &pos, &n_pos);
+    if (rc)
+        return demq_parsed(rc);
+    if (!name || !lists[0] || !lists[1] || !lists[2])
+        return demq_usage_error(ctx, "--name, --mu, --gamma and --seeds are required");
+    struct demq_job_params p;
+    demq_job_params_init(&p);
+    json_t *req = json_pack("{s:s}", "name", name);
+    rc = sweep_request(ctx, lists, &jo, &p, req);
+    demq_job_params_release(&p);
+    if (rc) {
+        json_decref(req);
+        return rc;
+    }
+    return post(ctx, "/v1/sweeps", req, print_sweep);
+}
+
+int demq_cmd_ls(struct demq_ctx *ctx, int argc, char **argv)
+{
+    struct demq_filter f = {NULL, NULL, NULL, NULL};
+    const struct demq_opt opts[] = {{"state", DEMQ_OPT_STR, &f.state},
+                                    {"sweep", DEMQ_OPT_STR, &f.sweep},
+                                    {"mu", DEMQ_OPT_STR, &f.mu},
+                                    {"gamma", DEMQ_OPT_STR, &f.gamma},
+                                    DEMQ_OPT_END};
+    char **pos;
+    int n_pos, rc = demq_parse_opts(ctx, argc, argv, opts, 0, &pos, &n_pos);
+    if (rc)
+        return demq_parsed(rc);
+    double x;
+    if ((f.mu && demq_opt_real(ctx, "--mu", f.mu, &x)) ||
+        (f.gamma && demq_opt_real(ctx, "--gamma", f.gamma, &x)))
+        return DEMQ_RC_USAGE;
+    json_t *jobs;
+    if ((rc = demq_list_jobs(ctx, &f, &jobs)))
+        return rc;
+    if (ctx->is_json) {
+        json_t *o = json_pack("{s:o}", "jobs", jobs);
+        demq_print_json(o);
+        json_decref(o);
+        return 0;
+    }
+    demq_print_header();
+    size_t i;
+    json_t *j;
+    json_array_foreach(jobs, i, j) demq_print_row(j);
+    if (!json_array_size(jobs))
+        printf("(no jobs)\n");
+    json_decref(jobs);
+    return 0;
+}
+
+static void show_params(json_t *j)
+{
+    printf("job %lld  key %s  state %s\n", demq_int(j, "id"), demq_str(j, "key"),
+           demq_str(j, "state"));
+    printf("  mu ");
+    demq_fprint_real(stdout, demq_num(j, "mu"));
+    printf("  Gamma ");
+    demq_fprint_real(stdout, demq_num(j, "gamma"));
+    printf("  seed %lld  N %lld\n", demq_int(j, "seed"), demq_int(j, "n"));
+    printf("  pressure %g  I %g  cycles %s  strain %s  packing %s\n", demq_num(j, "pressure"),
+           demq_num(j, "inertial_number"),
+           json_is_integer(json_object_get(j, "cycles")) ? "set" : "from strain",
+           json_is_number(json_object_get(j, "strain")) ? "set" : "-",
+           json_is_string(json_object_get(j, "packing")) ? demq_str(j, "packing") : "(jammed)");
+    printf("  priority %lld  attempts %lld  failures %lld  engine %s\n", demq_int(j, "priority"),
+           demq_int(j, "attempts"), demq_int(j, "failures"), demq_str(j, "engine_version"));
+    if (json_is_string(json_object_get(j, "last_error")))
+        printf("  last error: %s\n", demq_str(j, "last_error"));
+    json_t *sw = json_object_get(j, "sweeps");
+    if (json_array_size(sw)) {
+        printf("  sweeps:");
+        size_t i;
+        json_t *s;
+        json_array_foreach(sw, i, s) printf(" %s", json_string_value(s));
+        printf("\n");
+    }
+}
+
+static void show_progress(json_t *j)
+{
+    json_t *p = json_object_get(j, "progress");
+    if (!json_is_object(p))
+        return;
+    long long done, total;
+    demq_job_cycles(j, &done, &total);
+    char eta[32];
+    demq_fmt_eta(eta, sizeof eta, demq_num(p, "eta_s"));
+    printf("  progress: %s, cycle %lld/%lld, phi %.5f, pressure %.5g, %.0f steps/s, ETA %s\n",
+           demq_str(p, "state"), done, total, demq_num(p, "phi"), demq_num(p, "pressure"),
+           demq_num(p, "steps_per_s"), eta);
+}
+
+static void show_attempts(json_t *j, const char *jdir)
+{
+    size_t i;
+    json_t *a;
+    json_array_foreach(json_object_get(j, "attempts_list"), i, a)
+    {
+        json_t *es = json_object_get(a, "exit_status"), *sg = json_object_get(a, "term_signal");
+        char how[64] = "";
+        if (json_is_integer(es))
+            snprintf(how, sizeof how, ", exit %lld", (long long)json_integer_value(es));
+        else if (json_is_integer(sg))
+            snprintf(how, sizeof how, ", signal %lld", (long long)json_integer_value(sg));
+        printf("  attempt %lld: %s (pid %lld on %s%s)  log %s/attempts/%lld.log\n",
+               demq_int(a, "n"),
+               json_is_string(json_object_get(a, "outcome")) ? demq_str(a, "outcome") : "running",
+               demq_int(a, "pid"), demq_str(a, "host"), how, jdir, demq_int(a, "n"));
+    }
+}
+
+int demq_cmd_show(struct demq_ctx *ctx, int argc, char **argv)
+{
+    char **pos;
+    int n_pos, rc = demq_parse_opts(ctx, argc, argv, NULL, 1, &pos, &n_pos);
+    if (rc)
+        return demq_parsed(rc);
+    if (n_pos != 1)
+        return demq_usage_error(ctx, "which job? give one id or key");
+    json_t *j;
+    if ((rc = demq_get_job(ctx, pos[0], &j)))
+        return rc;
+    char dir[PATH_MAX], jdir[PATH_MAX];
+    if (!(rc = demq_daemon_state_dir(ctx, dir, sizeof dir)))
+        rc = demq_job_dir(jdir, sizeof jdir, dir, demq_str(j, "key"));
+    if (rc) {
+        json_decref(j);
+        return rc;
+    }
+    json_object_set_new(j, "dir", json_string(jdir));
+    if (ctx->is_json) {
+        json_t *o = json_pack("{s:O}", "job", j);
+        demq_print_json(o);
+        json_decref(o);
+    } else {
+        show_params(j);
+        show_progress(j);
+        show_attempts(j, jdir);
+        printf("  directory %s\n", jdir);
+    }
+    json_decref(j);
+    return 0;
+}

@@ -1,0 +1,131 @@
+/* main.c - demq, the client: a git-style command table over demqd's HTTP/JSON API
+ * (schema/api.md), spoken with libcurl on the daemon's Unix socket. It never opens the queue
+ * database and never parses trajectories: what it shows comes from the API, plus the job
+ * directory's small JSON files and attempt logs when the state directory is on this machine.
+ * Exit status: 0 ok, 1 a failure reported by the daemon, 2 usage, 69 daemon unreachable. */
+#include "demq.h"
+
+#include <string.h>
+
+#define COMMON_HELP                                                                                \
+    "\nCommon options: --socket PATH, --state-dir DIR (else $DEMQ_SOCKET, $DEMQ_STATE,\n"          \
+    "./demq-state), --json, --help.\n"
+
+static const struct demq_cmd cmds[] = {
+    {"submit", demq_cmd_submit, "submit one job",
+     "usage: demq submit --mu X --gamma X --seed N [--n N] [--cycles N | --strain X]\n"
+     "                   [--pressure X] [--inertial-number X] [--priority N] [--packing FILE]\n"
+     "                   [--hires-cycles LIST] [--sweep NAME]\n"
+     "Submits one point; the same point again is the existing job.\n"
+     "example: demq submit --mu 0.1 --gamma 0.05 --seed 1 --n 256 --cycles 3\n" COMMON_HELP},
+    {"sweep", demq_cmd_sweep, "submit a grid mu x Gamma x seeds",
+     "usage: demq sweep --name NAME --mu LIST --gamma LIST --seeds LIST [job options of submit]\n"
+     "LIST: values separated by commas; --seeds also takes ranges (1-5,8). Prints how many\n"
+     "jobs are new and how many existed.\n"
+     "example: demq sweep --name fig2 --mu 0,0.1,1 --gamma 0.01,0.02 --seeds 1-5\n" COMMON_HELP},
+    {"ls", demq_cmd_ls, "list jobs",
+     "usage: demq ls [--state S] [--sweep NAME] [--mu X] [--gamma X] [--json]\n"
+     "A table: id, key, mu, Gamma, seed, state, cycle/total, phi, rate (steps/s), ETA.\n"
+     "S: queued, running, succeeded, failed, cancelled, held.\n"
+     "example: demq ls --sweep fig2 --state running\n" COMMON_HELP},
+    {"show", demq_cmd_show, "one job: parameters, attempts, progress, paths",
+     "usage: demq show ID [--json]\nID: the id of 'demq ls' or the 16-digit key.\n"
+     "example: demq show 3\n" COMMON_HELP},
+    {"watch", demq_cmd_watch, "follow progress until the jobs are done",
+     "usage: demq watch [--sweep NAME] [--interval SEC]\n"
+     "Progress bars per job and overall, redrawn in place on a terminal; one line per change\n"
+     "otherwise. Exits when no watched job is queued or running.\n"
+     "example: demq watch --sweep fig2\n" COMMON_HELP},
+    {"cancel", demq_cmd_cancel, "cancel jobs",
+     "usage: demq cancel ID... | --sweep NAME\n"
+     "A running job checkpoints and stops. With --sweep, jobs already finished are skipped.\n"
+     "example: demq cancel 3 4\n" COMMON_HELP},
+    {"hold", demq_cmd_hold, "hold jobs (a running one checkpoints)",
+     "usage: demq hold ID... | --sweep NAME\nexample: demq hold --sweep fig2\n" COMMON_HELP},
+    {"release", demq_cmd_release, "release held jobs",
+     "usage: demq release ID... | --sweep NAME\nexample: demq release --sweep fig2\n" COMMON_HELP},
+    {"retry", demq_cmd_retry, "queue failed or cancelled jobs again",
+     "usage: demq retry ID... | --sweep NAME\nexample: demq retry 7\n" COMMON_HELP},
+    {"priority", demq_cmd_priority, "set jobs' priority (higher first)",
+     "usage: demq priority N ID... | demq priority N --sweep NAME\n"
+     "example: demq priority 10 3 4\n" COMMON_HELP},
+    {"logs", demq_cmd_logs, "print an attempt's log",
+     "usage: demq logs ID [--attempt N] [--follow]\n"
+     "The engine's stderr of attempt N (default the last), read from the daemon's state\n"
+     "directory (this machine only); --follow waits for more while the attempt runs.\n"
+     "example: demq logs 3 --follow\n" COMMON_HELP},
+    {"export", demq_cmd_export, "per-job summaries as CSV or JSON",
+     "usage: demq export [--sweep NAME] [--format csv|json]\n"
+     "One row per job: its parameters and state, and, for finished jobs, the final observables\n"
+     "of result.json (phi, pressure over the last cycle, Z, wall time). Per-cycle observables\n"
+     "are not exported: they live in each job's trajectory (the 'dir' column).\n"
+     "example: demq export --sweep fig2 > fig2.csv\n" COMMON_HELP},
+    {"analyze", demq_cmd_analyze, "the paper's observables and figures of jobs or a sweep",
+     "usage: demq analyze ID... | --sweep NAME [--output DIR] [--transient X] [--no-plot]\n"
+     "Runs 'demq-engine analyze' on each job that has a trajectory (a running job: the cycles\n"
+     "so far), writing JOB_DIR/analysis.h5 and analysis-cycles.csv (schema/analysis.md); for a\n"
+     "sweep or several jobs also 'demq-engine analyze-sweep' into DIR/sweep.h5 and sweep.csv\n"
+     "(phi_f, Gamma_opt, Gamma_nc, Gamma_C, Gamma_ela per mu; docs/analysis.md); then draws\n"
+     "the paper's panels with scripts/plot-analysis into DIR/figures/ (Debian's\n"
+     "python3-matplotlib and python3-h5py; without them it says how to get them).\n"
+     "DIR defaults to <state-dir>/analysis/NAME (or job-KEY, or selection). --transient X:\n"
+     "the G_s window starts at t_w Gamma >= X (default 20, the paper's; short runs need less).\n"
+     "Runs where the daemon runs: it reads the state directory's files.\n"
+     "example: demq analyze --sweep fig2\n" COMMON_HELP},
+    {"quickstart", demq_cmd_quickstart,
+     "a daemon, a small demonstration sweep, watched, summarised",
+     "usage: demq quickstart [--workers N] [--n 500] [--cycles 10] [--packing FILE]\n"
+     "Starts a daemon on the state directory if none answers, submits the sweep 'quickstart'\n"
+     "(mu 0.1 and 1, Gamma 0.02, 0.05, 0.1, seed 1, N 500, 10 cycles, I = 0.01: a few minutes\n"
+     "on 2 cores), watches it, prints a summary table and writes it to\n"
+     "<state-dir>/quickstart.csv (one row per job, as 'demq export'), and draws phi(t_w)\n"
+     "with scripts/plot-phi (Debian's python3-matplotlib and python3-h5py) into\n"
+     "<state-dir>/phi.png and each job's phi.png; without them it says how to get them.\n"
+     "example: demq quickstart\n" COMMON_HELP},
+    {"daemon", demq_cmd_daemon, "start, stop or ask the daemon",
+     "usage: demq daemon start [--workers N] | stop | status\n"
+     "start: runs demqd (beside demq, ../daemon/, or $DEMQD) in the background on the state\n"
+     "directory and waits until it answers. stop: SIGTERM; workers checkpoint; waits until it\n"
+     "has exited. status: the daemon and its job counts.\n"
+     "example: demq daemon start --workers 2\n" COMMON_HELP},
+};
+
+static void main_help(FILE *f)
+{
+    fprintf(f, "usage: demq COMMAND [OPTIONS]\n\nCommands:\n");
+    for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++)
+        fprintf(f, "  %-11s %s\n", cmds[i].name, cmds[i].summary);
+    fprintf(f, "\nThe daemon is found at --socket PATH, $DEMQ_SOCKET, --state-dir DIR/demqd.sock,\n"
+               "$DEMQ_STATE/demqd.sock or ./demq-state/demqd.sock. 'demq COMMAND --help' for "
+               "more.\n"
+               "Exit status: 0 ok, 1 failure reported by the daemon, 2 usage, 69 no daemon.\n"
+               "example: demq daemon start && demq sweep --name s --mu 0,1 --gamma 0.05 "
+               "--seeds 1-2 && demq watch\n");
+}
+
+static int run(const struct demq_cmd *cmd, int argc, char **argv)
+{
+    struct demq_ctx ctx = {.cmd = cmd};
+    curl_global_init(CURL_GLOBAL_NOTHING);
+    int rc = cmd->fn(&ctx, argc, argv);
+    demq_http_cleanup(&ctx);
+    curl_global_cleanup();
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        main_help(stderr);
+        return DEMQ_RC_USAGE;
+    }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+        main_help(stdout);
+        return 0;
+    }
+    for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++)
+        if (!strcmp(argv[1], cmds[i].name))
+            return run(&cmds[i], argc - 1, argv + 1);
+    fprintf(stderr, "demq: '%s' is not a command; see 'demq --help'\n", argv[1]);
+    return DEMQ_RC_USAGE;
+}

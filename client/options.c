@@ -1,0 +1,243 @@
+/* options.c - command lines: the one option parser of every command (long options only,
+ * anywhere on the line, as git's parse-options), usage errors, strict numbers, and the job
+ * options, validated by the contract (schema/contract) exactly as demqd validates them. It
+ * never talks to the daemon. */
+#include "demq.h"
+
+#include <errno.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+int demq_usage_error(const struct demq_ctx *ctx, const char *fmt, ...)
+{
+    const char *name = ctx->cmd ? ctx->cmd->name : "";
+    va_list ap;
+    va_start(ap, fmt);
+    fprintf(stderr, "demq%s%s: ", *name ? " " : "", name);
+    vfprintf(stderr, fmt, ap);
+    fprintf(stderr, "; see 'demq %s--help'\n", name);
+    va_end(ap);
+    return DEMQ_RC_USAGE;
+}
+
+/* where the daemon is: --socket, $DEMQ_SOCKET, else the state directory's socket */
+static void resolve_socket(struct demq_ctx *ctx)
+{
+    const char *s = ctx->socket_opt ? ctx->socket_opt : getenv("DEMQ_SOCKET");
+    const char *d = ctx->state_dir_opt ? ctx->state_dir_opt : getenv("DEMQ_STATE");
+    if (!d || !*d)
+        d = "./demq-state";
+    snprintf(ctx->state_dir, sizeof ctx->state_dir, "%s", d);
+    if (s && *s)
+        snprintf(ctx->socket, sizeof ctx->socket, "%s", s);
+    else
+        snprintf(ctx->socket, sizeof ctx->socket, "%s/demqd.sock", d);
+}
+
+/* the entry of opts (or of the common options) for "--name": *job_id is set for DEMQ_OPT_JOB */
+static const struct demq_opt *find_opt(const struct demq_opt *opts, const struct demq_opt *common,
+                                       const char *name, enum demq_param_id *job_id)
+{
+    for (const struct demq_opt *t = opts; t && t->name; t++) {
+        if (t->kind != DEMQ_OPT_JOB && !strcmp(t->name, name))
+            return t;
+        if (t->kind == DEMQ_OPT_JOB) {
+            char option[80];
+            snprintf(option, sizeof option, "--%s", name);
+            const struct demq_param *def = demq_param_by_option(option);
+            if (def && (def->flags & DEMQ_PARAM_API) && !(def->flags & DEMQ_PARAM_REQUIRED)) {
+                *job_id = (enum demq_param_id)(def - demq_param_table);
+                return t;
+            }
+        }
+    }
+    for (const struct demq_opt *t = common; t->name; t++)
+        if (!strcmp(t->name, name))
+            return t;
+    return NULL;
+}
+
+/* one option at argv[*i] (the text after "--" in a): its value stored, *i past it */
+static int take_opt(struct demq_ctx *ctx, const struct demq_opt *o, enum demq_param_id job_id,
+                    const char *name, const char *eq, int argc, char **argv, int *i)
+{
+    const char *val = eq ? eq + 1 : NULL;
+    if (o->kind == DEMQ_OPT_FLAG) {
+        if (eq)
+            return demq_usage_error(ctx, "option '--%s' takes no value", name);
+        *(int *)o->val = 1;
+        return 0;
+    }
+    if (!val) {
+        if (*i + 1 >= argc)
+            return demq_usage_error(ctx, "option '--%s' needs a value", name);
+        val = argv[++*i];
+    }
+    if (o->kind == DEMQ_OPT_STR)
+        *(const char **)o->val = val;
+    else
+        ((struct demq_job_opts *)o->val)->text[job_id] = val;
+    return 0;
+}
+
+int demq_parse_opts(struct demq_ctx *ctx, int argc, char **argv, const struct demq_opt *opts,
+                    int max_pos, char ***pos, int *n_pos)
+{
+    const struct demq_opt common[] = {{"socket", DEMQ_OPT_STR, &ctx->socket_opt},
+                                      {"state-dir", DEMQ_OPT_STR, &ctx->state_dir_opt},
+                                      {"json", DEMQ_OPT_FLAG, &ctx->is_json},
+                                      {"help", DEMQ_OPT_FLAG, &ctx->is_help},
+                                      DEMQ_OPT_END};
+    int n = 0, is_positional_only = 0;
+    for (int i = 1; i < argc; i++) {
+        char *a = argv[i];
+        if (is_positional_only || strncmp(a, "--", 2) || !a[2]) {
+            if (!strcmp(a, "--") && !is_positional_only)
+                is_positional_only = 1;
+            else
+                argv[1 + n++] = a; /* i >= 1 + n: nothing unread is overwritten */
+            continue;
+        }
+        char name[64];
+        const char *eq = strchr(a + 2, '=');
+        snprintf(name, sizeof name, "%.*s", eq ? (int)(eq - a - 2) : 63, a + 2);
+        enum demq_param_id job_id = DEMQ_P_COUNT;
+        const struct demq_opt *o = find_opt(opts, common, name, &job_id);
+        if (!o)
+            return demq_usage_error(ctx, "unknown option '--%s'", name);
+        int rc = take_opt(ctx, o, job_id, name, eq, argc, argv, &i);
+        if (rc)
+            return rc;
+    }
+    if (ctx->is_help) {
+        printf("%s", ctx->cmd->help);
+        return DEMQ_RC_HELP;
+    }
+    if (n > max_pos)
+        return demq_usage_error(ctx, "unexpected argument '%s'", argv[1 + max_pos]);
+    *pos = argv + 1;
+    *n_pos = n;
+    resolve_socket(ctx);
+    return 0;
+}
+
+int demq_opt_real(const struct demq_ctx *ctx, const char *option, const char *text, double *x)
+{
+    if (demq_parse_real(text, x))
+        return demq_usage_error(ctx, "%s: '%s' is not a number", option, text);
+    return 0;
+}
+
+/* an optional '-' and the contract's non-negative integer */
+int demq_opt_int(const struct demq_ctx *ctx, const char *option, const char *text, long long *x)
+{
+    uint64_t v;
+    const int is_negative = text[0] == '-';
+    if (demq_parse_u64(text + is_negative, &v) || v > (uint64_t)LLONG_MAX)
+        return demq_usage_error(ctx, "%s: '%s' is not an integer", option, text);
+    *x = is_negative ? -(long long)v : (long long)v;
+    return 0;
+}
+
+/* A value the contract refuses. A malformed number was the client's usage error before the
+ * contract checked job options here; everything else was demqd's refusal (exit 1), and stays
+ * that for now. */
+static int param_error(const struct demq_ctx *ctx, const struct demq_param *def, int rc,
+                       const char *msg)
+{
+    if (rc == -EINVAL && (def->kind == DEMQ_PARAM_REAL || def->kind == DEMQ_PARAM_COUNT))
+        return demq_usage_error(ctx, "%s", msg);
+    fprintf(stderr, "demq: %s\n", msg);
+    return DEMQ_RC_FAILED;
+}
+
+int demq_job_param_text(const struct demq_ctx *ctx, struct demq_job_params *p,
+                        enum demq_param_id id, const char *label, const char *text)
+{
+    const struct demq_param *def = &demq_param_table[id];
+    char err[512];
+    int rc = demq_job_params_set_text(p, def, label, text, err, sizeof err);
+    if (rc == -ENOMEM) {
+        fprintf(stderr, "demq: out of memory\n");
+        return DEMQ_RC_FAILED;
+    }
+    return rc ? param_error(ctx, def, rc, err) : 0;
+}
+
+int demq_job_params_usable(const struct demq_ctx *ctx, const struct demq_job_params *p)
+{
+    (void)ctx;
+    char err[512];
+    if (!demq_job_params_check(p, 1, err, sizeof err))
+        return 0;
+    fprintf(stderr, "demq: %s\n", err);
+    return DEMQ_RC_FAILED;
+}
+
+json_t *demq_job_param_json(const struct demq_job_params *p, enum demq_param_id id)
+{
+    switch (id) {
+    case DEMQ_P_MU:
+        return json_real(p->mu);
+    case DEMQ_P_GAMMA:
+        return json_real(p->gamma);
+    case DEMQ_P_SEED:
+        return json_integer((json_int_t)p->seed);
+    case DEMQ_P_N:
+        return json_integer((json_int_t)p->n);
+    case DEMQ_P_PRESSURE:
+        return json_real(p->pressure);
+    case DEMQ_P_INERTIAL:
+        return json_real(p->inertial_number);
+    case DEMQ_P_CYCLES:
+        return json_integer((json_int_t)p->cycles);
+    case DEMQ_P_STRAIN:
+        return json_real(p->strain);
+    case DEMQ_P_HIRES:
+        return json_string(p->hires_text);
+    case DEMQ_P_PACKING:
+        return json_string(p->packing);
+    default:
+        return NULL; /* not an API field */
+    }
+}
+
+/* demqd wants an absolute path (its workers run in the job directory); the file itself is
+ * checked by demqd */
+static int absolute_path(const char *path, char *out, size_t cap)
+{
+    char cwd[PATH_MAX];
+    if (path[0] == '/' || !getcwd(cwd, sizeof cwd))
+        return snprintf(out, cap, "%s", path) < (int)cap ? 0 : -ENAMETOOLONG;
+    return demq_path_join(out, cap, cwd, path);
+}
+
+int demq_job_opts_apply(const struct demq_ctx *ctx, const struct demq_job_opts *o,
+                        struct demq_job_params *p, json_t *req)
+{
+    for (int id = 0; id < DEMQ_P_COUNT; id++) {
+        const struct demq_param *def = &demq_param_table[id];
+        const char *text = o->text[id];
+        char abs[PATH_MAX];
+        if (!text)
+            continue;
+        if (id == DEMQ_P_PACKING) {
+            if (absolute_path(text, abs, sizeof abs))
+                return demq_usage_error(ctx, "--packing: the path '%s' is too long", text);
+            text = abs;
+        }
+        int rc = demq_job_param_text(ctx, p, (enum demq_param_id)id, def->option, text);
+        if (rc)
+            return rc;
+        json_object_set_new(req, def->name, demq_job_param_json(p, (enum demq_param_id)id));
+    }
+    long long prio = 0;
+    if (o->priority) {
+        if (demq_opt_int(ctx, "--priority", o->priority, &prio))
+            return DEMQ_RC_USAGE;
+        json_object_set_new(req, "priority", json_integer(prio));
+    }
+    return 0;
+}

@@ -1,0 +1,150 @@
+/* watch.c - demq watch: progress bars per job and overall, redrawn in place on a terminal, one
+ * line per change otherwise, until no watched job is queued or running. It only reads the
+ * list of jobs; it changes nothing. */
+#include "demq.h"
+
+#include <string.h>
+#include <sys/ioctl.h>
+#include <unistd.h>
+
+struct watch {
+    const char *sweep;
+    int is_tty, max_rows, n_lines;
+    json_t *last; /* key -> "state cycle" last printed (not a terminal) */
+};
+
+struct totals {
+    long long done, total, n_finished, n_active;
+    double eta_max;
+    int n_hidden;
+};
+
+static void bar(char *out, size_t width, double frac)
+{
+    size_t full = (size_t)(frac * (double)width + 0.5);
+    if (full > width)
+        full = width;
+    for (size_t i = 0; i < width; i++)
+        out[i] = i < full ? '#' : '.';
+    out[width] = 0;
+}
+
+/* a line for one job when it changed (not a terminal) */
+static void print_change(struct watch *w, json_t *j, long long done, long long total,
+                         const char *eta)
+{
+    char now[64];
+    snprintf(now, sizeof now, "%s %lld", demq_shown_state(j), done);
+    if (!strcmp(now, demq_str(w->last, demq_str(j, "key"))))
+        return;
+    printf("job %lld mu %g Gamma %g seed %lld: %s, cycle %lld/%lld, ETA %s\n", demq_int(j, "id"),
+           demq_num(j, "mu"), demq_num(j, "gamma"), demq_int(j, "seed"), demq_shown_state(j), done,
+           total, eta);
+    json_object_set_new(w->last, demq_str(j, "key"), json_string(now));
+}
+
+static void watch_job(struct watch *w, json_t *j, struct totals *t, int is_crowded)
+{
+    long long done, total;
+    demq_job_cycles(j, &done, &total);
+    const char *st = demq_str(j, "state");
+    t->done += done;
+    t->total += total;
+    t->n_finished += demq_is_done_state(st);
+    t->n_active += !strcmp(st, "queued") || !strcmp(st, "running");
+    double eta = !strcmp(st, "running") ? demq_num(json_object_get(j, "progress"), "eta_s") : -1;
+    if (eta > t->eta_max)
+        t->eta_max = eta;
+    char b[32], e[32];
+    bar(b, 20, total ? (double)done / (double)total : 0);
+    demq_fmt_eta(e, sizeof e, eta);
+    if (!w->is_tty) {
+        print_change(w, j, done, total, e);
+    } else if (is_crowded && (demq_is_done_state(st) || w->n_lines >= w->max_rows)) {
+        t->n_hidden++;
+    } else {
+        printf("%5lld mu %-6.3g Gamma %-6.3g seed %-4lld %-10s [%s] %lld/%lld ETA %s\n",
+               demq_int(j, "id"), demq_num(j, "mu"), demq_num(j, "gamma"), demq_int(j, "seed"),
+               demq_shown_state(j), b, done, total, e);
+        w->n_lines++;
+    }
+}
+
+static void print_total(struct watch *w, const struct totals *t, size_t n, int is_over)
+{
+    char b[64], e[32];
+    bar(b, 40, t->total ? (double)t->done / (double)t->total : 0);
+    demq_fmt_eta(e, sizeof e, t->eta_max);
+    if (w->is_tty && t->n_hidden) {
+        printf("      (%d more jobs, finished or below)\n", t->n_hidden);
+        w->n_lines++;
+    }
+    if (w->is_tty || is_over) {
+        printf("%s%s: %lld/%zu jobs finished [%s] %lld/%lld cycles, ETA %s\n",
+               w->sweep ? "sweep " : "all jobs", w->sweep ? w->sweep : "", t->n_finished, n, b,
+               t->done, t->total, e);
+        w->n_lines++;
+    }
+    if (is_over && t->n_finished < (long long)n)
+        printf("(%lld held: 'demq release' them to go on)\n", (long long)n - t->n_finished);
+    fflush(stdout);
+}
+
+/* one drawing; *is_over when no job is queued or running */
+static int watch_once(struct demq_ctx *ctx, struct watch *w, int *is_over)
+{
+    const struct demq_filter f = {.sweep = w->sweep};
+    json_t *jobs;
+    int rc = demq_list_jobs(ctx, &f, &jobs);
+    if (rc)
+        return rc;
+    if (!json_array_size(jobs)) {
+        fprintf(stderr, "demq: no jobs%s%s to watch; submit some with 'demq sweep'\n",
+                w->sweep ? " in sweep " : "", w->sweep ? w->sweep : "");
+        json_decref(jobs);
+        return DEMQ_RC_FAILED;
+    }
+    if (w->is_tty && w->n_lines)
+        printf("\033[%dA\033[J", w->n_lines); /* back to the top of the last drawing */
+    w->n_lines = 0;
+    /* a drawing taller than the terminal cannot be redrawn in place: then only the jobs not
+     * finished are drawn, as many as fit, and a count of the others */
+    struct totals t = {.eta_max = -1};
+    const int is_crowded = (int)json_array_size(jobs) > w->max_rows;
+    size_t i;
+    json_t *j;
+    json_array_foreach(jobs, i, j) watch_job(w, j, &t, is_crowded);
+    *is_over = t.n_active == 0;
+    print_total(w, &t, json_array_size(jobs), *is_over);
+    json_decref(jobs);
+    return 0;
+}
+
+int demq_watch(struct demq_ctx *ctx, const char *sweep, double interval_s)
+{
+    struct watch w = {.sweep = sweep, .is_tty = isatty(1), .max_rows = 40};
+    struct winsize ws = {0};
+    if (w.is_tty && !ioctl(1, TIOCGWINSZ, &ws) && ws.ws_row > 4)
+        w.max_rows = ws.ws_row - 3;
+    w.last = json_object();
+    int rc, is_over = 0;
+    while (!(rc = watch_once(ctx, &w, &is_over)) && !is_over)
+        demq_sleep_ms((long)(interval_s * 1000));
+    json_decref(w.last);
+    return rc;
+}
+
+int demq_cmd_watch(struct demq_ctx *ctx, int argc, char **argv)
+{
+    const char *sweep = NULL, *interval = NULL;
+    const struct demq_opt opts[] = {
+        {"sweep", DEMQ_OPT_STR, &sweep}, {"interval", DEMQ_OPT_STR, &interval}, DEMQ_OPT_END};
+    char **pos;
+    int n_pos, rc = demq_parse_opts(ctx, argc, argv, opts, 0, &pos, &n_pos);
+    if (rc)
+        return demq_parsed(rc);
+    double interval_s = 1;
+    if (interval && (demq_parse_real(interval, &interval_s) || interval_s < 0.05))
+        return demq_usage_error(ctx, "--interval: give seconds, at least 0.05");
+    return demq_watch(ctx, sweep, interval_s);
+}
