@@ -124,6 +124,27 @@ check [ "$(st)" = "queued 0" ]
 expect 0 "" -- "$demq" priority 7 1
 check [ "$(st)" = "queued 7" ]
 expect 2 "not an integer" -- "$demq" priority high 1
+
+echo "== ids that name no job: no crash, the other jobs done, one line per failure =="
+# issue 16 item 12: these segfaulted (an uninitialised json_t *), and 'cancel 1 999999' freed a
+# reply twice; valgrind, when installed, sees that even where the heap survives it
+memcheck=
+if command -v valgrind >/dev/null; then
+  memcheck="valgrind -q --error-exitcode=99 --leak-check=no"
+else
+  echo "(valgrind not found: demq's memory errors are not checked here)"
+fi
+for a in cancel hold release retry; do
+  expect 1 "no job 999999; list them with 'demq ls'" -- $memcheck "$demq" $a 999999
+  check [ "$(wc -l <err.txt)" = 1 ]
+done
+expect 1 "no job 999999" -- $memcheck "$demq" cancel 1 999999
+check grep -q "^job 1 ($key): cancelled" out.txt
+check [ "$(st)" = "cancelled 7" ]
+expect 1 "no job 999998" -- $memcheck "$demq" retry 999998 1 999999
+check grep -q "^job 1 ($key): queued" out.txt
+check [ "$(grep -c "^demq: no job 99999[89]" err.txt)" = 2 ] && [ "$(wc -l <err.txt)" = 2 ]
+check [ "$(st)" = "queued 7" ]
 expect 0 "" -- "$demq" hold --sweep s --json
 check jsonok
 check [ "$(jget 'len(j["jobs"]), j["skipped"]')" = "4 0" ]
