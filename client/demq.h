@@ -70,6 +70,8 @@ int demq_usage_error(const struct demq_ctx *ctx, const char *fmt, ...)
  * max_pos positional arguments is a usage error. */
 int demq_parse_opts(struct demq_ctx *ctx, int argc, char **argv, const struct demq_opt *opts,
                     int max_pos, char ***pos, int *n_pos);
+/* The name of names[0 .. n) closest to typed, if it is close enough to be a typo; else NULL. */
+const char *demq_suggest(const char *typed, const char *const *names, size_t n);
 /* Strict numbers of options (the contract's parsers): a usage error names the option. */
 int demq_opt_real(const struct demq_ctx *ctx, const char *option, const char *text, double *x);
 int demq_opt_int(const struct demq_ctx *ctx, const char *option, const char *text, long long *x);

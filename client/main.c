@@ -90,42 +90,132 @@ static const struct demq_cmd cmds[] = {
      "example: demq daemon start --workers 2\n" COMMON_HELP},
 };
 
+#define N_CMDS (sizeof cmds / sizeof cmds[0])
+
 static void main_help(FILE *f)
 {
-    fprintf(f, "usage: demq COMMAND [OPTIONS]\n\nCommands:\n");
-    for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++)
+    fprintf(f, "usage: demq [--socket PATH | --state-dir DIR] [--json] COMMAND [OPTIONS]\n"
+               "       demq --version | --help | help COMMAND\n\nCommands:\n");
+    for (size_t i = 0; i < N_CMDS; i++)
         fprintf(f, "  %-11s %s\n", cmds[i].name, cmds[i].summary);
     fprintf(f, "\nThe daemon is found at --socket PATH, $DEMQ_SOCKET, --state-dir DIR/demqd.sock,\n"
                "$DEMQ_STATE/demqd.sock or ./demq-state/demqd.sock. 'demq COMMAND --help' for "
                "more.\n"
+               "The options --socket, --state-dir, --json and --help go before or after the "
+               "command.\n"
                "Exit status: 0 ok, 1 failure reported by the daemon, 2 usage, 69 no daemon.\n"
                "example: demq daemon start && demq sweep --name s --mu 0,1 --gamma 0.05 "
                "--seeds 1-2 && demq watch\n");
 }
 
-static int run(const struct demq_cmd *cmd, int argc, char **argv)
+static const struct demq_cmd *find_cmd(const char *name)
 {
-    struct demq_ctx ctx = {.cmd = cmd};
+    for (size_t i = 0; i < N_CMDS; i++)
+        if (!strcmp(name, cmds[i].name))
+            return &cmds[i];
+    return NULL;
+}
+
+/* "'sumbit' is not a command (did you mean 'submit'?)" */
+static int not_a_command(const struct demq_ctx *ctx, const char *name)
+{
+    const char *names[N_CMDS + 1];
+    for (size_t i = 0; i < N_CMDS; i++)
+        names[i] = cmds[i].name;
+    names[N_CMDS] = "help";
+    const char *s = demq_suggest(name, names, N_CMDS + 1);
+    if (s)
+        return demq_usage_error(ctx, "'%s' is not a command (did you mean '%s'?)", name, s);
+    return demq_usage_error(ctx, "'%s' is not a command", name);
+}
+
+/* demq help [COMMAND] */
+static int help(const struct demq_ctx *ctx, int argc, char **argv)
+{
+    if (argc < 2) {
+        main_help(stdout);
+        return 0;
+    }
+    const struct demq_cmd *cmd = find_cmd(argv[1]);
+    if (!cmd)
+        return not_a_command(ctx, argv[1]);
+    printf("%s", cmd->help);
+    return 0;
+}
+
+/* One option before the command; "--name=value" or "--name value". Returns 1 if a was one
+ * of them (*i past it), 0 if not, or an exit status (as a negative number). */
+static int global_value(struct demq_ctx *ctx, const char *name, const char **val, int argc,
+                        char **argv, int *i)
+{
+    size_t len = strlen(name);
+    const char *a = argv[*i];
+    if (strncmp(a, name, len) || (a[len] && a[len] != '='))
+        return 0;
+    if (a[len] == '=') {
+        *val = a + len + 1;
+    } else if (*i + 1 < argc) {
+        *val = argv[++*i];
+    } else {
+        demq_usage_error(ctx, "option '%s' needs a value", name);
+        return -DEMQ_RC_USAGE;
+    }
+    return 1;
+}
+
+/* The options before the command: *i is left at the command (or argc). */
+static int global_opts(struct demq_ctx *ctx, int argc, char **argv, int *i, int *is_version)
+{
+    for (; *i < argc && argv[*i][0] == '-'; ++*i) {
+        const char *a = argv[*i];
+        int got = global_value(ctx, "--socket", &ctx->socket_opt, argc, argv, i);
+        if (!got)
+            got = global_value(ctx, "--state-dir", &ctx->state_dir_opt, argc, argv, i);
+        if (got < 0)
+            return -got;
+        if (got)
+            continue;
+        if (!strcmp(a, "--json"))
+            ctx->is_json = 1;
+        else if (!strcmp(a, "--help") || !strcmp(a, "-h"))
+            ctx->is_help = 1;
+        else if (!strcmp(a, "--version"))
+            *is_version = 1;
+        else if (!strcmp(a, "--")) {
+            ++*i;
+            break;
+        } else
+            return demq_usage_error(ctx, "unknown option '%s'", a);
+    }
+    return 0;
+}
+
+static int run(struct demq_ctx *ctx, int argc, char **argv)
+{
     curl_global_init(CURL_GLOBAL_NOTHING);
-    int rc = cmd->fn(&ctx, argc, argv);
-    demq_http_cleanup(&ctx);
+    int rc = ctx->cmd->fn(ctx, argc, argv);
+    demq_http_cleanup(ctx);
     curl_global_cleanup();
     return rc;
 }
 
 int main(int argc, char **argv)
 {
-    if (argc < 2) {
-        main_help(stderr);
-        return DEMQ_RC_USAGE;
-    }
-    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
-        main_help(stdout);
+    struct demq_ctx ctx = {.cmd = NULL};
+    int i = 1, is_version = 0, rc = global_opts(&ctx, argc, argv, &i, &is_version);
+    if (rc)
+        return rc;
+    if (is_version) {
+        printf("demq %s\n", DEMQ_VERSION);
         return 0;
     }
-    for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++)
-        if (!strcmp(argv[1], cmds[i].name))
-            return run(&cmds[i], argc - 1, argv + 1);
-    fprintf(stderr, "demq: '%s' is not a command; see 'demq --help'\n", argv[1]);
-    return DEMQ_RC_USAGE;
+    if (i == argc) {
+        main_help(ctx.is_help ? stdout : stderr);
+        return ctx.is_help ? 0 : DEMQ_RC_USAGE;
+    }
+    if (!strcmp(argv[i], "help"))
+        return help(&ctx, argc - i, argv + i);
+    if (!(ctx.cmd = find_cmd(argv[i])))
+        return not_a_command(&ctx, argv[i]);
+    return run(&ctx, argc - i, argv + i);
 }

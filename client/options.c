@@ -12,14 +12,61 @@
 
 int demq_usage_error(const struct demq_ctx *ctx, const char *fmt, ...)
 {
-    const char *name = ctx->cmd ? ctx->cmd->name : "";
+    const char *name = ctx->cmd ? ctx->cmd->name : "", *sp = *name ? " " : "";
     va_list ap;
     va_start(ap, fmt);
-    fprintf(stderr, "demq%s%s: ", *name ? " " : "", name);
+    fprintf(stderr, "demq%s%s: ", sp, name);
     vfprintf(stderr, fmt, ap);
-    fprintf(stderr, "; see 'demq %s--help'\n", name);
+    fprintf(stderr, "; see 'demq %s%s--help'\n", name, sp);
     va_end(ap);
     return DEMQ_RC_USAGE;
+}
+
+/* The optimal string alignment distance of a and b (edits, with swaps of neighbours), for
+ * "did you mean": names are short, so the three rows fit on the stack. */
+static size_t edit_distance(const char *a, const char *b)
+{
+    size_t na = strlen(a), nb = strlen(b);
+    if (na > 63 || nb > 63)
+        return (size_t)-1;
+    size_t rows[3][64], *prev2 = rows[0], *prev = rows[1], *cur = rows[2];
+    for (size_t j = 0; j <= nb; j++)
+        prev[j] = j;
+    for (size_t i = 1; i <= na; i++) {
+        cur[0] = i;
+        for (size_t j = 1; j <= nb; j++) {
+            size_t cost = a[i - 1] != b[j - 1], d = prev[j - 1] + cost;
+            if (prev[j] + 1 < d)
+                d = prev[j] + 1;
+            if (cur[j - 1] + 1 < d)
+                d = cur[j - 1] + 1;
+            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] &&
+                prev2[j - 2] + 1 < d)
+                d = prev2[j - 2] + 1;
+            cur[j] = d;
+        }
+        size_t *t = prev2;
+        prev2 = prev;
+        prev = cur;
+        cur = t;
+    }
+    return prev[nb];
+}
+
+const char *demq_suggest(const char *typed, const char *const *names, size_t n)
+{
+    const char *best = NULL;
+    size_t best_d = (size_t)-1, len = strlen(typed);
+    for (size_t i = 0; i < n; i++) {
+        size_t d = edit_distance(typed, names[i]);
+        if (len >= 2 && !strncmp(names[i], typed, len))
+            d = 1; /* a prefix: "sub" for submit */
+        if (d < best_d) {
+            best_d = d;
+            best = names[i];
+        }
+    }
+    return best_d <= 2 && best_d < len ? best : NULL;
 }
 
 /* where the daemon is: --socket, $DEMQ_SOCKET, else the state directory's socket */
@@ -57,6 +104,28 @@ static const struct demq_opt *find_opt(const struct demq_opt *opts, const struct
         if (!strcmp(t->name, name))
             return t;
     return NULL;
+}
+
+/* "unknown option '--stat' (did you mean '--state'?)" */
+static int unknown_opt(const struct demq_ctx *ctx, const struct demq_opt *opts,
+                       const struct demq_opt *common, const char *name)
+{
+    const char *names[64];
+    size_t n = 0;
+    for (const struct demq_opt *t = opts; t && t->name && n < 48; t++)
+        if (t->kind != DEMQ_OPT_JOB)
+            names[n++] = t->name;
+        else
+            for (size_t i = 0; i < DEMQ_P_COUNT && n < 48; i++)
+                if ((demq_param_table[i].flags & DEMQ_PARAM_API) &&
+                    !(demq_param_table[i].flags & DEMQ_PARAM_REQUIRED))
+                    names[n++] = demq_param_table[i].option + 2;
+    for (const struct demq_opt *t = common; t->name; t++)
+        names[n++] = t->name;
+    const char *s = demq_suggest(name, names, n);
+    if (s)
+        return demq_usage_error(ctx, "unknown option '--%s' (did you mean '--%s'?)", name, s);
+    return demq_usage_error(ctx, "unknown option '--%s'", name);
 }
 
 /* one option at argv[*i] (the text after "--" in a): its value stored, *i past it */
@@ -106,7 +175,7 @@ int demq_parse_opts(struct demq_ctx *ctx, int argc, char **argv, const struct de
         enum demq_param_id job_id = DEMQ_P_COUNT;
         const struct demq_opt *o = find_opt(opts, common, name, &job_id);
         if (!o)
-            return demq_usage_error(ctx, "unknown option '--%s'", name);
+            return unknown_opt(ctx, opts, common, name);
         int rc = take_opt(ctx, o, job_id, name, eq, argc, argv, &i);
         if (rc)
             return rc;

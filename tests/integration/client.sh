@@ -30,8 +30,21 @@ for c in submit sweep ls show watch cancel hold release retry priority logs expo
   expect 0 "" -- "$demq" $c --help
   check grep -q "^example: demq $c" out.txt
 done
-expect 2 "usage: demq COMMAND" -- "$demq"
-expect 2 "'frobnicate' is not a command" -- "$demq" frobnicate
+expect 2 "usage: demq .*COMMAND" -- "$demq"
+expect 2 "'frobnicate' is not a command; see 'demq --help'" -- "$demq" frobnicate
+expect 0 "" -- "$demq" --version
+check grep -q "^demq [0-9][0-9.]*$" out.txt
+expect 0 "" -- "$demq" help show
+check grep -q "^example: demq show" out.txt
+expect 0 "" -- "$demq" --help ls
+check grep -q "^example: demq ls" out.txt
+expect 0 "" -- "$demq" help
+check grep -q "^  submit" out.txt
+expect 2 "'frob' is not a command" -- "$demq" help frob
+expect 2 "'sumbit' is not a command (did you mean 'submit'?)" -- "$demq" sumbit
+expect 2 "unknown option '--stat' (did you mean '--state'?); see 'demq ls --help'" -- "$demq" ls --stat x
+expect 2 "unknown option '--frob'; see 'demq --help'" -- "$demq" --frob ls
+expect 2 "option '--state-dir' needs a value" -- "$demq" --state-dir
 expect 2 "are required" -- "$demq" submit --gamma 0.05 --seed 1
 expect 2 "--mu expects a number, got 'x'" -- "$demq" submit --mu x --gamma 0.05 --seed 1
 expect 2 "unknown option '--colour'" -- "$demq" ls --colour red
@@ -53,6 +66,9 @@ for args in "ls" "show 1" "submit --mu 0.1 --gamma 0.05 --seed 1" \
   expect 69 "no daemon at '$state/demqd.sock'; start one with 'demq daemon start'" -- "$demq" $args
 done
 expect 69 "no daemon at '$work/x.sock'" -- "$demq" ls --socket "$work/x.sock"
+expect 69 "no daemon at '$work/g.sock'" -- "$demq" --socket "$work/g.sock" ls
+expect 69 "no daemon at '$work/g.sock'" -- "$demq" --socket="$work/g.sock" --json ls
+expect 69 "no daemon at '$work/gs/demqd.sock'" -- "$demq" --state-dir "$work/gs" daemon stop
 expect 69 "no daemon at '$work/e.sock'" -- env DEMQ_SOCKET="$work/e.sock" "$demq" ls
 expect 69 "no daemon at './demq-state/demqd.sock'" -- env -u DEMQ_STATE "$demq" ls
 expect 1 "demqd exited with status" -- env DEMQD=/bin/false "$demq" daemon start
@@ -69,6 +85,10 @@ check jsonok
 check [ "$(jget 'j["status"]["workers"], j["summary"]["states"]["total"]')" = "0 0" ]
 expect 0 "" -- "$demq" daemon status
 check grep -q "workers 0, running 0" out.txt
+expect 0 "" -- env -u DEMQ_STATE "$demq" --state-dir "$state" --json daemon status
+check jsonok
+expect 0 "" -- "$demq" --json ls
+check [ "$(jget 'j["jobs"]')" = "[]" ]
 
 echo "== submit and sweep =="
 expect 0 "" -- "$demq" submit --mu 0.1 --gamma 0.05 --seed 1 $J
@@ -222,6 +242,6 @@ expect 0 "" -- "$demq" watch --sweep r --interval 0.2
 check grep -q "^sweep r: 4/4 jobs finished" out.txt
 expect 0 "" -- "$demq" ls --sweep r --state succeeded --json
 check [ "$(jget 'len(j["jobs"])')" = 4 ]
-expect 0 "" -- "$demq" daemon stop
+expect 0 "" -- env -u DEMQ_STATE "$demq" --state-dir "$state" daemon stop
 check [ ! -S "$state/demqd.sock" ]
 summary
