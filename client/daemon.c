@@ -47,7 +47,7 @@ static void exec_demqd(const struct demq_ctx *ctx, const char *bin, const char *
     args[k++] = bin;
     args[k++] = "--state-dir";
     args[k++] = ctx->state_dir;
-    if (ctx->socket_opt || getenv("DEMQ_SOCKET")) {
+    if (ctx->has_own_socket) {
         args[k++] = "--socket";
         args[k++] = ctx->socket;
     }
@@ -105,6 +105,25 @@ static int wait_up(struct demq_ctx *ctx, pid_t pid, const char *errpath)
     return DEMQ_RC_NO_DAEMON;
 }
 
+/* the directory and its missing parents (mode 0700: the owner's, as demqd wants) */
+static int mkdir_p(const char *dir)
+{
+    char p[PATH_MAX];
+    if (snprintf(p, sizeof p, "%s", dir) >= (int)sizeof p) {
+        errno = ENAMETOOLONG;
+        return -1;
+    }
+    for (char *s = p + 1; *s; s++) {
+        if (*s != '/')
+            continue;
+        *s = 0;
+        if (mkdir(p, 0700) && errno != EEXIST)
+            return -1;
+        *s = '/';
+    }
+    return mkdir(p, 0700) && errno != EEXIST ? -1 : 0;
+}
+
 int demq_daemon_start(struct demq_ctx *ctx, const char *workers)
 {
     json_t *s;
@@ -119,7 +138,7 @@ int demq_daemon_start(struct demq_ctx *ctx, const char *workers)
                         "its path\n");
         return DEMQ_RC_NO_DAEMON;
     }
-    if (mkdir(ctx->state_dir, 0700) && errno != EEXIST) {
+    if (mkdir_p(ctx->state_dir)) {
         fprintf(stderr, "demq: cannot create '%s': %s\n", ctx->state_dir, strerror(errno));
         return DEMQ_RC_FAILED;
     }
@@ -181,14 +200,15 @@ static int daemon_stop(struct demq_ctx *ctx)
     return DEMQ_RC_FAILED;
 }
 
-static void print_status(json_t *s, json_t *sum)
+static void print_status(const struct demq_ctx *ctx, json_t *s, json_t *sum)
 {
     json_t *st = json_object_get(sum, "states");
     printf("demqd %s, pid %lld on %s, up %.0f s%s\n", demq_str(s, "version"), demq_int(s, "pid"),
            demq_str(s, "host"), demq_num(s, "uptime_s"),
            json_is_true(json_object_get(s, "is_stopping")) ? " (stopping)" : "");
-    printf("  state dir %s\n  socket    %s\n  engine    %s (%s)\n", demq_str(s, "state_dir"),
-           demq_str(s, "socket"), demq_str(s, "engine"), demq_str(s, "engine_version"));
+    printf("  state dir %s\n  socket    %s (found by %s)\n  engine    %s (%s)\n",
+           demq_str(s, "state_dir"), demq_str(s, "socket"), ctx->found_by, demq_str(s, "engine"),
+           demq_str(s, "engine_version"));
     printf("  workers %lld, running %lld\n", demq_int(s, "workers"), demq_int(s, "running"));
     printf("  jobs: %lld total, %lld queued, %lld running, %lld succeeded, %lld failed, "
            "%lld cancelled, %lld held\n",
@@ -208,11 +228,12 @@ static int daemon_status(struct demq_ctx *ctx)
         return rc;
     }
     if (ctx->is_json) {
-        json_t *o = json_pack("{s:O, s:O}", "status", s, "summary", sum);
+        json_t *o =
+            json_pack("{s:O, s:O, s:s}", "status", s, "summary", sum, "found_by", ctx->found_by);
         demq_print_json(o);
         json_decref(o);
     } else {
-        print_status(s, sum);
+        print_status(ctx, s, sum);
     }
     json_decref(s);
     json_decref(sum);

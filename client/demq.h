@@ -35,6 +35,8 @@ struct demq_ctx {
     const char *socket_opt, *state_dir_opt; /* --socket, --state-dir as given, or NULL */
     int is_json, is_help;
     char socket[PATH_MAX], state_dir[PATH_MAX]; /* resolved by demq_parse_opts */
+    char found_by[PATH_MAX + 64];               /* the rule that gave the socket */
+    int has_own_socket;                         /* the socket is not state_dir/demqd.sock */
     CURL *curl;
 };
 
@@ -91,6 +93,13 @@ static inline int demq_parsed(int rc)
 {
     return rc == DEMQ_RC_HELP ? DEMQ_RC_OK : rc;
 }
+
+/* ---- where.c: where the daemon is ----------------------------------------------------- */
+
+/* The socket and state directory from the options, the environment, the config file or the
+ * per-user default (where.c says in which order), and the rule in found_by. 0 or an exit
+ * status (a malformed config file is a usage error). */
+int demq_resolve_daemon(struct demq_ctx *ctx);
 
 /* ---- http.c: the daemon's API (schema/api.md) ------------------------------------------- */
 

@@ -8,8 +8,8 @@
 #include <string.h>
 
 #define COMMON_HELP                                                                                \
-    "\nCommon options: --socket PATH, --state-dir DIR (else $DEMQ_SOCKET, $DEMQ_STATE,\n"          \
-    "./demq-state), --json, --help.\n"
+    "\nCommon options, before or after the command: --socket PATH, --state-dir DIR (where the\n"   \
+    "daemon is: 'demq --help'), --json, --help.\n"
 
 static const struct demq_cmd cmds[] = {
     {"submit", demq_cmd_submit, "submit one job",
@@ -98,11 +98,13 @@ static void main_help(FILE *f)
                "       demq --version | --help | help COMMAND\n\nCommands:\n");
     for (size_t i = 0; i < N_CMDS; i++)
         fprintf(f, "  %-11s %s\n", cmds[i].name, cmds[i].summary);
-    fprintf(f, "\nThe daemon is found at --socket PATH, $DEMQ_SOCKET, --state-dir DIR/demqd.sock,\n"
-               "$DEMQ_STATE/demqd.sock or ./demq-state/demqd.sock. 'demq COMMAND --help' for "
-               "more.\n"
-               "The options --socket, --state-dir, --json and --help go before or after the "
-               "command.\n"
+    fprintf(f, "\nWhere the daemon is, the first rule that is set: --socket PATH, $DEMQ_SOCKET,\n"
+               "--state-dir DIR (its DIR/demqd.sock), $DEMQ_STATE, the config file\n"
+               "$XDG_CONFIG_HOME/demq/config or ~/.config/demq/config (lines 'state-dir = DIR'\n"
+               "or 'socket = PATH', absolute or ~/...), else the per-user default\n"
+               "$XDG_STATE_HOME/demq or ~/.local/state/demq. 'demq daemon status' says which.\n"
+               "The options --socket, --state-dir, --json and --help go before or after the\n"
+               "command. 'demq COMMAND --help' for more.\n"
                "Exit status: 0 ok, 1 failure reported by the daemon, 2 usage, 69 no daemon.\n"
                "example: demq daemon start && demq sweep --name s --mu 0,1 --gamma 0.05 "
                "--seeds 1-2 && demq watch\n");

@@ -69,20 +69,6 @@ const char *demq_suggest(const char *typed, const char *const *names, size_t n)
     return best_d <= 2 && best_d < len ? best : NULL;
 }
 
-/* where the daemon is: --socket, $DEMQ_SOCKET, else the state directory's socket */
-static void resolve_socket(struct demq_ctx *ctx)
-{
-    const char *s = ctx->socket_opt ? ctx->socket_opt : getenv("DEMQ_SOCKET");
-    const char *d = ctx->state_dir_opt ? ctx->state_dir_opt : getenv("DEMQ_STATE");
-    if (!d || !*d)
-        d = "./demq-state";
-    snprintf(ctx->state_dir, sizeof ctx->state_dir, "%s", d);
-    if (s && *s)
-        snprintf(ctx->socket, sizeof ctx->socket, "%s", s);
-    else
-        snprintf(ctx->socket, sizeof ctx->socket, "%s/demqd.sock", d);
-}
-
 /* the entry of opts (or of the common options) for "--name": *job_id is set for DEMQ_OPT_JOB */
 static const struct demq_opt *find_opt(const struct demq_opt *opts, const struct demq_opt *common,
                                        const char *name, enum demq_param_id *job_id)
@@ -188,8 +174,7 @@ int demq_parse_opts(struct demq_ctx *ctx, int argc, char **argv, const struct de
         return demq_usage_error(ctx, "unexpected argument '%s'", argv[1 + max_pos]);
     *pos = argv + 1;
     *n_pos = n;
-    resolve_socket(ctx);
-    return 0;
+    return demq_resolve_daemon(ctx);
 }
 
 int demq_opt_real(const struct demq_ctx *ctx, const char *option, const char *text, double *x)

@@ -86,3 +86,8 @@ add_test(NAME client
                  $<TARGET_FILE:demqd> $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
 set_tests_properties(client PROPERTIES LABELS integration FIXTURES_REQUIRED daemon_packing
                      TIMEOUT 300 PROCESSORS 2)
+# where demq finds the daemon: options, environment, config file, per-user default
+add_test(NAME client_where
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/client_where.sh $<TARGET_FILE:demq>
+                 $<TARGET_FILE:demqd>)
+set_tests_properties(client_where PROPERTIES LABELS integration TIMEOUT 120)

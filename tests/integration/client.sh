@@ -70,7 +70,8 @@ expect 69 "no daemon at '$work/g.sock'" -- "$demq" --socket "$work/g.sock" ls
 expect 69 "no daemon at '$work/g.sock'" -- "$demq" --socket="$work/g.sock" --json ls
 expect 69 "no daemon at '$work/gs/demqd.sock'" -- "$demq" --state-dir "$work/gs" daemon stop
 expect 69 "no daemon at '$work/e.sock'" -- env DEMQ_SOCKET="$work/e.sock" "$demq" ls
-expect 69 "no daemon at './demq-state/demqd.sock'" -- env -u DEMQ_STATE "$demq" ls
+expect 69 "no daemon at '$work/h/.local/state/demq/demqd.sock'" -- \
+  env -u DEMQ_STATE -u XDG_STATE_HOME -u XDG_CONFIG_HOME HOME="$work/h" "$demq" ls
 expect 1 "demqd exited with status" -- env DEMQD=/bin/false "$demq" daemon start
 expect 69 "cannot find demqd" -- env DEMQD=/nonexistent "$demq" daemon start
 
