@@ -67,7 +67,7 @@ static int do_action(struct demq_ctx *ctx, const char *name, int argc, char **ar
     if (!strcmp(name, "priority")) {
         if (n_pos < 1)
             return demq_usage_error(ctx, "give the priority, then the jobs");
-        if (demq_opt_int(ctx, "--priority", pos[0], &a.priority))
+        if (demq_opt_priority(ctx, pos[0], &a.priority))
             return DEMQ_RC_USAGE;
         first = 1;
     }

@@ -77,6 +77,11 @@ const char *demq_suggest(const char *typed, const char *const *names, size_t n);
 /* Strict numbers of options (the contract's parsers): a usage error names the option. */
 int demq_opt_real(const struct demq_ctx *ctx, const char *option, const char *text, double *x);
 int demq_opt_int(const struct demq_ctx *ctx, const char *option, const char *text, long long *x);
+/* A priority as demqd takes it: an integer, |p| <= 1e9. */
+#define DEMQ_PRIORITY_MAX 1000000000LL
+int demq_opt_priority(const struct demq_ctx *ctx, const char *text, long long *x);
+/* --name or --sweep: a sweep's name as demqd takes it, or a usage error. */
+int demq_opt_name(const struct demq_ctx *ctx, const char *option, const char *name);
 /* The job options given, checked by the contract as demqd checks them, into p and as API
  * fields into req; a relative --packing becomes absolute. Returns 0 or an exit status. */
 int demq_job_opts_apply(const struct demq_ctx *ctx, const struct demq_job_opts *o,

@@ -4,6 +4,7 @@
 
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #define JOB_OPTS(jo)                                                                               \
     {"priority", DEMQ_OPT_STR, &(jo).priority},                                                    \
@@ -68,6 +69,8 @@ int demq_cmd_submit(struct demq_ctx *ctx, int argc, char **argv)
         return demq_parsed(rc);
     if (!jo.text[DEMQ_P_MU] || !jo.text[DEMQ_P_GAMMA] || !jo.text[DEMQ_P_SEED])
         return demq_usage_error(ctx, "--mu, --gamma and --seed are required");
+    if (sweep && demq_opt_name(ctx, "--sweep", sweep))
+        return DEMQ_RC_USAGE;
     return submit(ctx, &jo, sweep);
 }
 
@@ -180,6 +183,8 @@ int demq_cmd_sweep(struct demq_ctx *ctx, int argc, char **argv)
         return demq_parsed(rc);
     if (!name || !lists[0] || !lists[1] || !lists[2])
         return demq_usage_error(ctx, "--name, --mu, --gamma and --seeds are required");
+    if (demq_opt_name(ctx, "--name", name))
+        return DEMQ_RC_USAGE;
     struct demq_job_params p;
     demq_job_params_init(&p);
     json_t *req = json_pack("{s:s}", "name", name);
@@ -190,6 +195,36 @@ int demq_cmd_sweep(struct demq_ctx *ctx, int argc, char **argv)
         return rc;
     }
     return post(ctx, "/v1/sweeps", req, print_sweep);
+}
+
+/* The states ls shows: demqd's, and "starting" for a running job still jamming or loading its
+ * packing (demq_shown_state). */
+static const char *const shown_states[] = {"queued", "starting",  "running", "succeeded",
+                                           "failed", "cancelled", "held"};
+#define N_SHOWN_STATES (sizeof shown_states / sizeof shown_states[0])
+
+/* --state as typed (any letter case): the state shown, and the one to ask demqd for */
+static int state_filter(struct demq_ctx *ctx, const char *typed, const char **shown,
+                        const char **query)
+{
+    for (size_t i = 0; i < N_SHOWN_STATES; i++)
+        if (!strcasecmp(typed, shown_states[i])) {
+            *shown = shown_states[i];
+            *query = !strcmp(*shown, "starting") ? "running" : *shown;
+            return 0;
+        }
+    return demq_usage_error(ctx,
+                            "--state: '%s' is not a state (queued, starting, running, "
+                            "succeeded, failed, cancelled, held)",
+                            typed);
+}
+
+/* the jobs shown in state `shown` (a running job may be shown as starting) */
+static void keep_shown(json_t *jobs, const char *shown)
+{
+    for (size_t i = json_array_size(jobs); i-- > 0;)
+        if (strcmp(demq_shown_state(json_array_get(jobs, i)), shown))
+            json_array_remove(jobs, i);
 }
 
 int demq_cmd_ls(struct demq_ctx *ctx, int argc, char **argv)
@@ -205,12 +240,16 @@ int demq_cmd_ls(struct demq_ctx *ctx, int argc, char **argv)
     if (rc)
         return demq_parsed(rc);
     double x;
+    const char *shown = NULL;
     if ((f.mu && demq_opt_real(ctx, "--mu", f.mu, &x)) ||
-        (f.gamma && demq_opt_real(ctx, "--gamma", f.gamma, &x)))
+        (f.gamma && demq_opt_real(ctx, "--gamma", f.gamma, &x)) ||
+        (f.state && state_filter(ctx, f.state, &shown, &f.state)))
         return DEMQ_RC_USAGE;
     json_t *jobs;
     if ((rc = demq_list_jobs(ctx, &f, &jobs)))
         return rc;
+    if (shown)
+        keep_shown(jobs, shown);
     if (ctx->is_json) {
         json_t *o = json_pack("{s:o}", "jobs", jobs);
         demq_print_json(o);

@@ -26,7 +26,8 @@ static const struct demq_cmd cmds[] = {
     {"ls", demq_cmd_ls, "list jobs",
      "usage: demq ls [--state S] [--sweep NAME] [--mu X] [--gamma X] [--json]\n"
      "A table: id, key, mu, Gamma, seed, state, cycle/total, phi, rate (steps/s), ETA.\n"
-     "S: queued, running, succeeded, failed, cancelled, held.\n"
+     "S: queued, starting, running, succeeded, failed, cancelled or held, in any letter case,\n"
+     "as the state column shows it (starting: running, still jamming or loading its packing).\n"
      "example: demq ls --sweep fig2 --state running\n" COMMON_HELP},
     {"show", demq_cmd_show, "one job: parameters, attempts, progress, paths",
      "usage: demq show ID [--json]\nID: the id of 'demq ls' or the 16-digit key.\n"

@@ -195,18 +195,6 @@ int demq_opt_int(const struct demq_ctx *ctx, const char *option, const char *tex
     return 0;
 }
 
-/* A value the contract refuses. A malformed number was the client's usage error before the
- * contract checked job options here; everything else was demqd's refusal (exit 1), and stays
- * that for now. */
-static int param_error(const struct demq_ctx *ctx, const struct demq_param *def, int rc,
-                       const char *msg)
-{
-    if (rc == -EINVAL && (def->kind == DEMQ_PARAM_REAL || def->kind == DEMQ_PARAM_COUNT))
-        return demq_usage_error(ctx, "%s", msg);
-    fprintf(stderr, "demq: %s\n", msg);
-    return DEMQ_RC_FAILED;
-}
-
 int demq_job_param_text(const struct demq_ctx *ctx, struct demq_job_params *p,
                         enum demq_param_id id, const char *label, const char *text)
 {
@@ -217,17 +205,32 @@ int demq_job_param_text(const struct demq_ctx *ctx, struct demq_job_params *p,
         fprintf(stderr, "demq: out of memory\n");
         return DEMQ_RC_FAILED;
     }
-    return rc ? param_error(ctx, def, rc, err) : 0;
+    return rc ? demq_usage_error(ctx, "%s", err) : 0;
 }
 
 int demq_job_params_usable(const struct demq_ctx *ctx, const struct demq_job_params *p)
 {
-    (void)ctx;
     char err[512];
     if (!demq_job_params_check(p, 1, err, sizeof err))
         return 0;
-    fprintf(stderr, "demq: %s\n", err);
-    return DEMQ_RC_FAILED;
+    return demq_usage_error(ctx, "%s", err);
+}
+
+int demq_opt_name(const struct demq_ctx *ctx, const char *option, const char *name)
+{
+    if (demq_is_valid_name(name))
+        return 0;
+    return demq_usage_error(ctx, "%s must be 1 to 100 characters of [A-Za-z0-9._-], not '%s'",
+                            option, name);
+}
+
+int demq_opt_priority(const struct demq_ctx *ctx, const char *text, long long *x)
+{
+    if (demq_opt_int(ctx, "--priority", text, x))
+        return DEMQ_RC_USAGE;
+    if (*x < -DEMQ_PRIORITY_MAX || *x > DEMQ_PRIORITY_MAX)
+        return demq_usage_error(ctx, "--priority must be an integer in [-1e9, 1e9], got %s", text);
+    return 0;
 }
 
 json_t *demq_job_param_json(const struct demq_job_params *p, enum demq_param_id id)
@@ -289,7 +292,7 @@ int demq_job_opts_apply(const struct demq_ctx *ctx, const struct demq_job_opts *
     }
     long long prio = 0;
     if (o->priority) {
-        if (demq_opt_int(ctx, "--priority", o->priority, &prio))
+        if (demq_opt_priority(ctx, o->priority, &prio))
             return DEMQ_RC_USAGE;
         json_object_set_new(req, "priority", json_integer(prio));
     }

@@ -57,6 +57,19 @@ expect 2 "'csv' or 'json'" -- "$demq" export --format xml
 expect 2 "which jobs" -- "$demq" analyze
 expect 2 "not both" -- "$demq" analyze 1 --sweep s
 expect 2 "'x' is not a number" -- "$demq" analyze 1 --transient x
+# job options are checked here by the contract, as demqd checks them: usage errors (2) before
+# any daemon is asked, naming the option as typed and what it takes
+expect 2 "demq submit: --gamma must be in (0, 1], got 2 (the strain amplitude Gamma); see 'demq submit --help'" -- "$demq" submit --mu 0.1 --gamma 2 --seed 1
+expect 2 "--n must be in \[64, 10000000\], got 10" -- "$demq" submit --mu 0.1 --gamma 0.05 --seed 1 --n 10
+expect 2 "--seeds expects a non-negative integer, got 'x'" -- "$demq" sweep --name s --mu 0 --gamma 0.05 --seeds 1,x
+expect 2 "--gamma must be in (0, 1], got 0" -- "$demq" sweep --name s --mu 0 --gamma 0.05,0 --seeds 1
+expect 2 "give --cycles or --strain, not both" -- "$demq" submit --mu 0.1 --gamma 0.05 --seed 1 --cycles 3 --strain 5
+expect 2 "--hires-cycles expects cycles and ranges like 10,100-102" -- "$demq" submit --mu 0.1 --gamma 0.05 --seed 1 --hires-cycles 5-3
+expect 2 "hires cycle 9 is not in the run" -- "$demq" sweep --name s --mu 0 --gamma 0.05 --seeds 1 --cycles 3 --hires-cycles 9
+expect 2 "--priority must be an integer in \[-1e9, 1e9\]" -- "$demq" submit --mu 0.1 --gamma 0.05 --seed 1 --priority 2000000000
+expect 2 "--name must be 1 to 100 characters of \[A-Za-z0-9._-\], not 'bad name'" -- "$demq" sweep --name "bad name" --mu 0.1 --gamma 0.05 --seeds 1
+expect 2 "--sweep must be" -- "$demq" submit --mu 0.1 --gamma 0.05 --seed 1 --sweep ..
+expect 2 "--state: 'bogus' is not a state (queued, starting, running, succeeded, failed, cancelled, held)" -- "$demq" ls --state bogus
 
 echo "== no daemon: 69 and what to do =="
 for args in "ls" "show 1" "submit --mu 0.1 --gamma 0.05 --seed 1" \
@@ -98,14 +111,13 @@ expect 0 "" -- "$demq" submit --mu 0.1 --gamma 0.05 --seed 1 $J --json
 check jsonok
 check [ "$(jget 'j["created"], j["job"]["id"]')" = "False 1" ]
 key=$(jget 'j["job"]["key"]')
-expect 1 "--mu must be >= 0" -- "$demq" submit --mu -1 --gamma 0.05 --seed 1
-expect 1 "gamma" -- "$demq" submit --mu 0.1 --gamma 2 --seed 1
+expect 2 "--mu must be >= 0" -- "$demq" submit --mu -1 --gamma 0.05 --seed 1
+expect 1 "packing '$work/none.h5': No such file or directory" -- "$demq" submit --mu 0.1 --gamma 0.05 --seed 1 --packing none.h5
 expect 0 "" -- "$demq" sweep --name s --mu 0.1,1 --gamma 0.05 --seeds 1-2 $J
 check grep -q "^sweep s: 4 jobs, 3 new, 1 already existed" out.txt
 expect 0 "" -- "$demq" sweep --name s --mu 0.1,1 --gamma 0.05 --seeds 1,2 $J --json
 check jsonok
 check [ "$(jget 'j["jobs"], j["created"]')" = "4 0" ]
-expect 1 "" -- "$demq" sweep --name "bad name" --mu 0.1 --gamma 0.05 --seeds 1
 
 echo "== ls and show =="
 expect 0 "" -- "$demq" ls
@@ -118,7 +130,10 @@ expect 0 "" -- "$demq" ls --sweep s --mu 1 --json
 check [ "$(jget 'sorted(x["seed"] for x in j["jobs"])')" = "[1, 2]" ]
 expect 0 "" -- "$demq" ls --state held
 check grep -q "(no jobs)" out.txt
-expect 1 "" -- "$demq" ls --state bogus
+expect 0 "" -- "$demq" ls --state QUEUED --json
+check [ "$(jget 'len(j["jobs"])')" = 4 ]
+expect 0 "" -- "$demq" ls --state Starting
+check grep -q "(no jobs)" out.txt
 expect 0 "" -- "$demq" show 1
 check grep -q "^job 1  key $key  state queued" out.txt
 check grep -q "directory $state/jobs/$key" out.txt
