@@ -1,5 +1,6 @@
-/* jobs.c - submit, sweep, ls and show: putting jobs into the queue and looking at them. The
- * parameters are checked by the contract before they are sent; demqd checks them again. */
+/* jobs.c - submit, sweep and ls: putting jobs into the queue and listing them (show.c shows
+ * one). The parameters are checked by the contract before they are sent; demqd checks them
+ * again. */
 #include "demq.h"
 
 #include <stdlib.h>
@@ -263,99 +264,5 @@ int demq_cmd_ls(struct demq_ctx *ctx, int argc, char **argv)
     if (!json_array_size(jobs))
         printf("(no jobs)\n");
     json_decref(jobs);
-    return 0;
-}
-
-static void show_params(json_t *j)
-{
-    printf("job %lld  key %s  state %s\n", demq_int(j, "id"), demq_str(j, "key"),
-           demq_str(j, "state"));
-    printf("  mu ");
-    demq_fprint_real(stdout, demq_num(j, "mu"));
-    printf("  Gamma ");
-    demq_fprint_real(stdout, demq_num(j, "gamma"));
-    printf("  seed %lld  N %lld\n", demq_int(j, "seed"), demq_int(j, "n"));
-    printf("  pressure %g  I %g  cycles %s  strain %s  packing %s\n", demq_num(j, "pressure"),
-           demq_num(j, "inertial_number"),
-           json_is_integer(json_object_get(j, "cycles")) ? "set" : "from strain",
-           json_is_number(json_object_get(j, "strain")) ? "set" : "-",
-           json_is_string(json_object_get(j, "packing")) ? demq_str(j, "packing") : "(jammed)");
-    printf("  priority %lld  attempts %lld  failures %lld  engine %s\n", demq_int(j, "priority"),
-           demq_int(j, "attempts"), demq_int(j, "failures"), demq_str(j, "engine_version"));
-    if (json_is_string(json_object_get(j, "last_error")))
-        printf("  last error: %s\n", demq_str(j, "last_error"));
-    json_t *sw = json_object_get(j, "sweeps");
-    if (json_array_size(sw)) {
-        printf("  sweeps:");
-        size_t i;
-        json_t *s;
-        json_array_foreach(sw, i, s) printf(" %s", json_string_value(s));
-        printf("\n");
-    }
-}
-
-static void show_progress(json_t *j)
-{
-    json_t *p = json_object_get(j, "progress");
-    if (!json_is_object(p))
-        return;
-    long long done, total;
-    demq_job_cycles(j, &done, &total);
-    char eta[32];
-    demq_fmt_eta(eta, sizeof eta, demq_num(p, "eta_s"));
-    printf("  progress: %s, cycle %lld/%lld, phi %.5f, pressure %.5g, %.0f steps/s, ETA %s\n",
-           demq_str(p, "state"), done, total, demq_num(p, "phi"), demq_num(p, "pressure"),
-           demq_num(p, "steps_per_s"), eta);
-}
-
-static void show_attempts(json_t *j, const char *jdir)
-{
-    size_t i;
-    json_t *a;
-    json_array_foreach(json_object_get(j, "attempts_list"), i, a)
-    {
-        json_t *es = json_object_get(a, "exit_status"), *sg = json_object_get(a, "term_signal");
-        char how[64] = "";
-        if (json_is_integer(es))
-            snprintf(how, sizeof how, ", exit %lld", (long long)json_integer_value(es));
-        else if (json_is_integer(sg))
-            snprintf(how, sizeof how, ", signal %lld", (long long)json_integer_value(sg));
-        printf("  attempt %lld: %s (pid %lld on %s%s)  log %s/attempts/%lld.log\n",
-               demq_int(a, "n"),
-               json_is_string(json_object_get(a, "outcome")) ? demq_str(a, "outcome") : "running",
-               demq_int(a, "pid"), demq_str(a, "host"), how, jdir, demq_int(a, "n"));
-    }
-}
-
-int demq_cmd_show(struct demq_ctx *ctx, int argc, char **argv)
-{
-    char **pos;
-    int n_pos, rc = demq_parse_opts(ctx, argc, argv, NULL, 1, &pos, &n_pos);
-    if (rc)
-        return demq_parsed(rc);
-    if (n_pos != 1)
-        return demq_usage_error(ctx, "which job? give one id or key");
-    json_t *j;
-    if ((rc = demq_get_job(ctx, pos[0], &j)))
-        return rc;
-    char dir[PATH_MAX], jdir[PATH_MAX];
-    if (!(rc = demq_daemon_state_dir(ctx, dir, sizeof dir)))
-        rc = demq_job_dir(jdir, sizeof jdir, dir, demq_str(j, "key"));
-    if (rc) {
-        json_decref(j);
-        return rc;
-    }
-    json_object_set_new(j, "dir", json_string(jdir));
-    if (ctx->is_json) {
-        json_t *o = json_pack("{s:O}", "job", j);
-        demq_print_json(o);
-        json_decref(o);
-    } else {
-        show_params(j);
-        show_progress(j);
-        show_attempts(j, jdir);
-        printf("  directory %s\n", jdir);
-    }
-    json_decref(j);
     return 0;
 }

@@ -18,9 +18,11 @@ trap cleanup EXIT
 cd "$work"
 export DEMQ_STATE=$state
 unset DEMQ_SOCKET
-# jsonok: out.txt is one JSON document; jget EXPR: a Python expression of it (j)
-jsonok() { python3 -c 'import json,sys; json.load(sys.stdin)' <out.txt; }
-jget() { python3 -c 'import json,sys; j=json.load(sys.stdin); print('"$1"')' <out.txt; }
+# Debian's python3 if there (a pyenv shim can take seconds to start); jsonok: out.txt is one JSON
+# document; jget EXPR: a Python expression of it (j)
+py=$(command -v /usr/bin/python3 || command -v python3)
+jsonok() { "$py" -c 'import json,sys; json.load(sys.stdin)' <out.txt; }
+jget() { "$py" -c 'import json,sys; j=json.load(sys.stdin); print('"$1"')' <out.txt; }
 J="--n 256 --cycles 2 --inertial-number 0.01 --packing $packing"
 
 echo "== help and usage =="
@@ -144,7 +146,7 @@ expect 1 "no job 999" -- "$demq" show 999
 expect 1 "no job" -- "$demq" show 0123456789abcdef
 
 echo "== hold, release, cancel, retry, priority =="
-st() { "$demq" show 1 --json | python3 -c 'import json,sys; j=json.load(sys.stdin)["job"]; print(j["state"], j["priority"])'; }
+st() { "$demq" show 1 --json | "$py" -c 'import json,sys; j=json.load(sys.stdin)["job"]; print(j["state"], j["priority"])'; }
 expect 0 "" -- "$demq" hold 1
 check grep -q "^job 1 ($key): held" out.txt
 check [ "$(st)" = "held 0" ]
@@ -213,7 +215,7 @@ expect 1 "cannot open" -- "$demq" logs 1 --attempt 9
 expect 0 "" -- "$demq" export --sweep s
 check [ "$(head -1 out.txt)" = "id,key,state,mu,gamma,seed,n,pressure,inertial_number,attempts,cycles_done,steps,phi,pressure_cycle_mean,z,wall_s,dir" ]
 check [ "$(grep -c ",succeeded,.*,2,[0-9]*,0\.8[0-9]*," out.txt)" = 4 ]
-check python3 -c 'import csv,sys; r=list(csv.DictReader(open("out.txt"))); assert len(r)==4 and all(0.7<float(x["phi"])<0.9 for x in r)'
+check "$py" -c 'import csv,sys; r=list(csv.DictReader(open("out.txt"))); assert len(r)==4 and all(0.7<float(x["phi"])<0.9 for x in r)'
 expect 0 "" -- "$demq" export --format json
 check jsonok
 check [ "$(jget 'len(j["jobs"]), j["jobs"][0]["mu"], j["jobs"][0]["cycles_done"]')" = "4 0.1 2" ]
@@ -222,7 +224,7 @@ echo "== analyze: one job, then the sweep (engine analysis, sweep level, figures
 expect 0 "" -- "$demq" analyze 1 --no-plot
 check grep -q "^job 1 (mu 0.1, Gamma 0.05, seed 1, succeeded): $state/jobs/$key/analysis.h5" out.txt
 check [ -s "$state/jobs/$key/analysis.h5" ] && [ -s "$state/jobs/$key/analysis-cycles.csv" ]
-check python3 -c 'import csv,sys; r=list(csv.DictReader(open(sys.argv[1]))); assert len(r)==3 and r[0]["t_w"]=="0"' "$state/jobs/$key/analysis-cycles.csv"
+check "$py" -c 'import csv,sys; r=list(csv.DictReader(open(sys.argv[1]))); assert len(r)==3 and r[0]["t_w"]=="0"' "$state/jobs/$key/analysis-cycles.csv"
 expect 0 "" -- "$demq" analyze --sweep s --output "$work/an"
 check [ "$(grep -c "/analysis.h5$" out.txt)" = 4 ]
 check grep -q "^sweep: $work/an/sweep.h5 and sweep.csv" out.txt
@@ -242,14 +244,38 @@ expect 0 "" -- "$demq" quickstart --n 256 --cycles 2 --packing "$packing"
 check grep -q "^a daemon already answers" out.txt
 check grep -q "^sweep quickstart: .* 6 jobs, 4 new, 2 already existed" out.txt # Gamma 0.05, seed 1: in sweep s
 check grep -q "^6 of 6 jobs succeeded. Summary: $state/quickstart.csv" out.txt
-check python3 -c 'import csv,sys; r=list(csv.DictReader(open(sys.argv[1]))); assert len(r)==6 and all(x["state"]=="succeeded" and 0.7<float(x["phi"])<0.9 for x in r)' "$state/quickstart.csv"
+check "$py" -c 'import csv,sys; r=list(csv.DictReader(open(sys.argv[1]))); assert len(r)==6 and all(x["state"]=="succeeded" and 0.7<float(x["phi"])<0.9 for x in r)' "$state/quickstart.csv"
 expect 2 "unknown option '--mu'" -- "$demq" quickstart --mu 1
+
+echo "== show: the cycles a job runs, each attempt's resume point, a failed attempt's error line =="
+# state_of ID [FIELD]: the job's state (or progress field), polled by until_state
+state_of() { "$demq" show "$1" --json | "$py" -c 'import json,sys; j=json.load(sys.stdin)["job"]; p=j["progress"] or {}; print(j["state"] if len(sys.argv) < 2 else p.get(sys.argv[1]))' ${2:+"$2"}; }
+until_state() { for _ in $(seq 600); do [ "$(state_of "$1" ${3:+"$3"})" = "$2" ] && return 0; sleep 0.1; done; return 1; }
+expect 0 "" -- "$demq" submit --mu 0.3 --gamma 0.05 --seed 9 --n 64 --strain 0.2 --packing "$packing" --json
+bad=$(jget 'j["job"]["id"]')
+check until_state "$bad" failed
+expect 0 "" -- "$demq" show "$bad"
+check grep -q "^  attempt 1: failed (pid [0-9]* on .*, exit 65), from the start$" out.txt
+check grep -q "^    error: demq-engine run: --n 64 but the packing '$packing' has 256 disks$" out.txt
+check grep -q "^    log $state/jobs/[0-9a-f]*/attempts/1.log$" out.txt
+check grep -q "  cycles 1 (from strain 0.2)  " out.txt
+expect 0 "" -- "$demq" submit --mu 0.3 --gamma 0.05 --seed 8 --n 256 --cycles 100 --inertial-number 0.01 --packing "$packing" --json
+res=$(jget 'j["job"]["id"]')
+check until_state "$res" running state
+expect 0 "" -- "$demq" hold "$res"
+check until_state "$res" held
+expect 0 "" -- "$demq" release "$res"
+check until_state "$res" succeeded
+expect 0 "" -- "$demq" show "$res"
+check grep -q "  cycles 100  " out.txt
+check grep -q "^  attempt 1: checkpointed (pid [0-9]* on .*, exit 75), from the start$" out.txt
+check grep -q "^  attempt 2: succeeded (pid [0-9]* on .*, exit 0), resumed from step [1-9][0-9]* (cycle [0-9]*)$" out.txt
 
 echo "== after a crash: SIGKILL the daemon mid-sweep, start it again, the sweep completes =="
 expect 0 "" -- "$demq" sweep --name r --mu 0.5 --gamma 0.02,0.05 --seeds 1-2 --n 256 --cycles 3 \
   --inertial-number 0.01 --packing "$packing"
 check grep -q "^sweep r: 4 jobs, 4 new" out.txt
-dpid=$("$demq" daemon status --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["status"]["pid"])')
+dpid=$("$demq" daemon status --json | "$py" -c 'import json,sys; print(json.load(sys.stdin)["status"]["pid"])')
 kill -KILL "$dpid"
 for _ in $(seq 100); do kill -0 "$dpid" 2>/dev/null || break; sleep 0.1; done
 expect 69 "no daemon" -- "$demq" ls

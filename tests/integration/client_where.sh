@@ -20,7 +20,8 @@ cleanup() {
 }
 trap cleanup EXIT
 cd "$work/elsewhere"
-found() { "$demq" "$@" daemon status --json | python3 -c 'import json,sys; j=json.load(sys.stdin); print(j["found_by"], j["status"]["state_dir"])'; }
+py=$(command -v /usr/bin/python3 || command -v python3)
+found() { "$demq" "$@" daemon status --json | "$py" -c 'import json,sys; j=json.load(sys.stdin); print(j["found_by"], j["status"]["state_dir"])'; }
 
 echo "== the per-user default, from any directory =="
 expect 69 "no daemon at '$HOME/.local/state/demq/demqd.sock'" -- "$demq" ls
