@@ -1,6 +1,7 @@
 /* api.c - the routes of the HTTP API (schema/api.md): request validation, the calls into the
  * queue and the executor, JSON responses. It never sees sockets or bytes of HTTP. Every error
  * is {"error": "..."} with a 4xx or 5xx status. */
+#include <ctype.h>
 #include <errno.h>
 #include <http_parser.h>
 #include <math.h>
@@ -327,6 +328,13 @@ static int list_param(struct demqd_filter *f, char *k, char *v, char *err, size_
         f->state = demqd_state_name[s];
     } else if (!strcmp(k, "sweep")) {
         f->sweep = v;
+    } else if (!strcmp(k, "key")) {
+        size_t n = strlen(v);
+        for (char *c = v; *c; c++)
+            *c = (char)tolower((unsigned char)*c);
+        if (n < 1 || n > DEMQ_KEY_LEN || strspn(v, "0123456789abcdef") != n)
+            goto bad;
+        f->key_prefix = v;
     } else if (!strcmp(k, "mu") || !strcmp(k, "gamma")) {
         if (parse_number(v, &x))
             goto bad;
@@ -372,13 +380,13 @@ static int list_jobs(struct demqd *d, char *query, char **out)
 static int status(struct demqd *d, char **out)
 {
     return reply_json(out, 200,
-                      json_pack("{s:s, s:I, s:s, s:s, s:s, s:s, s:s, s:i, s:i, s:f, s:b}",
+                      json_pack("{s:s, s:I, s:s, s:s, s:s, s:s, s:s, s:i, s:i, s:f, s:b, s:i}",
                                 "version", DEMQD_VERSION, "pid", (json_int_t)getpid(), "host",
                                 d->host, "state_dir", d->cfg.state_dir, "socket",
                                 d->cfg.socket_path, "engine", d->cfg.engine, "engine_version",
                                 d->engine_version, "workers", d->cfg.workers, "running",
                                 d->n_workers, "uptime_s", demqd_now() - d->started_at,
-                                "is_stopping", d->is_stopping));
+                                "is_stopping", d->is_stopping, "recovered", d->n_recovered));
 }
 
 static int job_action(struct demqd *d, const char *key, const char *verb, const char *body,
@@ -497,6 +505,105 @@ static int post_job_action(struct demqd *d, struct request *r, char **out)
     return job_action(d, r->seg[1], r->seg[2], r->body, r->n_body, out);
 }
 
+/* ?purge=1 (or true; 0 or false): whether a removal deletes the job directories too */
+static int purge_param(char *query, int *is_purge, char *err, size_t n_err)
+{
+    *is_purge = 0;
+    char *save = NULL;
+    for (char *kv = query ? strtok_r(query, "&", &save) : NULL; kv;
+         kv = strtok_r(NULL, "&", &save)) {
+        if (strncmp(kv, "purge=", 6)) {
+            snprintf(err, n_err, "unknown query parameter '%.100s'", kv);
+            return -EINVAL;
+        }
+        const char *v = kv + 6;
+        if (strcmp(v, "1") && strcmp(v, "true") && strcmp(v, "0") && strcmp(v, "false")) {
+            snprintf(err, n_err, "bad value for query parameter 'purge'");
+            return -EINVAL;
+        }
+        *is_purge = !strcmp(v, "1") || !strcmp(v, "true");
+    }
+    return 0;
+}
+
+/* The directories of removed jobs, after the commit (the database never points at a job
+ * whose directory is half gone). */
+static int purge_dirs(struct demqd *d, json_t *keys, char *err, size_t n_err)
+{
+    size_t i;
+    json_t *k;
+    json_array_foreach(keys, i, k)
+    {
+        if (demqd_exec_purge(d, json_string_value(k))) {
+            snprintf(err, n_err, "removed, but %.400s", d->errmsg);
+            demqd_log(d, "%s", err);
+            return -EIO;
+        }
+    }
+    return 0;
+}
+
+static int delete_job(struct demqd *d, struct request *r, char **out)
+{
+    char err[512];
+    int is_purge;
+    if (purge_param(r->query, &is_purge, err, sizeof err))
+        return reply_error(out, 400, "%s", err);
+    const char *key = r->seg[1];
+    json_t *job = demqd_db_job(d, key, 0);
+    if (!job)
+        return reply_error(out, 404, "%s", d->errmsg);
+    int rc = demqd_db_begin(d);
+    if (!rc)
+        rc = demqd_db_remove(d, key);
+    if (!rc)
+        rc = demqd_db_commit(d);
+    if (rc) {
+        demqd_db_rollback(d);
+        json_decref(job);
+        return db_error(d, out, rc);
+    }
+    demqd_log(d, "job %s removed%s", key, is_purge ? " with its directory" : "");
+    json_t *keys = json_pack("[s]", key);
+    rc = is_purge ? purge_dirs(d, keys, err, sizeof err) : 0;
+    json_decref(keys);
+    if (rc) {
+        json_decref(job);
+        return reply_error(out, 500, "%s", err);
+    }
+    return reply_json(out, 200, json_pack("{s:o, s:b}", "removed", job, "purged", is_purge));
+}
+
+static int delete_sweep(struct demqd *d, struct request *r, char **out)
+{
+    char err[512];
+    int is_purge, n_unlinked, n_skipped;
+    if (purge_param(r->query, &is_purge, err, sizeof err))
+        return reply_error(out, 400, "%s", err);
+    const char *name = r->seg[1];
+    json_t *removed = json_array();
+    int rc = demqd_db_begin(d);
+    if (!rc)
+        rc = demqd_db_remove_sweep(d, name, removed, &n_unlinked, &n_skipped);
+    if (!rc)
+        rc = demqd_db_commit(d);
+    if (rc) {
+        demqd_db_rollback(d);
+        json_decref(removed);
+        return db_error(d, out, rc);
+    }
+    demqd_log(d, "sweep %s: %zu job(s) removed%s, %d left in other sweeps, %d not finished", name,
+              json_array_size(removed), is_purge ? " with their directories" : "", n_unlinked,
+              n_skipped);
+    if (is_purge && purge_dirs(d, removed, err, sizeof err)) {
+        json_decref(removed);
+        return reply_error(out, 500, "%s", err);
+    }
+    return reply_json(out, 200,
+                      json_pack("{s:s, s:o, s:i, s:i, s:b}", "sweep", name, "removed", removed,
+                                "unlinked", n_unlinked, "skipped", n_skipped, "purged", is_purge));
+}
+
 /* Each path under /v1/ with its methods. "KEY" matches a job key, "*" any segment. */
 static const struct route {
     const char *method, *path[3];
@@ -508,6 +615,8 @@ static const struct route {
     {"GET", {"jobs"}, get_jobs},
     {"POST", {"jobs"}, post_jobs},
     {"GET", {"jobs", "KEY"}, get_job},
+    {"DELETE", {"jobs", "KEY"}, delete_job},
+    {"DELETE", {"sweeps", "*"}, delete_sweep},
     {"POST", {"jobs", "KEY", "*"}, post_job_action},
 };
 #define N_ROUTES (sizeof routes / sizeof routes[0])

@@ -392,9 +392,39 @@ json_t *demqd_db_job(struct demqd *d, const char *key, int with_attempts)
     return o;
 }
 
+/* the sweeps of the job in the list's row: a job's sweeps, comma-separated (names have none) */
+#define LIST_SWEEPS                                                                                \
+    ", (SELECT group_concat(name, ',') FROM (SELECT s.name FROM sweep_jobs sj JOIN sweeps s ON "   \
+    "s.id = sj.sweep_id WHERE sj.job_id = jobs.id ORDER BY s.name))"
+#define LIST_SWEEPS_COL 23
+
+static json_t *split_names(const char *csv)
+{
+    json_t *a = json_array();
+    for (const char *p = csv; a && p && *p;) {
+        size_t n = strcspn(p, ",");
+        json_array_append_new(a, json_stringn(p, n));
+        p += n + (p[n] == ',');
+    }
+    return a;
+}
+
+/* The keys starting with prefix: key >= prefix and key < prefix with its last digit one more */
+static void bind_prefix(sqlite3_stmt *st, const char *prefix)
+{
+    char hi[DEMQ_KEY_LEN + 1];
+    size_t n = strlen(prefix);
+    snprintf(hi, sizeof hi, "%s", prefix);
+    hi[n - 1]++;
+    sqlite3_bind_text(st, 7, prefix, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 8, hi, -1, SQLITE_TRANSIENT);
+}
+
 json_t *demqd_db_list(struct demqd *d, const struct demqd_filter *f)
 {
-    char sql[1024] = "SELECT " JOB_COLS " FROM jobs WHERE id > ?1";
+    char sql[1024] = "SELECT " JOB_COLS LIST_SWEEPS " FROM jobs WHERE id > ?1";
+    if (f->key_prefix)
+        strcat(sql, " AND key >= ?7 AND key < ?8");
     if (f->state)
         strcat(sql, " AND state = ?2");
     if (f->sweep)
@@ -418,11 +448,15 @@ json_t *demqd_db_list(struct demqd *d, const struct demqd_filter *f)
     if (f->has_gamma)
         sqlite3_bind_double(st, 5, f->gamma);
     sqlite3_bind_int(st, 6, f->limit + 1);
+    if (f->key_prefix)
+        bind_prefix(st, f->key_prefix);
     json_t *jobs = json_array();
     int rc, n = 0;
     long long last = 0;
     while ((rc = step(st)) == SQLITE_ROW && n < f->limit) {
         json_t *o = job_row(st);
+        json_object_set_new(o, "sweeps",
+                            split_names((const char *)sqlite3_column_text(st, LIST_SWEEPS_COL)));
         last = sqlite3_column_int64(st, 0);
         json_array_append_new(jobs, o);
         n++;
@@ -573,6 +607,132 @@ static int requeue_failed(struct demqd *d, long long id)
     sqlite3_bind_double(st, 1, demqd_now());
     sqlite3_bind_int64(st, 2, id);
     return run(d, st);
+}
+
+/* ---- removal: a finished job leaves the queue (schema/api.md, DELETE) -------------------- */
+
+static int is_finished(enum demqd_state s)
+{
+    return s == DEMQD_SUCCEEDED || s == DEMQD_FAILED || s == DEMQD_CANCELLED;
+}
+
+static int delete_job_row(struct demqd *d, long long id)
+{
+    sqlite3_stmt *st = prep(d, "DELETE FROM jobs WHERE id = ?"); /* attempts, sweep_jobs cascade */
+    if (st)
+        sqlite3_bind_int64(st, 1, id);
+    return run(d, st);
+}
+
+/* a sweep lives while it has jobs */
+static int drop_empty_sweeps(struct demqd *d)
+{
+    return run(d, prep(d, "DELETE FROM sweeps WHERE id NOT IN (SELECT sweep_id FROM sweep_jobs)"));
+}
+
+int demqd_db_remove(struct demqd *d, const char *key)
+{
+    long long id;
+    enum demqd_state state;
+    char stop[16];
+    int rc = job_state(d, key, &id, &state, stop);
+    if (rc)
+        return rc;
+    if (!is_finished(state)) {
+        snprintf(d->errmsg, sizeof d->errmsg,
+                 "cannot remove job '%s': it is %s (only succeeded, failed or cancelled jobs "
+                 "are removed)",
+                 key, demqd_state_name[state]);
+        return -EBUSY;
+    }
+    rc = delete_job_row(d, id);
+    return rc ? rc : drop_empty_sweeps(d);
+}
+
+struct member {
+    long long id;
+    char key[DEMQ_KEY_LEN + 1];
+    int state, n_other_sweeps;
+};
+
+/* the jobs of sweep `sweep_id`, read before any is changed */
+static int sweep_members(struct demqd *d, long long sweep_id, struct member **out, int *n_out)
+{
+    sqlite3_stmt *st = prep(d, "SELECT j.id, j.key, j.state, (SELECT count(*) FROM sweep_jobs o "
+                               "WHERE o.job_id = j.id AND o.sweep_id != ?1) FROM sweep_jobs sj "
+                               "JOIN jobs j ON j.id = sj.job_id WHERE sj.sweep_id = ?1");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_int64(st, 1, sweep_id);
+    struct member *m = NULL;
+    int rc, n = 0, cap = 0;
+    while ((rc = step(st)) == SQLITE_ROW) {
+        if (n == cap) {
+            struct member *b = realloc(m, (size_t)(cap = 2 * cap + 16) * sizeof *m);
+            if (!b)
+                break;
+            m = b;
+        }
+        m[n].id = sqlite3_column_int64(st, 0);
+        snprintf(m[n].key, sizeof m[n].key, "%s", sqlite3_column_text(st, 1));
+        m[n].state = demqd_state_parse((const char *)sqlite3_column_text(st, 2));
+        m[n++].n_other_sweeps = sqlite3_column_int(st, 3);
+    }
+    rc = rc == SQLITE_DONE ? 0 : rc == SQLITE_ROW ? -ENOMEM : db_fail(d, "sweep jobs");
+    sqlite3_finalize(st);
+    *out = m;
+    *n_out = n;
+    return rc;
+}
+
+static int unlink_member(struct demqd *d, long long sweep_id, long long job_id)
+{
+    sqlite3_stmt *st = prep(d, "DELETE FROM sweep_jobs WHERE sweep_id = ? AND job_id = ?");
+    if (st) {
+        sqlite3_bind_int64(st, 1, sweep_id);
+        sqlite3_bind_int64(st, 2, job_id);
+    }
+    return run(d, st);
+}
+
+static int sweep_id_of(struct demqd *d, const char *name, long long *id)
+{
+    sqlite3_stmt *st = prep(d, "SELECT id FROM sweeps WHERE name = ?");
+    if (!st)
+        return -EIO;
+    sqlite3_bind_text(st, 1, name, -1, SQLITE_STATIC);
+    int rc = step(st);
+    if (rc == SQLITE_ROW)
+        *id = sqlite3_column_int64(st, 0);
+    else if (rc == SQLITE_DONE)
+        snprintf(d->errmsg, sizeof d->errmsg, "no sweep '%s'", name);
+    else
+        db_fail(d, "sweep");
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW ? 0 : rc == SQLITE_DONE ? -ENOENT : -EIO;
+}
+
+int demqd_db_remove_sweep(struct demqd *d, const char *name, json_t *removed, int *n_unlinked,
+                          int *n_skipped)
+{
+    long long sweep_id;
+    struct member *m = NULL;
+    int n = 0, rc = sweep_id_of(d, name, &sweep_id);
+    if (!rc)
+        rc = sweep_members(d, sweep_id, &m, &n);
+    *n_unlinked = *n_skipped = 0;
+    for (int i = 0; !rc && i < n; i++) {
+        if (m[i].state < 0 || !is_finished((enum demqd_state)m[i].state)) {
+            ++*n_skipped;
+        } else if (m[i].n_other_sweeps) {
+            rc = unlink_member(d, sweep_id, m[i].id);
+            ++*n_unlinked;
+        } else if (!(rc = delete_job_row(d, m[i].id))) {
+            json_array_append_new(removed, json_string(m[i].key));
+        }
+    }
+    free(m);
+    return rc ? rc : drop_empty_sweeps(d);
 }
 
 /* The transitions asked for through the API (the diagram at the top). A running job is only

@@ -53,6 +53,7 @@ struct demqd {
     struct demqd_worker *workers; /* running, linked through next */
     int n_workers;
     int is_stopping;
+    int n_recovered; /* jobs a previous daemon left running, requeued at start */
     int n_conns;
     char errmsg[512];
 };
@@ -86,6 +87,7 @@ struct demqd_claim {
 enum demqd_action { DEMQD_CANCEL, DEMQD_HOLD, DEMQD_RELEASE, DEMQD_RETRY, DEMQD_PRIORITY };
 struct demqd_filter {
     const char *state, *sweep;
+    const char *key_prefix; /* 1 to 16 lower-case hex digits, or NULL */
     int has_mu, has_gamma;
     double mu, gamma;
     long long after;
@@ -102,6 +104,15 @@ int demqd_db_submit(struct demqd *d, const struct demq_job_params *p, long long 
 json_t *demqd_db_job(struct demqd *d, const char *key, int with_attempts);
 json_t *demqd_db_list(struct demqd *d, const struct demqd_filter *f);
 json_t *demqd_db_summary(struct demqd *d);
+/* A succeeded, failed or cancelled job leaves the queue (its attempts and memberships with
+ * it; a sweep left with no job goes too): 0, -ENOENT, or -EBUSY in any other state. Inside
+ * the caller's transaction; the job directory is not touched. */
+int demqd_db_remove(struct demqd *d, const char *key);
+/* The finished jobs of a sweep that are in no other sweep are removed (keys appended to
+ * removed), those also in another sweep only leave this one (*n_unlinked), unfinished ones
+ * stay (*n_skipped); the sweep goes when it has no job left. -ENOENT: no such sweep. */
+int demqd_db_remove_sweep(struct demqd *d, const char *name, json_t *removed, int *n_unlinked,
+                          int *n_skipped);
 int demqd_db_action(struct demqd *d, const char *key, enum demqd_action a, long long priority,
                     int *is_running);
 void demqd_claim_release(struct demqd_claim *c);
@@ -126,6 +137,10 @@ void demqd_exec_stop(struct demqd *d, const char *key); /* SIGTERM, SIGKILL afte
 void demqd_exec_stop_all(struct demqd *d);
 void demqd_exec_kill_all(struct demqd *d);         /* SIGKILL, no grace */
 int demqd_exec_worker_main(int argc, char **argv); /* demqd --exec-worker PPID -- ARGV */
+/* Deletes jobs/<key> and everything in it, never following a symlink (renamed to
+ * jobs/.purge-<key> first, so no half-deleted directory keeps the key's name). 0 if there is
+ * none, else -errno with d->errmsg. */
+int demqd_exec_purge(struct demqd *d, const char *key);
 /* recovery: stop a worker left by a previous daemon (SIGTERM, SIGKILL after grace) */
 void demqd_exec_stop_old(struct demqd *d, long long pid, const char *host, const char *key,
                          int phase);

@@ -220,6 +220,52 @@ static int make_dirs(struct demqd *d, const char *key, char *dir, size_t n_dir)
     return 0;
 }
 
+/* name under dirfd and everything in it; a symlink is removed, never followed */
+static int remove_tree(int dirfd, const char *name, int depth)
+{
+    if (!unlinkat(dirfd, name, 0) || errno == ENOENT)
+        return 0;
+    if ((errno != EISDIR && errno != EPERM) || depth > 32)
+        return -errno;
+    int fd = openat(dirfd, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+    DIR *dir = fd < 0 ? NULL : fdopendir(fd);
+    if (!dir) {
+        int err = -errno;
+        if (fd >= 0)
+            close(fd);
+        return err;
+    }
+    int rc = 0;
+    for (struct dirent *e; !rc && (e = readdir(dir));)
+        if (strcmp(e->d_name, ".") && strcmp(e->d_name, ".."))
+            rc = remove_tree(fd, e->d_name, depth + 1);
+    closedir(dir);
+    return rc ? rc : unlinkat(dirfd, name, AT_REMOVEDIR) ? -errno : 0;
+}
+
+int demqd_exec_purge(struct demqd *d, const char *key)
+{
+    char jobs[PATH_MAX], trash[DEMQ_KEY_LEN + 16];
+    if (demq_path_join(jobs, sizeof jobs, d->cfg.state_dir, "jobs"))
+        return too_long(d, "the jobs directory");
+    snprintf(trash, sizeof trash, ".purge-%s", key);
+    int jfd = open(jobs, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC), rc = 0;
+    if (jfd < 0)
+        rc = errno == ENOENT ? 1 : -errno;
+    if (!rc)
+        rc = remove_tree(jfd, trash, 0); /* left by a purge that failed half-way */
+    if (!rc && renameat(jfd, key, jfd, trash))
+        rc = errno == ENOENT ? 1 : -errno;
+    if (!rc)
+        rc = remove_tree(jfd, trash, 0);
+    if (jfd >= 0)
+        close(jfd);
+    if (rc < 0)
+        snprintf(d->errmsg, sizeof d->errmsg, "cannot delete '%.300s/%s': %s", jobs, key,
+                 strerror(-rc));
+    return rc < 0 ? rc : 0;
+}
+
 #define N_ARGS 40
 struct argv_buf {
     char *argv[N_ARGS];

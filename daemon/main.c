@@ -296,6 +296,7 @@ static int start(struct demqd *d)
     rc = demqd_db_recover(d, demqd_exec_stop_old);
     if (rc < 0)
         return fail("recovery: %s", d->errmsg);
+    d->n_recovered = rc; /* /v1/status tells it: 'demq daemon start' prints it */
     if (rc > 0)
         demqd_log(d, "recovery: %d job(s) were running under a previous daemon: requeued", rc);
     if (demqd_http_start(d))
