@@ -83,6 +83,12 @@ static void print_started(const struct demq_ctx *ctx, json_t *s)
     else
         printf("demqd started (pid %lld) on '%s', %lld workers\n", demq_int(s, "pid"),
                demq_str(s, "state_dir"), demq_int(s, "workers"));
+    long long n = demq_int(s, "recovered");
+    if (n && !ctx->is_json)
+        printf("recovery: requeued %lld job%s that %s running under the previous daemon; %s "
+               "from %s last checkpoint\n",
+               n, n == 1 ? "" : "s", n == 1 ? "was" : "were", n == 1 ? "it resumes" : "they resume",
+               n == 1 ? "its" : "their");
 }
 
 /* until demqd answers (30 s), or exits */

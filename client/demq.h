@@ -151,8 +151,19 @@ int demq_is_done_state(const char *state);
 void demq_job_cycles(json_t *job, long long *done, long long *total);
 /* the state to show: a running job still jamming its packing is "starting" */
 const char *demq_shown_state(json_t *job);
-void demq_print_header(void);
-void demq_print_row(json_t *job);
+/* The job table of ls and the quickstart: which columns, in order. */
+#define DEMQ_TABLE_MAX 32
+struct demq_table {
+    int col[DEMQ_TABLE_MAX];
+    int n;
+};
+/* id, key, mu, Gamma, seed, state, cycle/total, phi, rate, ETA, priority, sweep */
+void demq_table_default(struct demq_table *t);
+/* "id,state,phi": 0, or -1 with the first name that is no column in bad */
+int demq_table_parse(struct demq_table *t, const char *spec, char *bad, size_t cap);
+const char *demq_table_names(void); /* "id, key, ..." for messages and help */
+void demq_print_header(const struct demq_table *t);
+void demq_print_row(const struct demq_table *t, json_t *job);
 /* <state_dir>/jobs/<key> into out: 0 or a message and DEMQ_RC_FAILED if it does not fit. */
 int demq_job_dir(char *out, size_t cap, const char *state_dir, const char *key);
 
@@ -175,7 +186,9 @@ int demq_run_wait(char *const argv[], int is_quiet);
 int demq_cmd_submit(struct demq_ctx *ctx, int argc, char **argv);     /* jobs.c */
 int demq_cmd_sweep(struct demq_ctx *ctx, int argc, char **argv);      /* jobs.c */
 int demq_cmd_ls(struct demq_ctx *ctx, int argc, char **argv);         /* jobs.c */
-int demq_cmd_show(struct demq_ctx *ctx, int argc, char **argv);       /* jobs.c */
+int demq_cmd_sweeps(struct demq_ctx *ctx, int argc, char **argv);     /* jobs.c */
+int demq_cmd_show(struct demq_ctx *ctx, int argc, char **argv);       /* show.c */
+int demq_cmd_rm(struct demq_ctx *ctx, int argc, char **argv);         /* rm.c */
 int demq_cmd_cancel(struct demq_ctx *ctx, int argc, char **argv);     /* actions.c */
 int demq_cmd_hold(struct demq_ctx *ctx, int argc, char **argv);       /* actions.c */
 int demq_cmd_release(struct demq_ctx *ctx, int argc, char **argv);    /* actions.c */

@@ -1,6 +1,6 @@
-/* jobs.c - submit, sweep and ls: putting jobs into the queue and listing them (show.c shows
- * one). The parameters are checked by the contract before they are sent; demqd checks them
- * again. */
+/* jobs.c - submit, sweep, ls and sweeps: putting jobs into the queue and listing them and the
+ * sweeps (show.c shows one job). The parameters are checked by the contract before they are sent;
+ * demqd checks them again. */
 #include "demq.h"
 
 #include <stdlib.h>
@@ -231,11 +231,11 @@ static void keep_shown(json_t *jobs, const char *shown)
 int demq_cmd_ls(struct demq_ctx *ctx, int argc, char **argv)
 {
     struct demq_filter f = {NULL, NULL, NULL, NULL};
-    const struct demq_opt opts[] = {{"state", DEMQ_OPT_STR, &f.state},
-                                    {"sweep", DEMQ_OPT_STR, &f.sweep},
-                                    {"mu", DEMQ_OPT_STR, &f.mu},
-                                    {"gamma", DEMQ_OPT_STR, &f.gamma},
-                                    DEMQ_OPT_END};
+    const char *format = NULL;
+    const struct demq_opt opts[] = {
+        {"state", DEMQ_OPT_STR, &f.state}, {"format", DEMQ_OPT_STR, &format},
+        {"sweep", DEMQ_OPT_STR, &f.sweep}, {"mu", DEMQ_OPT_STR, &f.mu},
+        {"gamma", DEMQ_OPT_STR, &f.gamma}, DEMQ_OPT_END};
     char **pos;
     int n_pos, rc = demq_parse_opts(ctx, argc, argv, opts, 0, &pos, &n_pos);
     if (rc)
@@ -246,6 +246,14 @@ int demq_cmd_ls(struct demq_ctx *ctx, int argc, char **argv)
         (f.gamma && demq_opt_real(ctx, "--gamma", f.gamma, &x)) ||
         (f.state && state_filter(ctx, f.state, &shown, &f.state)))
         return DEMQ_RC_USAGE;
+    struct demq_table t;
+    char bad[64];
+    demq_table_default(&t);
+    if (format && ctx->is_json)
+        return demq_usage_error(ctx, "--format is for the table; --json prints every field");
+    if (format && demq_table_parse(&t, format, bad, sizeof bad))
+        return demq_usage_error(ctx, "--format: '%s' is not a column (%s)", bad,
+                                demq_table_names());
     json_t *jobs;
     if ((rc = demq_list_jobs(ctx, &f, &jobs)))
         return rc;
@@ -257,12 +265,55 @@ int demq_cmd_ls(struct demq_ctx *ctx, int argc, char **argv)
         json_decref(o);
         return 0;
     }
-    demq_print_header();
+    demq_print_header(&t);
     size_t i;
     json_t *j;
-    json_array_foreach(jobs, i, j) demq_print_row(j);
+    json_array_foreach(jobs, i, j) demq_print_row(&t, j);
     if (!json_array_size(jobs))
         printf("(no jobs)\n");
     json_decref(jobs);
+    return 0;
+}
+
+static const char *const sweep_cols[] = {"total",  "queued",    "running", "succeeded",
+                                         "failed", "cancelled", "held"};
+
+static void print_sweeps(json_t *sweeps)
+{
+    const char *name;
+    json_t *c;
+    printf("%-20s", "sweep");
+    for (size_t k = 0; k < sizeof sweep_cols / sizeof sweep_cols[0]; k++)
+        printf("  %9s", sweep_cols[k]);
+    printf("\n");
+    json_object_foreach(sweeps, name, c)
+    {
+        printf("%-20s", name);
+        for (size_t k = 0; k < sizeof sweep_cols / sizeof sweep_cols[0]; k++)
+            printf("  %9lld", demq_int(c, sweep_cols[k]));
+        printf("\n");
+    }
+    if (!json_object_size(sweeps))
+        printf("(no sweeps)\n");
+}
+
+int demq_cmd_sweeps(struct demq_ctx *ctx, int argc, char **argv)
+{
+    char **pos;
+    int n_pos, rc = demq_parse_opts(ctx, argc, argv, NULL, 0, &pos, &n_pos);
+    if (rc)
+        return demq_parsed(rc);
+    json_t *sum;
+    if ((rc = demq_api(ctx, "GET", "/v1/summary", NULL, &sum)))
+        return rc;
+    json_t *sweeps = json_object_get(sum, "sweeps");
+    if (ctx->is_json) {
+        json_t *o = json_pack("{s:O}", "sweeps", sweeps);
+        demq_print_json(o);
+        json_decref(o);
+    } else {
+        print_sweeps(sweeps);
+    }
+    json_decref(sum);
     return 0;
 }

@@ -24,13 +24,26 @@ static const struct demq_cmd cmds[] = {
      "jobs are new and how many existed.\n"
      "example: demq sweep --name fig2 --mu 0,0.1,1 --gamma 0.01,0.02 --seeds 1-5\n" COMMON_HELP},
     {"ls", demq_cmd_ls, "list jobs",
-     "usage: demq ls [--state S] [--sweep NAME] [--mu X] [--gamma X] [--json]\n"
-     "A table: id, key, mu, Gamma, seed, state, cycle/total, phi, rate (steps/s), ETA.\n"
+     "usage: demq ls [--state S] [--sweep NAME] [--mu X] [--gamma X] [--format COLS | --json]\n"
+     "A table: id, key, mu, Gamma, seed, state, cycle/total, phi, rate (steps/s), ETA,\n"
+     "priority and sweeps. --format COLS picks the columns, in order, as squeue -o does:\n"
+     "names separated by commas from id, key, mu, gamma, seed, state, cycles, phi, rate,\n"
+     "eta, priority, sweep, n, pressure, inertial, attempts, failures.\n"
      "S: queued, starting, running, succeeded, failed, cancelled or held, in any letter case,\n"
      "as the state column shows it (starting: running, still jamming or loading its packing).\n"
-     "example: demq ls --sweep fig2 --state running\n" COMMON_HELP},
+     "example: demq ls --sweep fig2 --state running\n"
+     "         demq ls --format id,mu,gamma,seed,state,phi\n" COMMON_HELP},
+    {"sweeps", demq_cmd_sweeps, "list sweeps, with their jobs' states",
+     "usage: demq sweeps [--json]\n"
+     "One line per sweep: its number of jobs, and how many are queued, running, succeeded,\n"
+     "failed, cancelled or held.\n"
+     "example: demq sweeps\n" COMMON_HELP},
     {"show", demq_cmd_show, "one job: parameters, attempts, progress, paths",
-     "usage: demq show ID [--json]\nID: the id of 'demq ls' or the 16-digit key.\n"
+     "usage: demq show ID [--json]\n"
+     "ID: the id of 'demq ls', the 16-digit key, or enough of its first digits (at least 4)\n"
+     "to name one job, as git abbreviates hashes; the same in every command that takes IDs.\n"
+     "Each attempt is shown with where it resumed from and, if the engine failed, its error\n"
+     "line (read from the job directory when the state directory is on this machine).\n"
      "example: demq show 3\n" COMMON_HELP},
     {"watch", demq_cmd_watch, "follow progress until the jobs are done",
      "usage: demq watch [--sweep NAME] [--interval SEC]\n"
@@ -50,6 +63,13 @@ static const struct demq_cmd cmds[] = {
     {"priority", demq_cmd_priority, "set jobs' priority (higher first)",
      "usage: demq priority N ID... | demq priority N --sweep NAME\n"
      "example: demq priority 10 3 4\n" COMMON_HELP},
+    {"rm", demq_cmd_rm, "remove finished jobs or a sweep from the queue",
+     "usage: demq rm ID... [--purge] | demq rm --sweep NAME [--purge]\n"
+     "Succeeded, failed and cancelled jobs leave the queue (cancel others first). Their\n"
+     "directories are kept (the files stay yours; the same job submitted again finds its\n"
+     "result there) unless --purge deletes them. --sweep: the sweep's finished jobs; those\n"
+     "also in another sweep stay there; the sweep goes when no job is left in it.\n"
+     "example: demq rm --sweep test --purge\n" COMMON_HELP},
     {"logs", demq_cmd_logs, "print an attempt's log",
      "usage: demq logs ID [--attempt N] [--follow]\n"
      "The engine's stderr of attempt N (default the last), read from the daemon's state\n"

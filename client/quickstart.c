@@ -85,13 +85,15 @@ static int summarise(struct demq_ctx *ctx)
         json_decref(jobs);
         return rc;
     }
+    struct demq_table t;
+    demq_table_default(&t);
     printf("\n");
-    demq_print_header();
+    demq_print_header(&t);
     size_t i, n = json_array_size(jobs), n_ok = 0;
     json_t *j;
     json_array_foreach(jobs, i, j)
     {
-        demq_print_row(j);
+        demq_print_row(&t, j);
         n_ok += !strcmp(demq_str(j, "state"), "succeeded");
     }
     json_decref(jobs);

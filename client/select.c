@@ -1,6 +1,6 @@
-/* select.c - which jobs a command means: one job by id or key, the jobs matching filters (all
- * pages of GET /v1/jobs), and the ids-or-sweep selection of the actions and analyze, with its
- * messages written once. */
+/* select.c - which jobs a command means: one job by id, key or unique key prefix (as git takes
+ * an abbreviated hash), the jobs matching filters (all pages of GET /v1/jobs), and the
+ * ids-or-sweep selection of the actions, rm and analyze, with its messages written once. */
 #include "demq.h"
 
 #include <string.h>
@@ -27,27 +27,76 @@ static int key_of_id(struct demq_ctx *ctx, uint64_t n, char key[DEMQ_KEY_LEN + 1
     return 0;
 }
 
+/* 4 to 15 hex digits that are no id (a decimal number without a leading zero) */
+static int is_key_prefix(const char *s)
+{
+    size_t n = strlen(s);
+    int is_decimal = strspn(s, "0123456789") == n && s[0] != '0';
+    return n >= 4 && n < DEMQ_KEY_LEN && strspn(s, "0123456789abcdefABCDEF") == n && !is_decimal;
+}
+
+static void print_keys(json_t *jobs)
+{
+    size_t i;
+    json_t *j;
+    json_array_foreach(jobs, i, j) fprintf(stderr, "%s%s", i ? ", " : "", demq_str(j, "key"));
+}
+
+/* the one key that starts with prefix, as git resolves an abbreviated hash */
+static int key_of_prefix(struct demq_ctx *ctx, const char *prefix, char key[DEMQ_KEY_LEN + 1])
+{
+    char q[64] = "", path[128];
+    demq_url_add(ctx, q, sizeof q, "key", prefix);
+    snprintf(path, sizeof path, "/v1/jobs?%s&limit=4", q);
+    json_t *r;
+    int rc = demq_api(ctx, "GET", path, NULL, &r);
+    if (rc)
+        return rc;
+    json_t *jobs = json_object_get(r, "jobs");
+    if (json_array_size(jobs) == 1) {
+        snprintf(key, DEMQ_KEY_LEN + 1, "%s", demq_str(json_array_get(jobs, 0), "key"));
+    } else if (!json_array_size(jobs)) {
+        fprintf(stderr, "demq: no job with a key starting '%s'; list them with 'demq ls'\n",
+                prefix);
+        rc = DEMQ_RC_FAILED;
+    } else {
+        fprintf(stderr, "demq: the key prefix '%s' is ambiguous: ", prefix);
+        print_keys(jobs);
+        fprintf(stderr, "%s; give more digits\n",
+                json_is_null(json_object_get(r, "next")) ? "" : ", ...");
+        rc = DEMQ_RC_FAILED;
+    }
+    json_decref(r);
+    return rc;
+}
+
 int demq_get_job(struct demq_ctx *ctx, const char *id, json_t **job)
 {
     char key[DEMQ_KEY_LEN + 1], path[64];
     uint64_t n;
+    int rc;
     *job = NULL;
     if (is_key(id)) {
         snprintf(key, sizeof key, "%s", id);
+    } else if (is_key_prefix(id)) {
+        if ((rc = key_of_prefix(ctx, id, key)))
+            return rc;
     } else if (!demq_parse_u64(id, &n) && n > 0 && n <= (uint64_t)LLONG_MAX) {
-        int rc = key_of_id(ctx, n, key);
-        if (rc)
+        if ((rc = key_of_id(ctx, n, key)))
             return rc;
         if (!key[0]) {
             fprintf(stderr, "demq: no job %llu; list them with 'demq ls'\n", (unsigned long long)n);
             return DEMQ_RC_FAILED;
         }
     } else {
-        return demq_usage_error(ctx, "'%s' is not a job id (a number) or key (16 hex digits)", id);
+        return demq_usage_error(ctx,
+                                "'%s' is not a job id (a number) or key (16 hex digits, or "
+                                "at least the first 4)",
+                                id);
     }
     snprintf(path, sizeof path, "/v1/jobs/%s", key);
     json_t *r;
-    int rc = demq_api(ctx, "GET", path, NULL, &r);
+    rc = demq_api(ctx, "GET", path, NULL, &r);
     if (rc)
         return rc;
     *job = json_incref(json_object_get(r, "job"));

@@ -145,6 +145,35 @@ check [ "$(jget 'j["job"]["id"], j["job"]["sweeps"], j["job"]["dir"]')" = "1 ['s
 expect 1 "no job 999" -- "$demq" show 999
 expect 1 "no job" -- "$demq" show 0123456789abcdef
 
+echo "== ls: priority and sweep columns, --format; key prefixes; sweeps =="
+expect 0 "" -- "$demq" ls
+check grep -q "^ *id  *key  *mu  *Gamma  *seed  *state  *cycle/total  *phi  *rate  *ETA  *prio  sweep$" out.txt
+check grep -q "^ *1  $key  0.1 .* queued  *0/2  -  .*  0  s$" out.txt
+expect 0 "" -- "$demq" ls --format id,state,sweep,priority,n
+check grep -q "^ *id  state  *sweep  *prio  *N$" out.txt
+check [ "$(grep -c "^ *[1-4]  queued  *s  *0  *256$" out.txt)" = 4 ]
+expect 2 "--format: 'frob' is not a column (id, key, mu, gamma" -- "$demq" ls --format id,frob
+expect 2 "--format is for the table" -- "$demq" ls --format id --json
+expect 0 "" -- "$demq" ls --json
+check [ "$(jget '[x["sweeps"] for x in j["jobs"]]')" = "[['s'], ['s'], ['s'], ['s']]" ]
+# a key prefix, as git takes an abbreviated hash: the shortest of 8 or more digits that is
+# no id (a decimal number without a leading zero)
+pfx=
+for n in $(seq 8 15); do p=${key:0:$n}; case $p in 0* | *[a-f]*) pfx=$p; break ;; esac; done
+if [ -n "$pfx" ]; then
+  expect 0 "" -- "$demq" show "$pfx" --json
+  check [ "$(jget 'j["job"]["key"]')" = "$key" ]
+  expect 0 "" -- "$demq" show "${pfx^^}"
+  check grep -q "^job 1  key $key" out.txt
+fi
+expect 1 "no job with a key starting '0000000a'" -- "$demq" show 0000000a
+expect 2 "not a job id (a number) or key (16 hex digits, or at least the first 4)" -- "$demq" show abc
+expect 0 "" -- "$demq" sweeps
+check grep -q "^sweep  *total  *queued  *running  *succeeded  *failed  *cancelled  *held$" out.txt
+check grep -q "^s  *4  *4  *0  *0  *0  *0  *0$" out.txt
+expect 0 "" -- "$demq" sweeps --json
+check [ "$(jget 'j["sweeps"]["s"]["total"], j["sweeps"]["s"]["queued"]')" = "4 4" ]
+
 echo "== hold, release, cancel, retry, priority =="
 st() { "$demq" show 1 --json | "$py" -c 'import json,sys; j=json.load(sys.stdin)["job"]; print(j["state"], j["priority"])'; }
 expect 0 "" -- "$demq" hold 1
@@ -271,15 +300,52 @@ check grep -q "  cycles 100  " out.txt
 check grep -q "^  attempt 1: checkpointed (pid [0-9]* on .*, exit 75), from the start$" out.txt
 check grep -q "^  attempt 2: succeeded (pid [0-9]* on .*, exit 0), resumed from step [1-9][0-9]* (cycle [0-9]*)$" out.txt
 
+echo "== rm: finished jobs and sweeps leave the queue, their directories kept or purged =="
+key_of() { "$demq" show "$1" --json | "$py" -c 'import json,sys; print(json.load(sys.stdin)["job"]["key"])'; }
+bkey=$(key_of "$bad") rkey=$(key_of "$res")
+expect 2 "which jobs? give ids or keys, or --sweep NAME" -- "$demq" rm
+expect 0 "" -- "$demq" rm "$bad"
+check grep -q "^removed job $bad ($bkey); kept $state/jobs/$bkey$" out.txt
+check [ -s "$state/jobs/$bkey/attempts/1.log" ]
+expect 1 "no job $bad" -- "$demq" show "$bad"
+expect 0 "" -- "$demq" rm "$rkey" --purge --json
+check jsonok
+check [ "$(jget 'j["purged"], j["removed"][0]["id"]')" = "True $res" ]
+check [ ! -e "$state/jobs/$rkey" ] && [ -d "$state/jobs" ]
+expect 0 "" -- "$demq" rm --sweep quickstart # 6 jobs, 2 of them also in sweep s
+check grep -q "^sweep quickstart: 4 jobs removed, their directories kept; 2 left in other sweeps, 0 not finished$" out.txt
+expect 1 "no sweep 'quickstart'" -- "$demq" rm --sweep quickstart
+expect 0 "" -- "$demq" sweeps
+check [ "$(grep -c "^quickstart " out.txt)" = 0 ] && grep -q "^s  *4 " out.txt
+expect 0 "" -- "$demq" submit --mu 0.4 --gamma 0.05 --seed 8 --n 256 --cycles 100 --inertial-number 0.01 --packing "$packing" --sweep h --json
+hid=$(jget 'j["job"]["id"]') hkey=$(jget 'j["job"]["key"]')
+expect 0 "" -- "$demq" hold "$hid"
+check until_state "$hid" held
+expect 1 "cannot remove job '$hkey': it is held" -- "$demq" rm 999999 "$hid"
+check grep -q "^demq: no job 999999" err.txt && [ "$(wc -l <err.txt)" = 2 ]
+expect 1 "sweep 'h' stays with 1 jobs that have not finished" -- "$demq" rm --sweep h
+expect 0 "" -- "$demq" cancel "$hid"
+expect 0 "" -- "$demq" rm --sweep h --purge
+check grep -q "^sweep h: 1 jobs removed, their directories deleted; 0 left in other sweeps, 0 not finished$" out.txt
+check [ ! -e "$state/jobs/$hkey" ]
+
 echo "== after a crash: SIGKILL the daemon mid-sweep, start it again, the sweep completes =="
 expect 0 "" -- "$demq" sweep --name r --mu 0.5 --gamma 0.02,0.05 --seeds 1-2 --n 256 --cycles 3 \
   --inertial-number 0.01 --packing "$packing"
 check grep -q "^sweep r: 4 jobs, 4 new" out.txt
 dpid=$("$demq" daemon status --json | "$py" -c 'import json,sys; print(json.load(sys.stdin)["status"]["pid"])')
+kill -STOP "$dpid" # still: the jobs running now are those the next daemon finds
+n_running=$("$py" -c 'import sqlite3,sys; print(sqlite3.connect("file:" + sys.argv[1] + "?mode=ro", uri=True).execute("SELECT count(*) FROM jobs WHERE state = ?", ("running",)).fetchone()[0])' "$state/demq.db")
+echo "($n_running jobs running at the SIGKILL)"
 kill -KILL "$dpid"
 for _ in $(seq 100); do kill -0 "$dpid" 2>/dev/null || break; sleep 0.1; done
 expect 69 "no daemon" -- "$demq" ls
 expect 0 "" -- "$demq" daemon start --workers 2
+if [ "$n_running" -gt 0 ]; then
+  check grep -q "^recovery: requeued $n_running jobs\? that w[a-z]* running under the previous daemon; " out.txt
+else
+  check [ "$(grep -c "^recovery" out.txt)" = 0 ]
+fi
 expect 0 "" -- "$demq" watch --sweep r --interval 0.2
 check grep -q "^sweep r: 4/4 jobs finished" out.txt
 expect 0 "" -- "$demq" ls --sweep r --state succeeded --json
