@@ -134,7 +134,11 @@ int demq_daemon_start(struct demq_ctx *ctx, const char *workers)
 {
     json_t *s;
     if (!demq_api_ex(ctx, "GET", "/v1/status", NULL, &s, NULL, 1)) {
-        printf("a daemon already answers at '%s' (pid %lld)\n", ctx->socket, demq_int(s, "pid"));
+        if (ctx->is_json)
+            demq_print_json(s);
+        else
+            printf("a daemon already answers at '%s' (pid %lld)\n", ctx->socket,
+                   demq_int(s, "pid"));
         json_decref(s);
         return 0;
     }
@@ -194,7 +198,10 @@ static int daemon_stop(struct demq_ctx *ctx)
     /* workers checkpoint first (up to the daemon's --grace): wait while the process lives */
     for (int i = 0; i < 1200; i++) {
         if (kill(pid, 0) && errno == ESRCH) {
-            printf("demqd (pid %d) stopped\n", (int)pid);
+            if (ctx->is_json)
+                printf("{\n  \"pid\": %d,\n  \"stopped\": true\n}\n", (int)pid);
+            else
+                printf("demqd (pid %d) stopped\n", (int)pid);
             return 0;
         }
         demq_sleep_ms(100);

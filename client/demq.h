@@ -27,6 +27,7 @@ struct demq_cmd {
     int (*fn)(struct demq_ctx *ctx, int argc, char **argv);
     const char *summary;
     const char *help;
+    const char *no_json; /* NULL if --json is honoured, else why it is refused */
 };
 
 /* One invocation: the command, where the daemon is, the options every command takes. */
@@ -34,6 +35,7 @@ struct demq_ctx {
     const struct demq_cmd *cmd;
     const char *socket_opt, *state_dir_opt; /* --socket, --state-dir as given, or NULL */
     int is_json, is_help;
+    int is_quiet_unreachable; /* an unreachable daemon is the caller's to report (watch) */
     char socket[PATH_MAX], state_dir[PATH_MAX]; /* resolved by demq_parse_opts */
     char found_by[PATH_MAX + 64];               /* the rule that gave the socket */
     int has_own_socket;                         /* the socket is not state_dir/demqd.sock */

@@ -115,6 +115,8 @@ int demq_cmd_export(struct demq_ctx *ctx, int argc, char **argv)
     int n_pos, rc = demq_parse_opts(ctx, argc, argv, opts, 0, &pos, &n_pos);
     if (rc)
         return demq_parsed(rc);
+    if (format && ctx->is_json && strcmp(format, "json"))
+        return demq_usage_error(ctx, "--json and --format %s: give one of them", format);
     const char *fmt = format ? format : ctx->is_json ? "json" : "csv";
     if (strcmp(fmt, "csv") && strcmp(fmt, "json"))
         return demq_usage_error(ctx, "--format: 'csv' or 'json', not '%s'", fmt);

@@ -103,7 +103,7 @@ int demq_api_ex(struct demq_ctx *ctx, const char *method, const char *path, json
     long status = 0;
     int rc = DEMQ_RC_NO_DAEMON;
     if (crc != CURLE_OK) {
-        if (!is_quiet)
+        if (!is_quiet && !ctx->is_quiet_unreachable)
             unreachable(ctx, crc);
     } else {
         curl_easy_getinfo(ctx->curl, CURLINFO_RESPONSE_CODE, &status);

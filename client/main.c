@@ -17,12 +17,14 @@ static const struct demq_cmd cmds[] = {
      "                   [--pressure X] [--inertial-number X] [--priority N] [--packing FILE]\n"
      "                   [--hires-cycles LIST] [--sweep NAME]\n"
      "Submits one point; the same point again is the existing job.\n"
-     "example: demq submit --mu 0.1 --gamma 0.05 --seed 1 --n 256 --cycles 3\n" COMMON_HELP},
+     "example: demq submit --mu 0.1 --gamma 0.05 --seed 1 --n 256 --cycles 3\n" COMMON_HELP,
+     NULL},
     {"sweep", demq_cmd_sweep, "submit a grid mu x Gamma x seeds",
      "usage: demq sweep --name NAME --mu LIST --gamma LIST --seeds LIST [job options of submit]\n"
      "LIST: values separated by commas; --seeds also takes ranges (1-5,8). Prints how many\n"
      "jobs are new and how many existed.\n"
-     "example: demq sweep --name fig2 --mu 0,0.1,1 --gamma 0.01,0.02 --seeds 1-5\n" COMMON_HELP},
+     "example: demq sweep --name fig2 --mu 0,0.1,1 --gamma 0.01,0.02 --seeds 1-5\n" COMMON_HELP,
+     NULL},
     {"ls", demq_cmd_ls, "list jobs",
      "usage: demq ls [--state S] [--sweep NAME] [--mu X] [--gamma X] [--format COLS | --json]\n"
      "A table: id, key, mu, Gamma, seed, state, cycle/total, phi, rate (steps/s), ETA,\n"
@@ -32,55 +34,66 @@ static const struct demq_cmd cmds[] = {
      "S: queued, starting, running, succeeded, failed, cancelled or held, in any letter case,\n"
      "as the state column shows it (starting: running, still jamming or loading its packing).\n"
      "example: demq ls --sweep fig2 --state running\n"
-     "         demq ls --format id,mu,gamma,seed,state,phi\n" COMMON_HELP},
+     "         demq ls --format id,mu,gamma,seed,state,phi\n" COMMON_HELP,
+     NULL},
     {"sweeps", demq_cmd_sweeps, "list sweeps, with their jobs' states",
      "usage: demq sweeps [--json]\n"
      "One line per sweep: its number of jobs, and how many are queued, running, succeeded,\n"
      "failed, cancelled or held.\n"
-     "example: demq sweeps\n" COMMON_HELP},
+     "example: demq sweeps\n" COMMON_HELP,
+     NULL},
     {"show", demq_cmd_show, "one job: parameters, attempts, progress, paths",
      "usage: demq show ID [--json]\n"
      "ID: the id of 'demq ls', the 16-digit key, or enough of its first digits (at least 4)\n"
      "to name one job, as git abbreviates hashes; the same in every command that takes IDs.\n"
      "Each attempt is shown with where it resumed from and, if the engine failed, its error\n"
      "line (read from the job directory when the state directory is on this machine).\n"
-     "example: demq show 3\n" COMMON_HELP},
+     "example: demq show 3\n" COMMON_HELP,
+     NULL},
     {"watch", demq_cmd_watch, "follow progress until the jobs are done",
      "usage: demq watch [--sweep NAME] [--interval SEC]\n"
      "Progress bars per job and overall, redrawn in place on a terminal; one line per change\n"
-     "otherwise. Exits when no watched job is queued or running.\n"
-     "example: demq watch --sweep fig2\n" COMMON_HELP},
+     "otherwise. Exits when no watched job is queued or running. A daemon that stops\n"
+     "answering (a restart, a crash) is waited for: watch says so, and goes on when it is back.\n"
+     "example: demq watch --sweep fig2\n" COMMON_HELP,
+     "it draws for people; 'demq ls --json' has the data"},
     {"cancel", demq_cmd_cancel, "cancel jobs",
      "usage: demq cancel ID... | --sweep NAME\n"
      "A running job checkpoints and stops. With --sweep, jobs already finished are skipped.\n"
-     "example: demq cancel 3 4\n" COMMON_HELP},
+     "example: demq cancel 3 4\n" COMMON_HELP,
+     NULL},
     {"hold", demq_cmd_hold, "hold jobs (a running one checkpoints)",
-     "usage: demq hold ID... | --sweep NAME\nexample: demq hold --sweep fig2\n" COMMON_HELP},
+     "usage: demq hold ID... | --sweep NAME\nexample: demq hold --sweep fig2\n" COMMON_HELP, NULL},
     {"release", demq_cmd_release, "release held jobs",
-     "usage: demq release ID... | --sweep NAME\nexample: demq release --sweep fig2\n" COMMON_HELP},
+     "usage: demq release ID... | --sweep NAME\nexample: demq release --sweep fig2\n" COMMON_HELP,
+     NULL},
     {"retry", demq_cmd_retry, "queue failed or cancelled jobs again",
-     "usage: demq retry ID... | --sweep NAME\nexample: demq retry 7\n" COMMON_HELP},
+     "usage: demq retry ID... | --sweep NAME\nexample: demq retry 7\n" COMMON_HELP, NULL},
     {"priority", demq_cmd_priority, "set jobs' priority (higher first)",
      "usage: demq priority N ID... | demq priority N --sweep NAME\n"
-     "example: demq priority 10 3 4\n" COMMON_HELP},
+     "example: demq priority 10 3 4\n" COMMON_HELP,
+     NULL},
     {"rm", demq_cmd_rm, "remove finished jobs or a sweep from the queue",
      "usage: demq rm ID... [--purge] | demq rm --sweep NAME [--purge]\n"
      "Succeeded, failed and cancelled jobs leave the queue (cancel others first). Their\n"
      "directories are kept (the files stay yours; the same job submitted again finds its\n"
      "result there) unless --purge deletes them. --sweep: the sweep's finished jobs; those\n"
      "also in another sweep stay there; the sweep goes when no job is left in it.\n"
-     "example: demq rm --sweep test --purge\n" COMMON_HELP},
+     "example: demq rm --sweep test --purge\n" COMMON_HELP,
+     NULL},
     {"logs", demq_cmd_logs, "print an attempt's log",
      "usage: demq logs ID [--attempt N] [--follow]\n"
      "The engine's stderr of attempt N (default the last), read from the daemon's state\n"
      "directory (this machine only); --follow waits for more while the attempt runs.\n"
-     "example: demq logs 3 --follow\n" COMMON_HELP},
+     "example: demq logs 3 --follow\n" COMMON_HELP,
+     "a log is the engine's text"},
     {"export", demq_cmd_export, "per-job summaries as CSV or JSON",
      "usage: demq export [--sweep NAME] [--format csv|json]\n"
      "One row per job: its parameters and state, and, for finished jobs, the final observables\n"
      "of result.json (phi, pressure over the last cycle, Z, wall time). Per-cycle observables\n"
      "are not exported: they live in each job's trajectory (the 'dir' column).\n"
-     "example: demq export --sweep fig2 > fig2.csv\n" COMMON_HELP},
+     "example: demq export --sweep fig2 > fig2.csv\n" COMMON_HELP,
+     NULL},
     {"analyze", demq_cmd_analyze, "the paper's observables and figures of jobs or a sweep",
      "usage: demq analyze ID... | --sweep NAME [--output DIR] [--transient X] [--no-plot]\n"
      "Runs 'demq-engine analyze' on each job that has a trajectory (a running job: the cycles\n"
@@ -92,7 +105,8 @@ static const struct demq_cmd cmds[] = {
      "DIR defaults to <state-dir>/analysis/NAME (or job-KEY, or selection). --transient X:\n"
      "the G_s window starts at t_w Gamma >= X (default 20, the paper's; short runs need less).\n"
      "Runs where the daemon runs: it reads the state directory's files.\n"
-     "example: demq analyze --sweep fig2\n" COMMON_HELP},
+     "example: demq analyze --sweep fig2\n" COMMON_HELP,
+     "its results are files: analysis.h5, sweep.h5, sweep.csv"},
     {"quickstart", demq_cmd_quickstart,
      "a daemon, a small demonstration sweep, watched, summarised",
      "usage: demq quickstart [--workers N] [--n 500] [--cycles 10] [--packing FILE]\n"
@@ -102,13 +116,15 @@ static const struct demq_cmd cmds[] = {
      "<state-dir>/quickstart.csv (one row per job, as 'demq export'), and draws phi(t_w)\n"
      "with scripts/plot-phi (Debian's python3-matplotlib and python3-h5py) into\n"
      "<state-dir>/phi.png and each job's phi.png; without them it says how to get them.\n"
-     "example: demq quickstart\n" COMMON_HELP},
+     "example: demq quickstart\n" COMMON_HELP,
+     "its summary for scripts is quickstart.csv; 'demq export --json' is JSON"},
     {"daemon", demq_cmd_daemon, "start, stop or ask the daemon",
      "usage: demq daemon start [--workers N] | stop | status\n"
      "start: runs demqd (beside demq, ../daemon/, or $DEMQD) in the background on the state\n"
      "directory and waits until it answers. stop: SIGTERM; workers checkpoint; waits until it\n"
      "has exited. status: the daemon and its job counts.\n"
-     "example: demq daemon start --workers 2\n" COMMON_HELP},
+     "example: demq daemon start --workers 2\n" COMMON_HELP,
+     NULL},
 };
 
 #define N_CMDS (sizeof cmds / sizeof cmds[0])

@@ -170,6 +170,9 @@ int demq_parse_opts(struct demq_ctx *ctx, int argc, char **argv, const struct de
         printf("%s", ctx->cmd->help);
         return DEMQ_RC_HELP;
     }
+    if (ctx->is_json && ctx->cmd->no_json)
+        return demq_usage_error(ctx, "--json is not for 'demq %s' (%s)", ctx->cmd->name,
+                                ctx->cmd->no_json);
     if (n > max_pos)
         return demq_usage_error(ctx, "unexpected argument '%s'", argv[1 + max_pos]);
     *pos = argv + 1;

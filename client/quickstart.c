@@ -127,7 +127,6 @@ int demq_cmd_quickstart(struct demq_ctx *ctx, int argc, char **argv)
     if (!jo.text[DEMQ_P_CYCLES])
         jo.text[DEMQ_P_CYCLES] = "10";
     jo.text[DEMQ_P_INERTIAL] = "0.01";
-    ctx->is_json = 0; /* a summary for people; the file is for scripts */
     json_t *req;
     if ((rc = quickstart_request(ctx, &jo, &req)))
         return rc;

@@ -1,6 +1,7 @@
 /* watch.c - demq watch: progress bars per job and overall, redrawn in place on a terminal, one
- * line per change otherwise, until no watched job is queued or running. It only reads the
- * list of jobs; it changes nothing. */
+ * line per change otherwise, until no watched job is queued or running. A daemon that stops
+ * answering once it has answered is waited for (a restart). It only reads the list of jobs;
+ * it changes nothing. */
 #include "demq.h"
 
 #include <string.h>
@@ -10,6 +11,7 @@
 struct watch {
     const char *sweep;
     int is_tty, max_rows, n_lines;
+    int is_down;  /* the daemon has stopped answering */
     json_t *last; /* key -> "state cycle" last printed (not a terminal) */
 };
 
@@ -120,6 +122,22 @@ static int watch_once(struct demq_ctx *ctx, struct watch *w, int *is_over)
     return 0;
 }
 
+/* The daemon stopped answering after it had answered (a restart, a crash): say so once, wait
+ * for it, and say when it is back. A long sweep outlives many daemons. */
+static void note_outage(const struct demq_ctx *ctx, struct watch *w, int is_down)
+{
+    if (is_down && !w->is_down)
+        fprintf(stderr,
+                "demq: the daemon at '%s' is not answering; waiting for it to come back "
+                "(Ctrl-C stops watching)\n",
+                ctx->socket);
+    else if (!is_down && w->is_down)
+        fprintf(stderr, "demq: the daemon answers again\n");
+    if (is_down)
+        w->n_lines = 0; /* the message broke the drawing: the next one starts below it */
+    w->is_down = is_down;
+}
+
 int demq_watch(struct demq_ctx *ctx, const char *sweep, double interval_s)
 {
     struct watch w = {.sweep = sweep, .is_tty = isatty(1), .max_rows = 40};
@@ -128,8 +146,22 @@ int demq_watch(struct demq_ctx *ctx, const char *sweep, double interval_s)
         w.max_rows = ws.ws_row - 3;
     w.last = json_object();
     int rc, is_over = 0;
-    while (!(rc = watch_once(ctx, &w, &is_over)) && !is_over)
+    for (;;) {
+        rc = watch_once(ctx, &w, &is_over);
+        if (rc == DEMQ_RC_NO_DAEMON && ctx->is_quiet_unreachable) {
+            note_outage(ctx, &w, 1);
+            demq_sleep_ms(interval_s < 1 ? 1000 : (long)(interval_s * 1000));
+            continue;
+        }
+        if (rc || is_over)
+            break;
+        note_outage(ctx, &w, 0);
+        ctx->is_quiet_unreachable = 1; /* it has answered: from now on, wait for it */
         demq_sleep_ms((long)(interval_s * 1000));
+    }
+    if (!rc)
+        note_outage(ctx, &w, 0);
+    ctx->is_quiet_unreachable = 0;
     json_decref(w.last);
     return rc;
 }

@@ -47,6 +47,12 @@ expect 2 "'sumbit' is not a command (did you mean 'submit'?)" -- "$demq" sumbit
 expect 2 "unknown option '--stat' (did you mean '--state'?); see 'demq ls --help'" -- "$demq" ls --stat x
 expect 2 "unknown option '--frob'; see 'demq --help'" -- "$demq" --frob ls
 expect 2 "option '--state-dir' needs a value" -- "$demq" --state-dir
+# --json is honoured (every --json output below is parsed) or refused, never ignored
+for c in "watch" "logs 1" "analyze 1" "quickstart"; do
+  expect 2 "--json is not for 'demq ${c% *}'" -- "$demq" $c --json
+  expect 2 "--json is not for 'demq ${c% *}'" -- "$demq" --json $c
+done
+expect 2 "--json and --format csv: give one of them" -- "$demq" export --json --format csv
 expect 2 "are required" -- "$demq" submit --gamma 0.05 --seed 1
 expect 2 "--mu expects a number, got 'x'" -- "$demq" submit --mu x --gamma 0.05 --seed 1
 expect 2 "unknown option '--colour'" -- "$demq" ls --colour red
@@ -96,6 +102,8 @@ check grep -q "demqd started (pid [0-9]*) on '$state', 0 workers" out.txt
 check [ -S "$state/demqd.sock" ]
 expect 0 "" -- "$demq" daemon start
 check grep -q "already answers" out.txt
+expect 0 "" -- "$demq" daemon start --json
+check jsonok
 expect 0 "" -- "$demq" daemon status --json
 check jsonok
 check [ "$(jget 'j["status"]["workers"], j["summary"]["states"]["total"]')" = "0 0" ]
@@ -221,8 +229,9 @@ expect 1 "sweep 'nope' has no jobs" -- "$demq" cancel --sweep nope
 expect 1 "not started yet" -- "$demq" logs 1
 
 echo "== restart with workers: watch, logs, export =="
-expect 0 "" -- "$demq" daemon stop
-check grep -q "stopped" out.txt
+expect 0 "" -- "$demq" daemon stop --json
+check jsonok
+check [ "$(jget 'j["stopped"]')" = True ]
 check [ ! -S "$state/demqd.sock" ]
 expect 69 "no daemon" -- "$demq" ls
 expect 0 "" -- "$demq" daemon start --workers 2
@@ -248,6 +257,8 @@ check "$py" -c 'import csv,sys; r=list(csv.DictReader(open("out.txt"))); assert 
 expect 0 "" -- "$demq" export --format json
 check jsonok
 check [ "$(jget 'len(j["jobs"]), j["jobs"][0]["mu"], j["jobs"][0]["cycles_done"]')" = "4 0.1 2" ]
+expect 0 "" -- "$demq" --json export --sweep s
+check [ "$(jget 'len(j["jobs"])')" = 4 ]
 
 echo "== analyze: one job, then the sweep (engine analysis, sweep level, figures) =="
 expect 0 "" -- "$demq" analyze 1 --no-plot
@@ -329,10 +340,14 @@ expect 0 "" -- "$demq" rm --sweep h --purge
 check grep -q "^sweep h: 1 jobs removed, their directories deleted; 0 left in other sweeps, 0 not finished$" out.txt
 check [ ! -e "$state/jobs/$hkey" ]
 
-echo "== after a crash: SIGKILL the daemon mid-sweep, start it again, the sweep completes =="
-expect 0 "" -- "$demq" sweep --name r --mu 0.5 --gamma 0.02,0.05 --seeds 1-2 --n 256 --cycles 3 \
+echo "== after a crash: SIGKILL the daemon mid-sweep, start it again; watch waits for it =="
+expect 0 "" -- "$demq" sweep --name r --mu 0.5 --gamma 0.02,0.05 --seeds 1-2 --n 256 --cycles 30 \
   --inertial-number 0.01 --packing "$packing"
 check grep -q "^sweep r: 4 jobs, 4 new" out.txt
+"$demq" watch --sweep r --interval 0.2 >watch.out 2>watch.err &
+wpid=$!
+for _ in $(seq 300); do grep -q "^job .*: running" watch.out && break; sleep 0.1; done
+check grep -q "^job .*: running" watch.out
 dpid=$("$demq" daemon status --json | "$py" -c 'import json,sys; print(json.load(sys.stdin)["status"]["pid"])')
 kill -STOP "$dpid" # still: the jobs running now are those the next daemon finds
 n_running=$("$py" -c 'import sqlite3,sys; print(sqlite3.connect("file:" + sys.argv[1] + "?mode=ro", uri=True).execute("SELECT count(*) FROM jobs WHERE state = ?", ("running",)).fetchone()[0])' "$state/demq.db")
@@ -340,12 +355,22 @@ echo "($n_running jobs running at the SIGKILL)"
 kill -KILL "$dpid"
 for _ in $(seq 100); do kill -0 "$dpid" 2>/dev/null || break; sleep 0.1; done
 expect 69 "no daemon" -- "$demq" ls
+for _ in $(seq 300); do grep -q "not answering" watch.err && break; sleep 0.1; done
+check grep -q "^demq: the daemon at '$state/demqd.sock' is not answering; waiting for it to come back" watch.err
+check kill -0 "$wpid"
 expect 0 "" -- "$demq" daemon start --workers 2
 if [ "$n_running" -gt 0 ]; then
   check grep -q "^recovery: requeued $n_running jobs\? that w[a-z]* running under the previous daemon; " out.txt
 else
   check [ "$(grep -c "^recovery" out.txt)" = 0 ]
 fi
+for _ in $(seq 1800); do kill -0 "$wpid" 2>/dev/null || break; sleep 0.1; done
+if kill -0 "$wpid" 2>/dev/null; then bad "watch did not end with its sweep"; kill "$wpid"; fi
+wait "$wpid"
+check [ $? = 0 ]
+check grep -q "^demq: the daemon answers again$" watch.err
+check [ "$(wc -l <watch.err)" = 2 ]
+check grep -q "^sweep r: 4/4 jobs finished \[#*\] 120/120 cycles" watch.out
 expect 0 "" -- "$demq" watch --sweep r --interval 0.2
 check grep -q "^sweep r: 4/4 jobs finished" out.txt
 expect 0 "" -- "$demq" ls --sweep r --state succeeded --json
