@@ -30,12 +30,23 @@ struct demq_cmd {
     const char *no_json; /* NULL if --json is honoured, else why it is refused */
 };
 
+/* An option as completion sees it (describe mode of demq_parse_opts). */
+struct demq_opt_desc {
+    const char *name;
+    int has_value;
+};
+#define DEMQ_DESC_MAX 48
+
 /* One invocation: the command, where the daemon is, the options every command takes. */
 struct demq_ctx {
     const struct demq_cmd *cmd;
     const char *socket_opt, *state_dir_opt; /* --socket, --state-dir as given, or NULL */
     int is_json, is_help;
     int is_quiet_unreachable; /* an unreachable daemon is the caller's to report (watch) */
+    /* describe mode: demq_parse_opts only lists the command's options here and returns
+     * DEMQ_RC_HELP, before the command does anything (completion.c) */
+    int is_describe, n_desc;
+    struct demq_opt_desc desc[DEMQ_DESC_MAX];
     char socket[PATH_MAX], state_dir[PATH_MAX]; /* resolved by demq_parse_opts */
     char found_by[PATH_MAX + 64];               /* the rule that gave the socket */
     int has_own_socket;                         /* the socket is not state_dir/demqd.sock */
@@ -202,6 +213,9 @@ int demq_cmd_export(struct demq_ctx *ctx, int argc, char **argv);     /* export.
 int demq_cmd_analyze(struct demq_ctx *ctx, int argc, char **argv);    /* analyze.c */
 int demq_cmd_daemon(struct demq_ctx *ctx, int argc, char **argv);     /* daemon.c */
 int demq_cmd_quickstart(struct demq_ctx *ctx, int argc, char **argv); /* quickstart.c */
+
+/* completion.c: the bash or zsh completion script of the command table on stdout */
+int demq_completion(const char *shell, const struct demq_cmd *cmds, size_t n_cmds);
 
 /* watch.c: follow the jobs of sweep (NULL: all) until none is queued or running */
 int demq_watch(struct demq_ctx *ctx, const char *sweep, double interval_s);

@@ -10,6 +10,9 @@
 #define COMMON_HELP                                                                                \
     "\nCommon options, before or after the command: --socket PATH, --state-dir DIR (where the\n"   \
     "daemon is: 'demq --help'), --json, --help.\n"
+#define COMMON_HELP_NO_JSON                                                                        \
+    "\nCommon options, before or after the command: --socket PATH, --state-dir DIR (where the\n"   \
+    "daemon is: 'demq --help'), --help.\n"
 
 static const struct demq_cmd cmds[] = {
     {"submit", demq_cmd_submit, "submit one job",
@@ -55,7 +58,7 @@ static const struct demq_cmd cmds[] = {
      "Progress bars per job and overall, redrawn in place on a terminal; one line per change\n"
      "otherwise. Exits when no watched job is queued or running. A daemon that stops\n"
      "answering (a restart, a crash) is waited for: watch says so, and goes on when it is back.\n"
-     "example: demq watch --sweep fig2\n" COMMON_HELP,
+     "example: demq watch --sweep fig2\n" COMMON_HELP_NO_JSON,
      "it draws for people; 'demq ls --json' has the data"},
     {"cancel", demq_cmd_cancel, "cancel jobs",
      "usage: demq cancel ID... | --sweep NAME\n"
@@ -85,7 +88,7 @@ static const struct demq_cmd cmds[] = {
      "usage: demq logs ID [--attempt N] [--follow]\n"
      "The engine's stderr of attempt N (default the last), read from the daemon's state\n"
      "directory (this machine only); --follow waits for more while the attempt runs.\n"
-     "example: demq logs 3 --follow\n" COMMON_HELP,
+     "example: demq logs 3 --follow\n" COMMON_HELP_NO_JSON,
      "a log is the engine's text"},
     {"export", demq_cmd_export, "per-job summaries as CSV or JSON",
      "usage: demq export [--sweep NAME] [--format csv|json]\n"
@@ -105,7 +108,7 @@ static const struct demq_cmd cmds[] = {
      "DIR defaults to <state-dir>/analysis/NAME (or job-KEY, or selection). --transient X:\n"
      "the G_s window starts at t_w Gamma >= X (default 20, the paper's; short runs need less).\n"
      "Runs where the daemon runs: it reads the state directory's files.\n"
-     "example: demq analyze --sweep fig2\n" COMMON_HELP,
+     "example: demq analyze --sweep fig2\n" COMMON_HELP_NO_JSON,
      "its results are files: analysis.h5, sweep.h5, sweep.csv"},
     {"quickstart", demq_cmd_quickstart,
      "a daemon, a small demonstration sweep, watched, summarised",
@@ -116,7 +119,7 @@ static const struct demq_cmd cmds[] = {
      "<state-dir>/quickstart.csv (one row per job, as 'demq export'), and draws phi(t_w)\n"
      "with scripts/plot-phi (Debian's python3-matplotlib and python3-h5py) into\n"
      "<state-dir>/phi.png and each job's phi.png; without them it says how to get them.\n"
-     "example: demq quickstart\n" COMMON_HELP,
+     "example: demq quickstart\n" COMMON_HELP_NO_JSON,
      "its summary for scripts is quickstart.csv; 'demq export --json' is JSON"},
     {"daemon", demq_cmd_daemon, "start, stop or ask the daemon",
      "usage: demq daemon start [--workers N] | stop | status\n"
@@ -132,7 +135,8 @@ static const struct demq_cmd cmds[] = {
 static void main_help(FILE *f)
 {
     fprintf(f, "usage: demq [--socket PATH | --state-dir DIR] [--json] COMMAND [OPTIONS]\n"
-               "       demq --version | --help | help COMMAND\n\nCommands:\n");
+               "       demq --version | --help | help COMMAND | --completion bash|zsh\n\n"
+               "Commands:\n");
     for (size_t i = 0; i < N_CMDS; i++)
         fprintf(f, "  %-11s %s\n", cmds[i].name, cmds[i].summary);
     fprintf(f, "\nWhere the daemon is, the first rule that is set: --socket PATH, $DEMQ_SOCKET,\n"
@@ -203,13 +207,16 @@ static int global_value(struct demq_ctx *ctx, const char *name, const char **val
 }
 
 /* The options before the command: *i is left at the command (or argc). */
-static int global_opts(struct demq_ctx *ctx, int argc, char **argv, int *i, int *is_version)
+static int global_opts(struct demq_ctx *ctx, int argc, char **argv, int *i, int *is_version,
+                       const char **completion)
 {
     for (; *i < argc && argv[*i][0] == '-'; ++*i) {
         const char *a = argv[*i];
         int got = global_value(ctx, "--socket", &ctx->socket_opt, argc, argv, i);
         if (!got)
             got = global_value(ctx, "--state-dir", &ctx->state_dir_opt, argc, argv, i);
+        if (!got)
+            got = global_value(ctx, "--completion", completion, argc, argv, i);
         if (got < 0)
             return -got;
         if (got)
@@ -241,13 +248,16 @@ static int run(struct demq_ctx *ctx, int argc, char **argv)
 int main(int argc, char **argv)
 {
     struct demq_ctx ctx = {.cmd = NULL};
-    int i = 1, is_version = 0, rc = global_opts(&ctx, argc, argv, &i, &is_version);
+    const char *completion = NULL;
+    int i = 1, is_version = 0, rc = global_opts(&ctx, argc, argv, &i, &is_version, &completion);
     if (rc)
         return rc;
     if (is_version) {
         printf("demq %s\n", DEMQ_VERSION);
         return 0;
     }
+    if (completion)
+        return demq_completion(completion, cmds, N_CMDS);
     if (i == argc) {
         main_help(ctx.is_help ? stdout : stderr);
         return ctx.is_help ? 0 : DEMQ_RC_USAGE;

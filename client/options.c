@@ -137,9 +137,35 @@ static int take_opt(struct demq_ctx *ctx, const struct demq_opt *o, enum demq_pa
     return 0;
 }
 
+static void describe_one(struct demq_ctx *ctx, const char *name, int has_value)
+{
+    if (ctx->n_desc < DEMQ_DESC_MAX)
+        ctx->desc[ctx->n_desc++] = (struct demq_opt_desc){name, has_value};
+}
+
+/* the command's options, a job option for each optional API parameter of the contract */
+static void describe(struct demq_ctx *ctx, const struct demq_opt *opts)
+{
+    ctx->n_desc = 0;
+    for (const struct demq_opt *t = opts; t && t->name; t++) {
+        if (t->kind != DEMQ_OPT_JOB) {
+            describe_one(ctx, t->name, t->kind != DEMQ_OPT_FLAG);
+            continue;
+        }
+        for (size_t i = 0; i < DEMQ_P_COUNT; i++)
+            if ((demq_param_table[i].flags & DEMQ_PARAM_API) &&
+                !(demq_param_table[i].flags & DEMQ_PARAM_REQUIRED))
+                describe_one(ctx, demq_param_table[i].option + 2, 1);
+    }
+}
+
 int demq_parse_opts(struct demq_ctx *ctx, int argc, char **argv, const struct demq_opt *opts,
                     int max_pos, char ***pos, int *n_pos)
 {
+    if (ctx->is_describe) {
+        describe(ctx, opts);
+        return DEMQ_RC_HELP;
+    }
     const struct demq_opt common[] = {{"socket", DEMQ_OPT_STR, &ctx->socket_opt},
                                       {"state-dir", DEMQ_OPT_STR, &ctx->state_dir_opt},
                                       {"json", DEMQ_OPT_FLAG, &ctx->is_json},

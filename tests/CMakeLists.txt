@@ -91,3 +91,7 @@ add_test(NAME client_where
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/client_where.sh $<TARGET_FILE:demq>
                  $<TARGET_FILE:demqd>)
 set_tests_properties(client_where PROPERTIES LABELS integration TIMEOUT 120)
+# cmake --install into a prefix: the programs, scripts, man pages and completions users get
+add_test(NAME client_install
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/client_install.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(client_install PROPERTIES LABELS integration TIMEOUT 120)
