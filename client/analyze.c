@@ -4,6 +4,7 @@
  * trajectory, and neither does this file (the engine does). */
 #include "demq.h"
 
+#include <errno.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -140,6 +141,10 @@ static void plot(struct analysis *a, const char *sweep_h5)
 
 static int analyze_all(struct analysis *a, json_t *jobs)
 {
+    if (demq_mkdir_p(a->out, 0755)) { /* the engine makes only the last directory */
+        fprintf(stderr, "demq: cannot create '%s': %s\n", a->out, strerror(errno));
+        return DEMQ_RC_FAILED;
+    }
     size_t i;
     json_t *j;
     a->dirs = demq_xcalloc(json_array_size(jobs) + 1, sizeof *a->dirs);

@@ -8,7 +8,6 @@
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -111,25 +110,6 @@ static int wait_up(struct demq_ctx *ctx, pid_t pid, const char *errpath)
     return DEMQ_RC_NO_DAEMON;
 }
 
-/* the directory and its missing parents (mode 0700: the owner's, as demqd wants) */
-static int mkdir_p(const char *dir)
-{
-    char p[PATH_MAX];
-    if (snprintf(p, sizeof p, "%s", dir) >= (int)sizeof p) {
-        errno = ENAMETOOLONG;
-        return -1;
-    }
-    for (char *s = p + 1; *s; s++) {
-        if (*s != '/')
-            continue;
-        *s = 0;
-        if (mkdir(p, 0700) && errno != EEXIST)
-            return -1;
-        *s = '/';
-    }
-    return mkdir(p, 0700) && errno != EEXIST ? -1 : 0;
-}
-
 int demq_daemon_start(struct demq_ctx *ctx, const char *workers)
 {
     json_t *s;
@@ -148,7 +128,7 @@ int demq_daemon_start(struct demq_ctx *ctx, const char *workers)
                         "its path\n");
         return DEMQ_RC_NO_DAEMON;
     }
-    if (mkdir_p(ctx->state_dir)) {
+    if (demq_mkdir_p(ctx->state_dir, 0700)) {
         fprintf(stderr, "demq: cannot create '%s': %s\n", ctx->state_dir, strerror(errno));
         return DEMQ_RC_FAILED;
     }

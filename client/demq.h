@@ -9,6 +9,7 @@
 #include <jansson.h>
 #include <limits.h>
 #include <stdio.h>
+#include <sys/types.h>
 
 #include "contract.h"
 
@@ -183,6 +184,8 @@ int demq_job_dir(char *out, size_t cap, const char *state_dir, const char *key);
 /* ---- proc.c: other programs and files ---------------------------------------------------- */
 
 void demq_sleep_ms(long ms);
+/* dir and its missing parents (mkdir -p): 0, or -1 with errno */
+int demq_mkdir_p(const char *dir, mode_t mode);
 /* calloc, or a message and exit 71 (EX_OSERR): the client cannot go on without memory */
 void *demq_xcalloc(size_t n, size_t size);
 /* The directory of this executable into out: 0, or -1 if unknown. */

@@ -95,3 +95,8 @@ set_tests_properties(client_where PROPERTIES LABELS integration TIMEOUT 120)
 add_test(NAME client_install
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/client_install.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(client_install PROPERTIES LABELS integration TIMEOUT 120)
+# the README's command lines as written: the demq tour, the daemon stop of "Two commands"
+add_test(NAME client_readme
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/client_readme.sh
+                 ${PROJECT_SOURCE_DIR}/README.md ${CMAKE_BINARY_DIR})
+set_tests_properties(client_readme PROPERTIES LABELS integration TIMEOUT 900 PROCESSORS 2)
