@@ -29,7 +29,8 @@ static const struct demq_cmd cmds[] = {
      "example: demq sweep --name fig2 --mu 0,0.1,1 --gamma 0.01,0.02 --seeds 1-5\n" COMMON_HELP,
      NULL},
     {"ls", demq_cmd_ls, "list jobs",
-     "usage: demq ls [--state S] [--sweep NAME] [--mu X] [--gamma X] [--format COLS | --json]\n"
+     "usage: demq ls [--state S] [--sweep NAME] [--mu X] [--gamma X]\n"
+     "               [--format COLS | --json]\n"
      "A table: id, key, mu, Gamma, seed, state, cycle/total, phi, rate (steps/s), ETA,\n"
      "priority and sweeps. --format COLS picks the columns, in order, as squeue -o does:\n"
      "names separated by commas from id, key, mu, gamma, seed, state, cycles, phi, rate,\n"

@@ -311,6 +311,18 @@ check grep -q "  cycles 100  " out.txt
 check grep -q "^  attempt 1: checkpointed (pid [0-9]* on .*, exit 75), from the start$" out.txt
 check grep -q "^  attempt 2: succeeded (pid [0-9]* on .*, exit 0), resumed from step [1-9][0-9]* (cycle [0-9]*)$" out.txt
 
+echo "== ls --state starting: a running job still jamming its packing =="
+expect 0 "" -- "$demq" submit --mu 0.2 --gamma 0.05 --seed 5 --n 256 --cycles 1 --inertial-number 0.01 --json
+jid=$(jget 'j["job"]["id"]')
+check until_state "$jid" starting state
+expect 0 "" -- "$demq" ls --state starting --format id,state
+check grep -q "^ *$jid  starting$" out.txt
+expect 0 "" -- "$demq" ls --state running --format id,state
+check [ "$(grep -c "^ *$jid " out.txt)" = 0 ]
+expect 0 "" -- "$demq" cancel "$jid"
+check until_state "$jid" cancelled
+expect 0 "" -- "$demq" rm "$jid" --purge
+
 echo "== rm: finished jobs and sweeps leave the queue, their directories kept or purged =="
 key_of() { "$demq" show "$1" --json | "$py" -c 'import json,sys; print(json.load(sys.stdin)["job"]["key"])'; }
 bkey=$(key_of "$bad") rkey=$(key_of "$res")
