@@ -228,49 +228,61 @@ static void keep_shown(json_t *jobs, const char *shown)
             json_array_remove(jobs, i);
 }
 
+/* ls's options beyond the parser: numbers, the state (as shown), the columns */
+static int ls_args(struct demq_ctx *ctx, struct demq_filter *f, const char *format,
+                   const char **shown, struct demq_table *t)
+{
+    double x;
+    char bad[64];
+    *shown = NULL;
+    demq_table_default(t);
+    if ((f->mu && demq_opt_real(ctx, "--mu", f->mu, &x)) ||
+        (f->gamma && demq_opt_real(ctx, "--gamma", f->gamma, &x)) ||
+        (f->state && state_filter(ctx, f->state, shown, &f->state)))
+        return DEMQ_RC_USAGE;
+    if (format && ctx->is_json)
+        return demq_usage_error(ctx, "--format is for the table; --json prints every field");
+    if (format && demq_table_parse(t, format, bad, sizeof bad))
+        return demq_usage_error(ctx, "--format: '%s' is not a column (%s)", bad,
+                                demq_table_names());
+    return 0;
+}
+
+static void ls_print(const struct demq_ctx *ctx, json_t *jobs, const struct demq_table *t)
+{
+    if (ctx->is_json) {
+        json_t *o = json_pack("{s:O}", "jobs", jobs);
+        demq_print_json(o);
+        json_decref(o);
+        return;
+    }
+    demq_print_header(t);
+    size_t i;
+    json_t *j;
+    json_array_foreach(jobs, i, j) demq_print_row(t, j);
+    if (!json_array_size(jobs))
+        printf("(no jobs)\n");
+}
+
 int demq_cmd_ls(struct demq_ctx *ctx, int argc, char **argv)
 {
     struct demq_filter f = {NULL, NULL, NULL, NULL};
-    const char *format = NULL;
+    const char *format = NULL, *shown;
     const struct demq_opt opts[] = {
         {"state", DEMQ_OPT_STR, &f.state}, {"format", DEMQ_OPT_STR, &format},
         {"sweep", DEMQ_OPT_STR, &f.sweep}, {"mu", DEMQ_OPT_STR, &f.mu},
         {"gamma", DEMQ_OPT_STR, &f.gamma}, DEMQ_OPT_END};
     char **pos;
+    struct demq_table t;
+    json_t *jobs;
     int n_pos, rc = demq_parse_opts(ctx, argc, argv, opts, 0, &pos, &n_pos);
     if (rc)
         return demq_parsed(rc);
-    double x;
-    const char *shown = NULL;
-    if ((f.mu && demq_opt_real(ctx, "--mu", f.mu, &x)) ||
-        (f.gamma && demq_opt_real(ctx, "--gamma", f.gamma, &x)) ||
-        (f.state && state_filter(ctx, f.state, &shown, &f.state)))
-        return DEMQ_RC_USAGE;
-    struct demq_table t;
-    char bad[64];
-    demq_table_default(&t);
-    if (format && ctx->is_json)
-        return demq_usage_error(ctx, "--format is for the table; --json prints every field");
-    if (format && demq_table_parse(&t, format, bad, sizeof bad))
-        return demq_usage_error(ctx, "--format: '%s' is not a column (%s)", bad,
-                                demq_table_names());
-    json_t *jobs;
-    if ((rc = demq_list_jobs(ctx, &f, &jobs)))
+    if ((rc = ls_args(ctx, &f, format, &shown, &t)) || (rc = demq_list_jobs(ctx, &f, &jobs)))
         return rc;
     if (shown)
         keep_shown(jobs, shown);
-    if (ctx->is_json) {
-        json_t *o = json_pack("{s:o}", "jobs", jobs);
-        demq_print_json(o);
-        json_decref(o);
-        return 0;
-    }
-    demq_print_header(&t);
-    size_t i;
-    json_t *j;
-    json_array_foreach(jobs, i, j) demq_print_row(&t, j);
-    if (!json_array_size(jobs))
-        printf("(no jobs)\n");
+    ls_print(ctx, jobs, &t);
     json_decref(jobs);
     return 0;
 }

@@ -137,6 +137,20 @@ static int take_opt(struct demq_ctx *ctx, const struct demq_opt *o, enum demq_pa
     return 0;
 }
 
+/* the option at argv[*i] ("--name", "--name=value" or "--name value") */
+static int one_opt(struct demq_ctx *ctx, const struct demq_opt *opts, const struct demq_opt *common,
+                   int argc, char **argv, int *i)
+{
+    const char *a = argv[*i], *eq = strchr(a + 2, '=');
+    char name[64];
+    snprintf(name, sizeof name, "%.*s", eq ? (int)(eq - a - 2) : 63, a + 2);
+    enum demq_param_id job_id = DEMQ_P_COUNT;
+    const struct demq_opt *o = find_opt(opts, common, name, &job_id);
+    if (!o)
+        return unknown_opt(ctx, opts, common, name);
+    return take_opt(ctx, o, job_id, name, eq, argc, argv, i);
+}
+
 static void describe_one(struct demq_ctx *ctx, const char *name, int has_value)
 {
     if (ctx->n_desc < DEMQ_DESC_MAX)
@@ -174,23 +188,15 @@ int demq_parse_opts(struct demq_ctx *ctx, int argc, char **argv, const struct de
     int n = 0, is_positional_only = 0;
     for (int i = 1; i < argc; i++) {
         char *a = argv[i];
+        int rc;
         if (is_positional_only || strncmp(a, "--", 2) || !a[2]) {
             if (!strcmp(a, "--") && !is_positional_only)
                 is_positional_only = 1;
             else
                 argv[1 + n++] = a; /* i >= 1 + n: nothing unread is overwritten */
-            continue;
-        }
-        char name[64];
-        const char *eq = strchr(a + 2, '=');
-        snprintf(name, sizeof name, "%.*s", eq ? (int)(eq - a - 2) : 63, a + 2);
-        enum demq_param_id job_id = DEMQ_P_COUNT;
-        const struct demq_opt *o = find_opt(opts, common, name, &job_id);
-        if (!o)
-            return unknown_opt(ctx, opts, common, name);
-        int rc = take_opt(ctx, o, job_id, name, eq, argc, argv, &i);
-        if (rc)
+        } else if ((rc = one_opt(ctx, opts, common, argc, argv, &i))) {
             return rc;
+        }
     }
     if (ctx->is_help) {
         printf("%s", ctx->cmd->help);
