@@ -119,7 +119,7 @@ static const struct demq_cmd cmds[] = {
      "on 2 cores), watches it, prints a summary table and writes it to\n"
      "<state-dir>/quickstart.csv (one row per job, as 'demq export'), and draws phi(t_w)\n"
      "with scripts/plot-phi (Debian's python3-matplotlib and python3-h5py) into\n"
-     "<state-dir>/phi.png and each job's phi.png; without them it says how to get them.\n"
+     "<state-dir>/phi.png; without them it says how to get them.\n"
      "example: demq quickstart\n" COMMON_HELP_NO_JSON,
      "its summary for scripts is quickstart.csv; 'demq export --json' is JSON"},
     {"daemon", demq_cmd_daemon, "start, stop or ask the daemon",
