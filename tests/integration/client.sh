@@ -204,7 +204,9 @@ echo "== ids that name no job: no crash, the other jobs done, one line per failu
 # issue 16 item 12: these segfaulted (an uninitialised json_t *), and 'cancel 1 999999' freed a
 # reply twice; valgrind, when installed, sees that even where the heap survives it
 memcheck=
-if command -v valgrind >/dev/null; then
+if [ "$(ldd "$demq" 2>/dev/null | grep -c libasan)" != 0 ]; then
+  echo "(an AddressSanitizer build: it checks demq's memory itself)"
+elif command -v valgrind >/dev/null; then
   memcheck="valgrind -q --error-exitcode=99 --leak-check=no"
 else
   echo "(valgrind not found: demq's memory errors are not checked here)"
