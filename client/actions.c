@@ -30,7 +30,10 @@ static void act_on(struct demq_ctx *ctx, struct action *a, json_t *job)
         return;
     }
     if (rc) {
-        if (a->sweep && rc != DEMQ_RC_NO_DAEMON)
+        if (a->sweep && rc == DEMQ_RC_NO_DAEMON) /* quiet above: say it once, here */
+            fprintf(stderr, "demq: the daemon at '%s' stopped answering at job '%s'\n", ctx->socket,
+                    key);
+        else if (a->sweep)
             fprintf(stderr, "demq: %s of job '%s' failed (status %ld)\n", a->name, key, status);
         a->rc = rc;
         return;
