@@ -84,6 +84,7 @@ struct demqd {
     struct demqd_worker *workers; /* running, linked through next */
     int n_workers;
     int is_stopping;
+    int n_recovered; /* jobs a previous daemon left running, requeued at start */
     int n_conns;
     char errmsg[512];
 };
@@ -120,6 +121,7 @@ struct demqd_claim {
 enum demqd_action { DEMQD_CANCEL, DEMQD_HOLD, DEMQD_RELEASE, DEMQD_RETRY, DEMQD_PRIORITY };
 struct demqd_filter {
     const char *state, *sweep, *executor;
+    const char *key_prefix; /* 1 to 16 lower-case hex digits, or NULL */
     int has_mu, has_gamma;
     double mu, gamma;
     long long after;
@@ -138,6 +140,15 @@ int demqd_db_submit(struct demqd *d, const struct demq_job_params *p, long long 
 json_t *demqd_db_job(struct demqd *d, const char *key, int with_attempts);
 json_t *demqd_db_list(struct demqd *d, const struct demqd_filter *f);
 json_t *demqd_db_summary(struct demqd *d);
+/* A succeeded, failed or cancelled job leaves the queue (its attempts and memberships with
+ * it; a sweep left with no job goes too): 0, -ENOENT, or -EBUSY in any other state. Inside
+ * the caller's transaction; the job directory is not touched. */
+int demqd_db_remove(struct demqd *d, const char *key);
+/* The finished jobs of a sweep that are in no other sweep are removed (keys appended to
+ * removed), those also in another sweep only leave this one (*n_unlinked), unfinished ones
+ * stay (*n_skipped); the sweep goes when it has no job left. -ENOENT: no such sweep. */
+int demqd_db_remove_sweep(struct demqd *d, const char *name, json_t *removed, int *n_unlinked,
+                          int *n_skipped);
 int demqd_db_action(struct demqd *d, const char *key, enum demqd_action a, long long priority,
                     int *is_running);
 void demqd_claim_release(struct demqd_claim *c);
@@ -235,6 +246,10 @@ int demqd_jobdir_make(struct demqd *d, const char *key, int log_attempt_n, char 
 int demqd_jobdir_open(struct demqd *d, const char *key, const char *name);
 /* The step of the newest checkpoint on disk, -1 if none */
 long long demqd_jobdir_newest_checkpoint(const char *job_dir);
+/* Deletes JOBS/KEY and everything in it, never following a symlink (renamed to
+ * JOBS/.purge-KEY first, so no half-deleted directory keeps the key's name). 0 if there is
+ * none, else -errno with d->errmsg. */
+int demqd_jobdir_purge(struct demqd *d, const char *key);
 
 /* args.c: a command line being built (execv's argv and the text it points into) */
 #define DEMQD_ARGS_MAX 160

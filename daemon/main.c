@@ -655,8 +655,10 @@ static int start(struct demqd *d)
         return EX_UNAVAILABLE;
     uv_timer_init(d->loop, &d->sched_timer);
     d->sched_timer.data = d;
-    if (demqd_recover_local(d) < 0 || d->ex->adopt(d))
+    const int n_recovered = demqd_recover_local(d);
+    if (n_recovered < 0 || d->ex->adopt(d))
         return fail("recovery: %s", d->errmsg), EX_SOFTWARE;
+    d->n_recovered = n_recovered; /* /v1/status tells it: 'demq daemon start' prints it */
     if (demqd_http_start(d))
         return fail("%s", d->errmsg), EX_SOFTWARE;
     uv_signal_init(d->loop, &d->sigterm);

@@ -47,6 +47,19 @@ eq "Slurm job ids, all different" "$(db "SELECT count(DISTINCT slurm_job_id) FRO
 check dq get /v1/status 'j["executor"] == "slurm" and j["slurm"]["reachable"] is True and j["slurm"]["in_slurm"] == 0 or exit(1)'
 eq "jobs listed with executor=slurm" "$(dq get '/v1/jobs?executor=slurm&limit=1000' 'len(j["jobs"])')" 12
 eq "jobs listed with executor=local" "$(dq get '/v1/jobs?executor=local' 'len(j["jobs"])')" 0
+# the client: ls filters by executor and shows the Slurm columns, show names the Slurm job
+demq=$(dirname "$demqd")/../client/demq
+set -- $keys
+sid=$(db "SELECT slurm_job_id FROM attempts a JOIN jobs j ON j.id = a.job_id WHERE j.key = '$1'")
+eq "demq ls --executor slurm" "$("$demq" --socket "$sock" ls --executor slurm --format id | tail -n +2 | wc -l)" 12
+eq "demq ls --executor local" "$("$demq" --socket "$sock" ls --executor local --format id | tail -n 1)" "(no jobs)"
+"$demq" --socket "$sock" ls --format id,slurm,node,executor >ls.txt
+check grep -Eq "^ +[0-9]+ +$sid  localhost +slurm$" ls.txt
+"$demq" --socket "$sock" show "$1" >show.txt
+check grep -q "attempt 1: succeeded (Slurm job $sid on localhost, COMPLETED, exit 0), from the start" show.txt
+check grep -q "engine $("$engine" --version | awk '{print $2}')  executor slurm" show.txt
+check grep -qx "  directory $state/jobs/$1" show.txt
+expect 2 "'local' or 'slurm'" -- "$demq" --socket "$sock" ls --executor pbs
 
 phase "hold, release, cancel and retry of a job running in Slurm"
 k=$(submit '{"mu":0.2,"gamma":0.05,"seed":4,"cycles":2000,'"$common"'}')
