@@ -38,11 +38,23 @@ static int db_fail(struct demqd *d, const char *what)
     return -EIO;
 }
 
+/* the failure point of a prepare (DEMQ_FAULTS builds): said as such, since SQLite has no error */
+static int prepare_fault(struct demqd *d)
+{
+    int err = DEMQ_FAULT_POINT("db.prepare");
+    if (err)
+        snprintf(d->errmsg, sizeof d->errmsg, "database: prepare: %s (fault point)",
+                 strerror(err));
+    return err;
+}
+
 /* A statement compiled for this call only (SQL built at run time): done() finalizes it. */
 static sqlite3_stmt *prep_once(struct demqd *d, const char *sql)
 {
     sqlite3_stmt *st = NULL;
-    if (DEMQ_FAULT_POINT("db.prepare") || sqlite3_prepare_v2(d->db, sql, -1, &st, NULL)) {
+    if (prepare_fault(d))
+        return NULL;
+    if (sqlite3_prepare_v2(d->db, sql, -1, &st, NULL)) {
         db_fail(d, "prepare");
         return NULL;
     }
@@ -65,8 +77,9 @@ static sqlite3_stmt *prep(struct demqd *d, const char *sql)
     if (free_slot < 0)
         return prep_once(d, sql);
     sqlite3_stmt *st = NULL;
-    if (DEMQ_FAULT_POINT("db.prepare") ||
-        sqlite3_prepare_v3(d->db, sql, -1, SQLITE_PREPARE_PERSISTENT, &st, NULL)) {
+    if (prepare_fault(d))
+        return NULL;
+    if (sqlite3_prepare_v3(d->db, sql, -1, SQLITE_PREPARE_PERSISTENT, &st, NULL)) {
         db_fail(d, "prepare");
         return NULL;
     }

@@ -33,7 +33,8 @@ restart() {
   start_daemon "$@"
 }
 
-for fault in "db.step:ENOSPC:30:3" "db.step:EIO:30:3" "db.commit:EIO:5:2" "db.prepare:ENOMEM:5:2"; do
+# (db.prepare: from its 9th call, past the 8 of the start-up, which refuses to start on it)
+for fault in "db.step:ENOSPC:30:3" "db.step:EIO:30:3" "db.commit:EIO:5:2" "db.prepare:ENOMEM:9:2"; do
   echo "== $fault while submitting: refused requests, the daemon stays up, nothing acknowledged is lost =="
   rm -rf "$state"
   DEMQ_FAULT=$fault start_daemon --workers 0
