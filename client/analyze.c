@@ -58,7 +58,7 @@ static void analyze_job(struct analysis *a, json_t *j)
     const char *state = demq_str(j, "state");
     printf("job %lld (mu %g, Gamma %g, seed %lld, %s): ", demq_int(j, "id"), demq_num(j, "mu"),
            demq_num(j, "gamma"), demq_int(j, "seed"), state);
-    if (demq_job_dir(jdir, sizeof jdir, a->sdir, demq_str(j, "key")) ||
+    if (demq_job_dir(jdir, sizeof jdir, a->sdir, j) ||
         demq_path_join(traj, sizeof traj, jdir, DEMQ_JOB_TRAJ) || access(traj, R_OK) != 0) {
         printf("no trajectory yet, skipped\n");
         return;

@@ -18,7 +18,8 @@ static const struct hint {
     {"ls", "state", "queued starting running succeeded failed cancelled held"},
     {"ls", "format",
      "id key mu gamma seed state cycles phi rate eta priority sweep n pressure inertial "
-     "attempts failures"},
+     "attempts failures executor slurm node"},
+    {"ls", "executor", "local slurm"},
     {"export", "format", "csv json"},
 };
 

@@ -139,6 +139,7 @@ void demq_http_cleanup(struct demq_ctx *ctx);
 
 struct demq_filter {
     const char *state, *sweep, *mu, *gamma; /* as typed; NULL: any */
+    const char *executor;                   /* "local" or "slurm" (the last attempt's) */
 };
 /* One job by id (the number ls prints) or key: *job is the reply's job object (caller
  * decrefs), NULL on failure (message printed). */
@@ -178,8 +179,10 @@ int demq_table_parse(struct demq_table *t, const char *spec, char *bad, size_t c
 const char *demq_table_names(void); /* "id, key, ..." for messages and help */
 void demq_print_header(const struct demq_table *t);
 void demq_print_row(const struct demq_table *t, json_t *job);
-/* <state_dir>/jobs/<key> into out: 0 or a message and DEMQ_RC_FAILED if it does not fit. */
-int demq_job_dir(char *out, size_t cap, const char *state_dir, const char *key);
+/* The job's directory into out: the API's "dir" (the daemon's jobs root, which --jobs-root
+ * may put on a shared filesystem), else <state_dir>/jobs/<key> (a daemon before schema 2): 0,
+ * or a message and DEMQ_RC_FAILED if it does not fit. */
+int demq_job_dir(char *out, size_t cap, const char *state_dir, json_t *job);
 
 /* ---- proc.c: other programs and files ---------------------------------------------------- */
 

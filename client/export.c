@@ -25,7 +25,7 @@ static json_t *read_result(const char *jdir)
 static int export_row(json_t *j, const char *dir, json_t *rows)
 {
     char jdir[PATH_MAX];
-    if (demq_job_dir(jdir, sizeof jdir, dir, demq_str(j, "key")))
+    if (demq_job_dir(jdir, sizeof jdir, dir, j))
         return DEMQ_RC_FAILED;
     json_t *row = json_object();
     for (size_t c = 0; c < N_JOB_COLS; c++)

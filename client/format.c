@@ -126,6 +126,28 @@ static void cell_sweeps(json_t *j, char *out, size_t cap)
         snprintf(out, cap, "-");
 }
 
+static void cell_executor(json_t *j, char *out, size_t cap)
+{
+    const char *e = json_string_value(json_object_get(j, "executor"));
+    snprintf(out, cap, "%s", e ? e : "-");
+}
+
+/* the last attempt's Slurm job id and node (schema/api.md: the job's "slurm") */
+static void cell_slurm(json_t *j, char *out, size_t cap)
+{
+    json_t *id = json_object_get(json_object_get(j, "slurm"), "job_id");
+    if (json_is_integer(id))
+        snprintf(out, cap, "%lld", (long long)json_integer_value(id));
+    else
+        snprintf(out, cap, "-");
+}
+
+static void cell_node(json_t *j, char *out, size_t cap)
+{
+    const char *n = json_string_value(json_object_get(json_object_get(j, "slurm"), "node"));
+    snprintf(out, cap, "%s", n && n[0] ? n : "-");
+}
+
 static void cell_state(json_t *j, char *out, size_t cap)
 {
     snprintf(out, cap, "%s", demq_shown_state(j));
@@ -172,6 +194,9 @@ static const struct column columns[] = {
     {"inertial", "I", "inertial_number", -8, NULL},
     {"attempts", "attempts", "attempts", 8, NULL},
     {"failures", "failures", "failures", 8, NULL},
+    {"executor", "executor", NULL, -8, cell_executor},
+    {"slurm", "slurm", NULL, 9, cell_slurm},
+    {"node", "node", NULL, -10, cell_node},
 };
 #define N_COLUMNS (sizeof columns / sizeof columns[0])
 
@@ -240,8 +265,15 @@ void demq_print_row(const struct demq_table *t, json_t *j)
     print_cells(t, cells);
 }
 
-int demq_job_dir(char *out, size_t cap, const char *state_dir, const char *key)
+int demq_job_dir(char *out, size_t cap, const char *state_dir, json_t *job)
 {
+    const char *dir = json_string_value(json_object_get(job, "dir")), *key = demq_str(job, "key");
+    if (dir) {
+        if ((size_t)snprintf(out, cap, "%s", dir) < cap)
+            return 0;
+        fprintf(stderr, "demq: job %s's directory '%s' is too long\n", key, dir);
+        return DEMQ_RC_FAILED;
+    }
     char jobs[PATH_MAX];
     if (demq_path_join(jobs, sizeof jobs, state_dir, "jobs") ||
         demq_path_join(out, cap, jobs, key)) {

@@ -240,6 +240,8 @@ static int ls_args(struct demq_ctx *ctx, struct demq_filter *f, const char *form
         (f->gamma && demq_opt_real(ctx, "--gamma", f->gamma, &x)) ||
         (f->state && state_filter(ctx, f->state, shown, &f->state)))
         return DEMQ_RC_USAGE;
+    if (f->executor && strcmp(f->executor, "local") && strcmp(f->executor, "slurm"))
+        return demq_usage_error(ctx, "--executor: 'local' or 'slurm', not '%s'", f->executor);
     if (format && ctx->is_json)
         return demq_usage_error(ctx, "--format is for the table; --json prints every field");
     if (format && demq_table_parse(t, format, bad, sizeof bad))
@@ -266,12 +268,13 @@ static void ls_print(const struct demq_ctx *ctx, json_t *jobs, const struct demq
 
 int demq_cmd_ls(struct demq_ctx *ctx, int argc, char **argv)
 {
-    struct demq_filter f = {NULL, NULL, NULL, NULL};
+    struct demq_filter f = {NULL, NULL, NULL, NULL, NULL};
     const char *format = NULL, *shown;
     const struct demq_opt opts[] = {
         {"state", DEMQ_OPT_STR, &f.state}, {"format", DEMQ_OPT_STR, &format},
         {"sweep", DEMQ_OPT_STR, &f.sweep}, {"mu", DEMQ_OPT_STR, &f.mu},
-        {"gamma", DEMQ_OPT_STR, &f.gamma}, DEMQ_OPT_END};
+        {"gamma", DEMQ_OPT_STR, &f.gamma}, {"executor", DEMQ_OPT_STR, &f.executor},
+        DEMQ_OPT_END};
     char **pos;
     struct demq_table t;
     json_t *jobs;

@@ -81,14 +81,15 @@ int demq_cmd_logs(struct demq_ctx *ctx, int argc, char **argv)
     snprintf(key, sizeof key, "%s", demq_str(j, "key"));
     if (!n)
         n = demq_int(j, "attempts");
-    json_decref(j);
+    char dir[PATH_MAX], jdir[PATH_MAX], name[64], path[PATH_MAX];
     if (n < 1) {
         fprintf(stderr, "demq: job %s has not started yet: no log\n", key);
-        return DEMQ_RC_FAILED;
+        rc = DEMQ_RC_FAILED;
+    } else if (!(rc = demq_daemon_state_dir(ctx, dir, sizeof dir))) {
+        rc = demq_job_dir(jdir, sizeof jdir, dir, j);
     }
-    char dir[PATH_MAX], jdir[PATH_MAX], name[64], path[PATH_MAX];
-    if ((rc = demq_daemon_state_dir(ctx, dir, sizeof dir)) ||
-        (rc = demq_job_dir(jdir, sizeof jdir, dir, key)))
+    json_decref(j);
+    if (rc)
         return rc;
     if (demq_attempt_log_name(name, sizeof name, n) ||
         demq_path_join(path, sizeof path, jdir, name)) {

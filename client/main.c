@@ -29,12 +29,14 @@ static const struct demq_cmd cmds[] = {
      "example: demq sweep --name fig2 --mu 0,0.1,1 --gamma 0.01,0.02 --seeds 1-5\n" COMMON_HELP,
      NULL},
     {"ls", demq_cmd_ls, "list jobs",
-     "usage: demq ls [--state S] [--sweep NAME] [--mu X] [--gamma X]\n"
+     "usage: demq ls [--state S] [--sweep NAME] [--mu X] [--gamma X] [--executor E]\n"
      "               [--format COLS | --json]\n"
      "A table: id, key, mu, Gamma, seed, state, cycle/total, phi, rate (steps/s), ETA,\n"
      "priority and sweeps. --format COLS picks the columns, in order, as squeue -o does:\n"
      "names separated by commas from id, key, mu, gamma, seed, state, cycles, phi, rate,\n"
-     "eta, priority, sweep, n, pressure, inertial, attempts, failures.\n"
+     "eta, priority, sweep, n, pressure, inertial, attempts, failures, executor, slurm (the\n"
+     "Slurm job id of the last attempt), node.\n"
+     "E: local or slurm, the executor of the job's last attempt.\n"
      "S: queued, starting, running, succeeded, failed, cancelled or held, in any letter case,\n"
      "as the state column shows it (starting: running, still jamming or loading its packing).\n"
      "example: demq ls --sweep fig2 --state running\n"

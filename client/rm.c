@@ -21,7 +21,7 @@ static void remove_job(struct demq_ctx *ctx, struct removal *m, json_t *job, con
         m->rc = rc;
         return;
     }
-    if (!ctx->is_json && !demq_job_dir(jdir, sizeof jdir, dir, key))
+    if (!ctx->is_json && !demq_job_dir(jdir, sizeof jdir, dir, job))
         printf("removed job %lld (%s); %s %s\n", demq_int(job, "id"), key,
                m->is_purge ? "deleted" : "kept", jdir);
     json_array_append(m->removed, json_object_get(r, "removed"));

@@ -127,6 +127,7 @@ int demq_list_jobs(struct demq_ctx *ctx, const struct demq_filter *f, json_t **j
     demq_url_add(ctx, q, sizeof q, "sweep", f->sweep);
     demq_url_add(ctx, q, sizeof q, "mu", f->mu);
     demq_url_add(ctx, q, sizeof q, "gamma", f->gamma);
+    demq_url_add(ctx, q, sizeof q, "executor", f->executor);
     *jobs = json_array();
     long long after = 0;
     while (after >= 0) {

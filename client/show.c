@@ -39,8 +39,10 @@ static void show_params(json_t *j)
            json_is_string(json_object_get(j, "packing")) ? demq_str(j, "packing") : "(jammed)");
     if (json_is_string(json_object_get(j, "hires_cycles")))
         printf("  high-resolution cycles %s\n", demq_str(j, "hires_cycles"));
-    printf("  priority %lld  attempts %lld  failures %lld  engine %s\n", demq_int(j, "priority"),
-           demq_int(j, "attempts"), demq_int(j, "failures"), demq_str(j, "engine_version"));
+    const char *ex = json_string_value(json_object_get(j, "executor"));
+    printf("  priority %lld  attempts %lld  failures %lld  engine %s%s%s\n",
+           demq_int(j, "priority"), demq_int(j, "attempts"), demq_int(j, "failures"),
+           demq_str(j, "engine_version"), ex ? "  executor " : "", ex ? ex : "");
     if (json_is_string(json_object_get(j, "last_error")))
         printf("  last error: %s\n", demq_str(j, "last_error"));
     json_t *sw = json_object_get(j, "sweeps");
@@ -104,6 +106,22 @@ static int error_line(const char *log, char *out, size_t cap)
     return out[0] ? 0 : -1;
 }
 
+/* an attempt run as a Slurm job: its id, node and Slurm state (schema/slurm.md), and why */
+static void show_slurm_attempt(json_t *a, json_t *sl, const char *outcome, const char *how,
+                               const char *from)
+{
+    const char *node = json_string_value(json_object_get(sl, "node")),
+               *state = json_string_value(json_object_get(sl, "state")),
+               *reason = json_string_value(json_object_get(sl, "reason"));
+    if (reason && (!reason[0] || !strcmp(reason, "None"))) /* squeue's "no reason" */
+        reason = NULL;
+    json_t *id = json_object_get(sl, "job_id");
+    printf("  attempt %lld: %s (Slurm job %s%lld on %s, %s%s%s%s)%s\n", demq_int(a, "n"), outcome,
+           json_is_integer(id) ? "" : "?", json_is_integer(id) ? (long long)json_integer_value(id) : 0,
+           node && node[0] ? node : "-", state ? state : "not yet seen", reason ? ", " : "",
+           reason ? reason : "", how, from);
+}
+
 static void show_attempt(json_t *j, json_t *a, const char *jdir)
 {
     json_t *es = json_object_get(a, "exit_status"), *sg = json_object_get(a, "term_signal");
@@ -114,9 +132,14 @@ static void show_attempt(json_t *j, json_t *a, const char *jdir)
     else if (json_is_integer(sg))
         snprintf(how, sizeof how, ", signal %lld", (long long)json_integer_value(sg));
     resume_text(j, a, from, sizeof from);
-    printf("  attempt %lld: %s (pid %lld on %s%s)%s\n", demq_int(a, "n"),
-           json_is_string(json_object_get(a, "outcome")) ? demq_str(a, "outcome") : "running",
-           demq_int(a, "pid"), demq_str(a, "host"), how, from);
+    const char *outcome =
+        json_is_string(json_object_get(a, "outcome")) ? demq_str(a, "outcome") : "running";
+    json_t *sl = json_object_get(a, "slurm");
+    if (json_is_object(sl))
+        show_slurm_attempt(a, sl, outcome, how, from);
+    else
+        printf("  attempt %lld: %s (pid %lld on %s%s)%s\n", demq_int(a, "n"), outcome,
+               demq_int(a, "pid"), demq_str(a, "host"), how, from);
     if (demq_attempt_log_name(name, sizeof name, demq_int(a, "n")) ||
         demq_path_join(log, sizeof log, jdir, name))
         return;
@@ -139,7 +162,7 @@ int demq_cmd_show(struct demq_ctx *ctx, int argc, char **argv)
         return rc;
     char dir[PATH_MAX], jdir[PATH_MAX];
     if (!(rc = demq_daemon_state_dir(ctx, dir, sizeof dir)))
-        rc = demq_job_dir(jdir, sizeof jdir, dir, demq_str(j, "key"));
+        rc = demq_job_dir(jdir, sizeof jdir, dir, j);
     if (rc) {
         json_decref(j);
         return rc;

@@ -1,5 +1,5 @@
-# demqd: the job daemon (libuv loop, SQLite queue, HTTP/JSON API, local executor). It never
-# links the physics: workers are demq-engine processes.
+# demqd: the job daemon (libuv loop, SQLite queue, HTTP/JSON API, local and Slurm executors).
+# It never links the physics: workers are demq-engine processes.
 find_package(SQLite3 REQUIRED)
 pkg_check_modules(LIBUV REQUIRED IMPORTED_TARGET libuv)
 find_path(HTTP_PARSER_INCLUDE_DIR http_parser.h REQUIRED)
@@ -22,10 +22,14 @@ string(APPEND DEMQD_MIGRATIONS_H "};\n")
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/migrations.h CONTENT "${DEMQD_MIGRATIONS_H}")
 
 # everything but main.c, also linked by the fuzz target of the HTTP server (tests/fuzz)
-add_library(demqd-lib STATIC log.c db.c exec.c http.c api.c sweep.c)
+add_library(demqd-lib STATIC log.c db.c recover.c exec.c slurm.c child.c jobdir.c args.c http.c
+            api.c sweep.c)
 target_include_directories(demqd-lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${HTTP_PARSER_INCLUDE_DIR})
 target_link_libraries(demqd-lib PUBLIC demq-contract SQLite::SQLite3 PkgConfig::LIBUV
                       ${HTTP_PARSER_LIBRARY} m)
 add_executable(demqd main.c)
 target_link_libraries(demqd PRIVATE demqd-lib)
+# The Slurm executor's batch wrapper, beside demqd (where demqd looks for it, as installed)
+configure_file(${PROJECT_SOURCE_DIR}/scripts/demq-slurm-job ${CMAKE_CURRENT_BINARY_DIR}/demq-slurm-job
+               COPYONLY)

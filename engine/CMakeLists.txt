@@ -42,7 +42,8 @@ demq_engine_layer(analysis analysis/voronoi.c analysis/d2min.c analysis/stats.c
   analysis/vanhove.c analysis/cluster.c analysis/analysis.c analysis/sweep.c)
 target_link_libraries(demq-analysis PUBLIC demq-io)
 
-demq_engine_layer(job job/job.c job/ckpt.c job/record.c job/jobdir.c)
+demq_engine_layer(job job/job.c job/ckpt.c job/record.c job/jobdir.c job/joblock.c
+  job/jobversion.c)
 target_link_libraries(demq-job PUBLIC demq-io demq-contract PkgConfig::JANSSON PRIVATE ZLIB::ZLIB)
 
 add_library(demq-engine-lib INTERFACE)

@@ -59,8 +59,10 @@ static const char run_usage[] =
     "never stopped. SIGTERM, SIGINT or SIGUSR1: checkpoint at the next step and exit 75.\n"
     "\n"
     "exit status: 0 finished (or already finished), 64 usage, 65 bad parameters or parameters\n"
-    "that conflict with the job's params.json, 66 --packing missing, 75 checkpointed (resume\n"
-    "me), 1 internal or I/O error (e.g. disk full: the previous checkpoint is intact).\n"
+    "that conflict with the job's params.json or a job of another engine version, 66\n"
+    "--packing missing, 69 another engine is running this job directory (its lock), 75\n"
+    "checkpointed (resume me), 1 internal or I/O error (e.g. disk full: the previous\n"
+    "checkpoint is intact).\n"
     "\n"
     "example: demq-engine run --job-dir runs/mu0.1-G0.05-s1 --mu 0.1 --gamma 0.05 --seed 1\n";
 
@@ -189,11 +191,12 @@ static void note(const char *msg)
 }
 
 /* The exit status of a job's error (schema/job.md): the job is wrong (65), its packing is
- * missing (66), or anything else (1: retried). */
+ * missing (66), another engine holds its directory (69), or anything else (1: retried). */
 static int job_fail(const struct dem_job *j, int err)
 {
     const int status = err == DEM_EINVAL || err == DEM_EFORMAT ? DEMQ_EXIT_DATAERR
                        : err == DEM_ENOINPUT                   ? DEMQ_EXIT_NOINPUT
+                       : err == DEM_ELOCKED                    ? DEMQ_EXIT_LOCKED
                                                                : DEMQ_EXIT_INTERNAL;
     return dem_cli_fail(status, "run", "%s", j->errmsg);
 }

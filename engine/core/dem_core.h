@@ -23,6 +23,7 @@ enum {
     DEM_EFORMAT = -4,  /* malformed input file */
     DEM_ENOINPUT = -5, /* an input file is missing or cannot be opened */
     DEM_EFAIL = -6,    /* the computation cannot go on (e.g. a disk left the shear cell) */
+    DEM_ELOCKED = -7,  /* another process holds the resource (a job directory's lock) */
 };
 const char *dem_strerror(int code);
 

@@ -16,6 +16,8 @@ const char *dem_strerror(int code)
         return "malformed input";
     case DEM_ENOINPUT:
         return "missing input";
+    case DEM_ELOCKED:
+        return "held by another process";
     case DEM_EFAIL:
         return "the computation cannot go on";
     default:

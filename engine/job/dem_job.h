@@ -10,7 +10,8 @@
  *
  * Errors are DEM_E* codes with the message in errmsg: DEM_EINVAL or DEM_EFORMAT bad or
  * conflicting parameters or input, DEM_ENOINPUT the packing is missing, anything else an
- * internal or I/O error (the previous checkpoint is then intact). Never prints, never exits. */
+ * internal or I/O error (the previous checkpoint is then intact), DEM_ELOCKED another engine
+ * holds the job directory. Never prints, never exits. */
 #ifndef DEM_JOB_H
 #define DEM_JOB_H
 
@@ -20,6 +21,7 @@
 #include "contract.h"
 #include "dem_io.h"
 #include "dem_protocol.h"
+#include "joblock.h"
 
 /* How a job runs; nothing here changes any result. */
 struct dem_job_opts {
@@ -43,6 +45,7 @@ struct dem_job {
     json_t *params_json; /* params.json as written: every checkpoint records it */
     int is_existing;     /* params.json was there: the job existed before this process */
     int is_finished;     /* result.json is there: the job is done, nothing is rewritten */
+    struct dem_joblock lock; /* DIR/lock, held from open to release (joblock.c) */
 
     /* the state: with the system's and the cell's, what a checkpoint holds (ckpt.c) */
     struct dem_system s;
@@ -71,8 +74,10 @@ struct dem_job {
 int dem_job_exists(const char *dir);
 /* Opens the job in dir: an existing job's params.json, with which the fields `given` has set
  * must agree (contract: demq_job_params_conflict); or, for a new job, `given` (its packing's
- * size read first), checked and written as params.json. Nothing is written for a finished job
- * (is_finished) or on error. o NULL: defaults. Release j in every case. */
+ * size read first), checked and written as params.json. Before anything is written the job
+ * directory's lock is taken (DEM_ELOCKED: another engine has it) and the directory's engine
+ * version checked (DEM_EINVAL: another version started it; jobversion.c). Nothing is written
+ * for a finished job (is_finished) or on error. o NULL: defaults. Release j in every case. */
 int dem_job_open(struct dem_job *j, const char *dir, const struct demq_job_params *given,
                  const struct dem_job_opts *o);
 /* Resumes from the newest checkpoint that verifies (skipping and setting aside damaged ones),

@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include "job_internal.h"
+#include "jobversion.h"
 
 void dem_job_opts_defaults(struct dem_job_opts *o)
 {
@@ -180,6 +181,28 @@ static int check_params(struct dem_job *j)
 }
 
 /* A new job's parameters: what was given, checked by the contract's rules. */
+/* Before anything in the job directory is written: this process is the only engine there
+ * (joblock.c), and the directory was started by this engine version (jobversion.c). What was
+ * read before the lock is read again under it: another engine may have created or finished
+ * the job meanwhile. */
+static int guard(struct dem_job *j, const char *params, const char *result)
+{
+    char msg[1200];
+    int rc = dem_joblock_take(&j->lock, j->dir, msg, sizeof msg);
+    if (rc)
+        return dem_jobdir_fail(j, rc == -EAGAIN ? DEM_ELOCKED : DEM_EIO, "%s", msg);
+    if (exists(result)) {
+        j->is_finished = 1;
+        return DEM_OK;
+    }
+    if (!j->is_existing && exists(params))
+        return dem_jobdir_fail(j, DEM_ELOCKED, "job '%s' was started by another engine meanwhile",
+                               j->dir);
+    if (dem_jobversion_check(j->dir, DEM_VERSION, msg, sizeof msg))
+        return dem_jobdir_fail(j, DEM_EINVAL, "%s", msg);
+    return DEM_OK;
+}
+
 static int new_params(struct dem_job *j, const struct demq_job_params *given)
 {
     char msg[512];
@@ -194,6 +217,7 @@ int dem_job_open(struct dem_job *j, const char *dir, const struct demq_job_param
                  const struct dem_job_opts *o)
 {
     memset(j, 0, sizeof *j);
+    j->lock.fd = -1;
     demq_job_params_init(&j->p);
     if (o)
         j->o = *o;
@@ -215,7 +239,9 @@ int dem_job_open(struct dem_job *j, const char *dir, const struct demq_job_param
     if (rc || j->is_finished)
         return rc;
     rc = dem_jobdir_mkdir(j, j->dir);
-    if (rc)
+    if (!rc)
+        rc = guard(j, params, result);
+    if (rc || j->is_finished)
         return rc;
     /* before the length is resolved: a length given as a strain is recorded as one */
     j->params_json = demq_job_params_file(&j->p, DEM_VERSION);
@@ -625,5 +651,6 @@ void dem_job_release(struct dem_job *j)
     json_decref(j->params_json);
     demq_job_params_release(&j->p);
     free(j->dir);
+    dem_joblock_release(&j->lock);
     memset(j, 0, sizeof *j);
 }

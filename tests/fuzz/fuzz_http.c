@@ -52,6 +52,8 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
                                   .idle_timeout_s = 5,
                                   .request_timeout_s = 5};
     snprintf(d.engine_version, sizeof d.engine_version, "0.0.0-fuzz");
+    snprintf(d.jobs_dir, sizeof d.jobs_dir, "%s/jobs", dir);
+    d.ex = &demqd_local_executor; /* with --workers 0: it starts nothing */
     snprintf(d.host, sizeof d.host, "fuzz");
     d.loop = uv_default_loop();
     if (demqd_db_open(&d, "demq.db") || demqd_http_start(&d)) {
