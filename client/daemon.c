@@ -193,6 +193,24 @@ static int daemon_stop(struct demq_ctx *ctx)
     return DEMQ_RC_FAILED;
 }
 
+/* whether Slurm answers, and why nothing is submitted if so (schema/api.md's "slurm") */
+static void print_slurm(json_t *sl)
+{
+    if (!json_is_object(sl))
+        return;
+    json_t *r = json_object_get(sl, "reachable");
+    printf("  slurm: %s", json_is_null(r)   ? "not polled yet"
+                          : json_is_true(r) ? "answers"
+                                            : "does not answer");
+    if (json_is_false(r) && json_is_string(json_object_get(sl, "message")))
+        printf(" (%s)", demq_str(sl, "message"));
+    printf(", %lld demq jobs in it, partition %s, time limit %s\n", demq_int(sl, "in_slurm"),
+           json_is_string(json_object_get(sl, "partition")) ? demq_str(sl, "partition") : "(default)",
+           json_is_string(json_object_get(sl, "time")) ? demq_str(sl, "time") : "(default)");
+    if (json_is_string(json_object_get(sl, "sbatch_error")))
+        printf("  sbatch failed: %s\n", demq_str(sl, "sbatch_error"));
+}
+
 static void print_status(const struct demq_ctx *ctx, json_t *s, json_t *sum)
 {
     json_t *st = json_object_get(sum, "states");
@@ -202,7 +220,13 @@ static void print_status(const struct demq_ctx *ctx, json_t *s, json_t *sum)
     printf("  state dir %s\n  socket    %s (found by %s)\n  engine    %s (%s)\n",
            demq_str(s, "state_dir"), demq_str(s, "socket"), ctx->found_by, demq_str(s, "engine"),
            demq_str(s, "engine_version"));
-    printf("  workers %lld, running %lld\n", demq_int(s, "workers"), demq_int(s, "running"));
+    const char *ex = json_string_value(json_object_get(s, "executor"));
+    printf("  executor %s, %s %lld, running %lld\n", ex ? ex : "local",
+           ex && !strcmp(ex, "slurm") ? "jobs in Slurm at most" : "workers",
+           demq_int(s, "workers"), demq_int(s, "running"));
+    if (json_is_string(json_object_get(s, "jobs_root")))
+        printf("  jobs root %s\n", demq_str(s, "jobs_root"));
+    print_slurm(json_object_get(s, "slurm"));
     printf("  jobs: %lld total, %lld queued, %lld running, %lld succeeded, %lld failed, "
            "%lld cancelled, %lld held\n",
            demq_int(st, "total"), demq_int(st, "queued"), demq_int(st, "running"),

@@ -45,6 +45,10 @@ set -- $keys
 if same_traj "$state/jobs/$1" "$state/jobs/${12}" >/dev/null; then bad "cannot tell jobs apart"; else ok; fi
 eq "Slurm job ids, all different" "$(db "SELECT count(DISTINCT slurm_job_id) FROM attempts")" 12
 check dq get /v1/status 'j["executor"] == "slurm" and j["slurm"]["reachable"] is True and j["slurm"]["in_slurm"] == 0 or exit(1)'
+"$(dirname "$demqd")/../client/demq" --socket "$sock" daemon status >status.txt
+check grep -q "^  executor slurm, jobs in Slurm at most 12, running 0$" status.txt
+check grep -q "^  slurm: answers, 0 demq jobs in it, partition (default), time limit" status.txt
+check grep -qx "  jobs root $state/jobs" status.txt
 eq "jobs listed with executor=slurm" "$(dq get '/v1/jobs?executor=slurm&limit=1000' 'len(j["jobs"])')" 12
 eq "jobs listed with executor=local" "$(dq get '/v1/jobs?executor=local' 'len(j["jobs"])')" 0
 # the client: ls filters by executor and shows the Slurm columns, show names the Slurm job
@@ -141,6 +145,7 @@ check [ $? -eq 0 ]
 eq "state, failures, outcome" "$(job "$k" '(j["job"]["state"], j["job"]["failures"], j["job"]["attempts_list"][0]["outcome"], j["job"]["next_eligible"] > 0)')" \
   "queued 0 submit-error True"
 check dq get /v1/status '"invalid partition" in j["slurm"]["sbatch_error"].lower() and j["slurm"]["sbatch_backoff_until"] > 0 and j["slurm"]["partition"] == "nope" or exit(1)'
+check grep -qi "^  sbatch failed: .*invalid partition" <("$(dirname "$demqd")/../client/demq" --socket "$sock" daemon status)
 check [ "$(job "$k2" 'j["job"]["state"]')" = queued ]
 stop_daemon
 summary
