@@ -1,6 +1,7 @@
 /* cmd_integrate.c - demq-engine integrate: K plain DEM steps (no protocol) on a configuration
  * read from a packing file (HDF5) or a LAMMPS data file, written as either. The like-for-like
  * counterpart of the LAMMPS kit's in.nve, and what the LAMMPS cross-check runs. */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -87,6 +88,21 @@ int dem_cmd_integrate(int argc, char **argv)
         dem_system_release(&s);
         return DEMQ_EXIT_SOFTWARE;
     }
+    /* a state that is not finite (or has flown out of the box) is said and never written */
+    const double ke = dem_observe_kinetic(&s), pressure = dem_observe_pressure(&s);
+    int is_bad = dem_system_check_state(&s) != DEM_OK;
+    if (!is_bad && !(isfinite(ke) && isfinite(pressure))) {
+        snprintf(s.errmsg, sizeof s.errmsg, "kinetic energy %g, pressure %g", ke, pressure);
+        is_bad = 1;
+    }
+    if (is_bad) {
+        fprintf(stderr,
+                "demq-engine integrate: '%s' after %llu steps: %s (overlaps too deep or "
+                "speeds too high for the time step?); '%s' not written\n",
+                o.input, (unsigned long long)o.steps, s.errmsg, o.output);
+        dem_system_release(&s);
+        return DEMQ_EXIT_DATAERR;
+    }
     const size_t len = strlen(o.output);
     if (len > 3 && !strcmp(o.output + len - 3, ".h5")) {
         struct dem_packing_info info = {.law = s.law};
@@ -104,8 +120,7 @@ int dem_cmd_integrate(int argc, char **argv)
                   "input", o.input, "output", o.output, "n", (json_int_t)s.n, "steps",
                   (json_int_t)o.steps, "mu", o.mu, "wall_s", wall, "ns_per_particle_step",
                   o.steps ? wall * 1e9 / ((double)o.steps * (double)s.n) : 0.0, "kinetic_energy",
-                  dem_observe_kinetic(&s), "pressure", dem_observe_pressure(&s), "neighbor_builds",
-                  (json_int_t)s.nl.n_builds);
+                  ke, "pressure", pressure, "neighbor_builds", (json_int_t)s.nl.n_builds);
     if (out)
         json_object_set_new(out, "contacts_per_particle",
                             json_real((double)dem_observe_n_contacts(&s) / (double)s.n));

@@ -144,9 +144,10 @@ struct dem_system {
 
 int dem_system_init(struct dem_system *s, size_t n);
 void dem_system_release(struct dem_system *s);
-/* Validates the state, derives masses and integration factors, wraps positions into the box,
- * builds the neighbour list and computes the initial forces without advancing the tangential
- * springs (as LAMMPS does in its setup). */
+/* Validates the state (dem_system_check_positions included; two disks at one position are
+ * refused: no contact normal), derives masses and integration factors, wraps positions into
+ * the box, builds the neighbour list and computes the initial forces without advancing the
+ * tangential springs (as LAMMPS does in its setup). */
 int dem_system_setup(struct dem_system *s, double skin);
 /* Tangential history of touching pairs, keyed by particle pair: pair[2k], pair[2k+1] (i < j)
  * with spring (spring[2k], spring[2k+1]). What a packing or checkpoint file stores. */
@@ -168,6 +169,18 @@ int dem_system_setup_history(struct dem_system *s, double skin, const struct dem
 int dem_system_restore(struct dem_system *s, double skin, const struct dem_history *h);
 /* A deep copy of a set-up system (arrays, list, history, counters). dst must not be set up. */
 int dem_system_clone(struct dem_system *dst, const struct dem_system *src);
+/* Image counters stay within +-DEM_IMAGE_MAX (LAMMPS data files' limit too), so that 2^30
+ * box crossings of a run can never overflow them. */
+#define DEM_IMAGE_MAX (INT32_MAX / 2)
+/* What every configuration read from a file must satisfy before it is wrapped into the box: a
+ * valid box, finite positions, and image counters that stay within +-DEM_IMAGE_MAX once each
+ * disk is wrapped (a disk 10^300 box lengths away is refused: its place in the box is lost to
+ * rounding and its counter would overflow). DEM_EINVAL with the message on s->errmsg. */
+int dem_system_check_positions(struct dem_system *s);
+/* What a state must satisfy to be written or reported (after any number of steps): every
+ * position, velocity and spin finite, and no disk more than a box length outside the box
+ * (one that moved further in one step). DEM_EFAIL with the first offender on s->errmsg. */
+int dem_system_check_state(struct dem_system *s);
 /* Affine rescaling of box and positions about the box origin by factor (> 0); velocities,
  * springs and counters are kept; the next force evaluation rebuilds the list. */
 void dem_system_scale(struct dem_system *s, double factor);

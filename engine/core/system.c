@@ -118,26 +118,131 @@ static void derive(struct dem_system *s)
     }
 }
 
+/* How many box lengths u lies beyond [lo, lo + l): the k for which u - k l is in it. */
+static double box_lengths(double u, double lo, double l)
+{
+    return floor((u - lo) / l);
+}
+
+static int is_box_valid(const struct dem_box *b)
+{
+    return isfinite(b->xlo) && isfinite(b->ylo) && b->lx > 0.0 && b->ly > 0.0 && isfinite(b->lx) &&
+           isfinite(b->ly);
+}
+
+int dem_system_check_positions(struct dem_system *s)
+{
+    const struct dem_box *b = &s->box;
+    if (!is_box_valid(b)) {
+        snprintf(s->errmsg, sizeof s->errmsg, "invalid box (%g, %g) + (%g, %g)", b->xlo, b->ylo,
+                 b->lx, b->ly);
+        return DEM_EINVAL;
+    }
+    for (size_t i = 0; i < s->n; i++) {
+        if (!isfinite(s->x[i]) || !isfinite(s->y[i])) {
+            snprintf(s->errmsg, sizeof s->errmsg, "particle %lld has a non-finite position",
+                     (long long)s->id[i]);
+            return DEM_EINVAL;
+        }
+        const double kx = box_lengths(s->x[i], b->xlo, b->lx);
+        const double ky = box_lengths(s->y[i], b->ylo, b->ly);
+        if (fabs(kx) > DEM_IMAGE_MAX || fabs(ky) > DEM_IMAGE_MAX) {
+            snprintf(s->errmsg, sizeof s->errmsg,
+                     "particle %lld at (%g, %g) is %g box lengths from the box: too far to be "
+                     "wrapped into it (at most %d)",
+                     (long long)s->id[i], s->x[i], s->y[i], fmax(fabs(kx), fabs(ky)),
+                     DEM_IMAGE_MAX);
+            return DEM_EINVAL;
+        }
+        if (fabs((double)s->ix[i] + kx) > DEM_IMAGE_MAX ||
+            fabs((double)s->iy[i] + ky) > DEM_IMAGE_MAX) {
+            snprintf(s->errmsg, sizeof s->errmsg,
+                     "particle %lld has image counters (%d, %d) beyond +-%d once wrapped",
+                     (long long)s->id[i], (int)s->ix[i], (int)s->iy[i], DEM_IMAGE_MAX);
+            return DEM_EINVAL;
+        }
+    }
+    return DEM_OK;
+}
+
+int dem_system_check_state(struct dem_system *s)
+{
+    const struct dem_box *b = &s->box;
+    if (!is_box_valid(b)) {
+        snprintf(s->errmsg, sizeof s->errmsg, "invalid box (%g, %g) + (%g, %g)", b->xlo, b->ylo,
+                 b->lx, b->ly);
+        return DEM_EFAIL;
+    }
+    for (size_t i = 0; i < s->n; i++) {
+        const double v[] = {s->x[i], s->y[i], s->vx[i], s->vy[i], s->w[i]};
+        for (size_t k = 0; k < sizeof v / sizeof v[0]; k++)
+            if (!isfinite(v[k])) {
+                snprintf(s->errmsg, sizeof s->errmsg,
+                         "particle %lld is not finite: x %g, y %g, vx %g, vy %g, omega %g",
+                         (long long)s->id[i], v[0], v[1], v[2], v[3], v[4]);
+                return DEM_EFAIL;
+            }
+        if (fabs(box_lengths(s->x[i], b->xlo, b->lx)) > 1.0 ||
+            fabs(box_lengths(s->y[i], b->ylo, b->ly)) > 1.0) {
+            snprintf(s->errmsg, sizeof s->errmsg,
+                     "particle %lld is at (%g, %g), more than a box length outside the box: it "
+                     "moved further than that in one step (velocity %g, %g)",
+                     (long long)s->id[i], s->x[i], s->y[i], s->vx[i], s->vy[i]);
+            return DEM_EFAIL;
+        }
+    }
+    return DEM_OK;
+}
+
+/* u wrapped into [lo, lo + l) in one step however far it is (dem_system_check_positions has
+ * bounded the image counter), then at most one box length for the rounding. A coordinate
+ * already in the box keeps its bits, and one a box length out gets u - l or u + l, as a step
+ * of the integrator would give. */
+static double wrap_one(double u, double lo, double l, int32_t *image)
+{
+    if (u >= lo && u < lo + l)
+        return u;
+    const double k = box_lengths(u, lo, l);
+    int32_t im = *image + (int32_t)k;
+    u -= k * l;
+    if (u >= lo + l) {
+        u -= l;
+        im++;
+    } else if (u < lo) {
+        u += l;
+        im--;
+    }
+    *image = im;
+    return u;
+}
+
 static void wrap_all(struct dem_system *s)
 {
     for (size_t i = 0; i < s->n; i++) {
-        while (s->x[i] >= s->box.xlo + s->box.lx) {
-            s->x[i] -= s->box.lx;
-            s->ix[i]++;
-        }
-        while (s->x[i] < s->box.xlo) {
-            s->x[i] += s->box.lx;
-            s->ix[i]--;
-        }
-        while (s->y[i] >= s->box.ylo + s->box.ly) {
-            s->y[i] -= s->box.ly;
-            s->iy[i]++;
-        }
-        while (s->y[i] < s->box.ylo) {
-            s->y[i] += s->box.ly;
-            s->iy[i]--;
-        }
+        s->x[i] = wrap_one(s->x[i], s->box.xlo, s->box.lx, &s->ix[i]);
+        s->y[i] = wrap_one(s->y[i], s->box.ylo, s->box.ly, &s->iy[i]);
     }
+}
+
+/* Two disks at one position have no contact normal (0 / 0): their forces, and then every
+ * state after them, would be NaN. The list holds every pair closer than the cut-off. */
+static int check_coincident(struct dem_system *s)
+{
+    const struct dem_neigh *nl = &s->nl;
+    for (size_t i = 0; i < s->n; i++)
+        DEM_NL_ROW(nl, i, k)
+        {
+            const size_t j = nl->j[k];
+            double dx = s->x[j] - s->x[i], dy = s->y[j] - s->y[i];
+            dem_box_min_image(&s->box, &dx, &dy);
+            if (j != i && dx == 0.0 && dy == 0.0) {
+                snprintf(s->errmsg, sizeof s->errmsg,
+                         "particles %lld and %lld are at the same position (%g, %g)",
+                         (long long)s->id[i], (long long)s->id[j], s->x[i], s->y[i]);
+                return DEM_EINVAL;
+            }
+        }
+    return DEM_OK;
 }
 
 int dem_system_setup(struct dem_system *s, double skin)
@@ -214,12 +319,16 @@ static int apply_history(struct dem_system *s, const struct dem_history *h)
 int dem_system_setup_history(struct dem_system *s, double skin, const struct dem_history *h)
 {
     int rc = validate(s, skin);
+    if (!rc)
+        rc = dem_system_check_positions(s);
     if (rc)
         return rc;
     derive(s);
     wrap_all(s);
     s->nl.skin = skin;
     rc = dem_neigh_build(s);
+    if (!rc)
+        rc = check_coincident(s);
     if (rc)
         return rc;
     if (h) {
