@@ -3,6 +3,7 @@
 #   core      libdemq-core: physics, neighbour list, contact kernels, observables (no HDF5)
 #   protocol  libdemq-protocol: jamming, cyclic shear                          -> core
 #   io        libdemq-io: packings, trajectories, LAMMPS data, durable files   -> protocol, HDF5
+#             (and demq-contract: the input limits and the failure points of fault builds)
 #   analysis  libdemq-analysis: observables of a trajectory, the sweep level   -> io
 #   job       libdemq-job: one resumable job in its job directory     -> io, demq-contract, zlib
 #   cli       demq-engine, the command line                     -> analysis, job, demq-contract
@@ -36,7 +37,7 @@ target_link_libraries(demq-protocol PUBLIC demq-core)
 demq_engine_layer(io io/h5.c io/file.c io/packing.c io/traj.c io/trajread.c io/lammps.c)
 target_include_directories(demq-io PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(demq-io PUBLIC ${HDF5_DEFINITIONS})
-target_link_libraries(demq-io PUBLIC demq-protocol ${HDF5_C_LIBRARIES})
+target_link_libraries(demq-io PUBLIC demq-protocol demq-contract ${HDF5_C_LIBRARIES})
 
 demq_engine_layer(analysis analysis/voronoi.c analysis/d2min.c analysis/stats.c
   analysis/vanhove.c analysis/cluster.c analysis/analysis.c analysis/sweep.c)

@@ -134,6 +134,12 @@ int dem_cli_parse(const char *cmd, const char *usage, int argc, char **argv,
 
 int dem_cli_check_writable(const char *cmd, const char *path)
 {
+    char msg[512];
+    const int kind = dem_file_output_kind(path, msg, sizeof msg);
+    if (kind < 0)
+        return dem_cli_fail(DEMQ_EXIT_CANTCREAT, cmd, "%s", msg);
+    if (kind == DEM_FILE_STREAM) /* written in place: its directory is not written */
+        return 0;
     const char *slash = strrchr(path, '/');
     char *dir = slash == path ? strdup("/")
                 : slash       ? strndup(path, (size_t)(slash - path))
@@ -160,8 +166,11 @@ int dem_cli_read_configuration(const char *cmd, const char *path, struct dem_sys
 
 int dem_cli_print_json(json_t *obj)
 {
-    if (!obj)
+    if (!obj) { /* json_pack fails on a NaN or an infinity, or out of memory */
+        fprintf(stderr, "demq-engine: cannot make the JSON result (a value that is not finite, "
+                        "or out of memory)\n");
         return DEMQ_EXIT_SOFTWARE;
+    }
     char *text = json_dumps(obj, JSON_COMPACT | JSON_REAL_PRECISION(17));
     json_decref(obj);
     if (!text)

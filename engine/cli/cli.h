@@ -54,8 +54,9 @@ int dem_cli_parse_threads(const char *text, int *out);
 int dem_cli_fail(int status, const char *cmd, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 
-/* Checks, before a long computation, that path's directory exists and is writable: 0 or
- * EX_CANTCREAT with a message. */
+/* Checks, before a long computation, that path can be written: a regular file (or none) in a
+ * directory that exists and is writable, or a character device or FIFO (written in place); a
+ * directory, block device or socket is refused. 0 or EX_CANTCREAT with a message. */
 int dem_cli_check_writable(const char *cmd, const char *path);
 /* Reads a packing file (HDF5, with its contact history) or a LAMMPS data file into s (not
  * set up): 0, or EX_NOINPUT / EX_DATAERR after a message naming the file. */

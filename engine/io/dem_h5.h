@@ -21,6 +21,10 @@ struct dem_h5 {
      * before it is written, e.g. to fill the user block with a checksum of the rest */
     void (*fill)(unsigned char *image, size_t size, void *ctx);
     void *fill_ctx;
+    /* the failure points of its write in a fault build: FAULT.write, .fsync, .close
+     * (dem_file_fault; NULL: none) */
+    const char *fault;
+    int is_stream; /* path is a character device or a FIFO: written in place, not fsync'ed */
 };
 
 /* A new file is built in memory (HDF5's core driver, no backing store) and only written, by
@@ -32,6 +36,7 @@ int dem_h5_create(struct dem_h5 *h, const char *path, char *errmsg, size_t size)
  * in-memory image grows in steps of size_hint (the expected size: one allocation) */
 int dem_h5_create_userblock(struct dem_h5 *h, const char *path, size_t userblock, size_t size_hint,
                             char *errmsg, size_t size);
+/* Opens a file for reading: only a regular file with data (dem_file_open_input) is opened. */
 int dem_h5_open(struct dem_h5 *h, const char *path, char *errmsg, size_t size);
 int dem_h5_close(struct dem_h5 *h);
 
@@ -46,6 +51,12 @@ int dem_h5_read(struct dem_h5 *h, const char *name, hid_t type, size_t rows, siz
                 void *data);
 /* the number of rows of a dataset, or a negative code */
 int dem_h5_rows(struct dem_h5 *h, const char *name, size_t *rows);
+/* Before anything is allocated for it: the dataset exists, is rows x cols (cols 0: rank 1)
+ * of numbers of the class cls (H5T_INTEGER or H5T_FLOAT), and its data is in the file (a
+ * dataset that was declared but never written, or whose chunks are missing, would read as
+ * its fill value whatever its size). DEM_EFORMAT with the reason otherwise. */
+int dem_h5_check_dataset(struct dem_h5 *h, const char *name, H5T_class_t cls, size_t rows,
+                         size_t cols);
 /* rows [row0, row0 + n_rows) along the first dimension of a dataset of any rank whose other
  * dimensions hold row_size elements each (e.g. one frame of a T x N x 2 position array:
  * row_size = 2 N); DEM_EFORMAT if the shape does not match */

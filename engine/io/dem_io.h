@@ -122,8 +122,8 @@ int dem_packing_read(struct dem_system *s, const char *path, struct dem_history 
  * set up). DEM_EIO if the file cannot be opened, DEM_EFORMAT if it is malformed; the message
  * on s->errmsg names the file. */
 int dem_packing_load(struct dem_system *s, const char *path, struct dem_history *h);
-/* 1 if the file starts with the HDF5 signature, 0 if not, negative if it cannot be read
- * (file.c). */
+/* 1 if the file starts with the HDF5 signature, 0 if not (or empty), negative if it cannot be
+ * read or is not a regular file (errno says why; file.c). */
 int dem_file_is_hdf5(const char *path);
 
 /* ---- LAMMPS data files (atom_style sphere, 2D) -------------------------------------- */
@@ -143,6 +143,32 @@ int dem_file_commit(FILE *tmp_fp, const char *tmp_path, const char *path, char *
                     size_t errmsg_size);
 /* The same for a file already written and closed by another library (HDF5). */
 int dem_file_commit_path(const char *tmp_path, const char *path, char *errmsg, size_t size);
+/* The same with the failure points FAULT.rename and FAULT.dirsync (the file's own FAULT.write,
+ * .fsync and .close are where it was written: dem_h5 with .fault set). */
+int dem_file_commit_named(const char *tmp_path, const char *path, const char *fault, char *errmsg,
+                          size_t size);
+/* The failure point PREFIX.WHAT ("ckpt.fsync") of a fault build (schema/contract/fault.h): 0,
+ * or the errno a test asked it to fail with (or it does not return: crash). 0, and no code at
+ * all, in other builds; prefix NULL: no point. */
+int dem_file_fault(const char *prefix, const char *what);
+
+/* What writing an output at path means: DEM_FILE_REPLACE (missing or a regular file: written
+ * as X.tmp and renamed over it), DEM_FILE_STREAM (a character device or a FIFO, such as
+ * /dev/stdout or a pipe: written in place, never replaced), or DEM_EIO with a message (a
+ * directory, a block device, a socket: never written). */
+enum { DEM_FILE_REPLACE = 0, DEM_FILE_STREAM = 1 };
+int dem_file_output_kind(const char *path, char *errmsg, size_t size);
+/* Opens a DEM_FILE_STREAM output for writing in place: a descriptor, or DEM_EIO with a message
+ * (a FIFO no process reads is refused at once, not waited on). */
+int dem_file_open_stream(const char *path, char *errmsg, size_t size);
+/* fflush and fclose of a stream output, checked: DEM_OK or DEM_EIO with a message. */
+int dem_file_close_stream(FILE *fp, const char *path, char *errmsg, size_t size);
+/* Opens an input: a descriptor, only for a regular file with data. Never blocks (a FIFO is
+ * refused, not waited on). DEM_EIO with a message if it cannot be opened or is not a regular
+ * file (a FIFO, a device, a directory), DEM_EFORMAT if it is empty (as /proc's files say they
+ * are: /proc/self/mem). dem_file_check_input: the same, closed again. */
+int dem_file_open_input(const char *path, char *errmsg, size_t size);
+int dem_file_check_input(const char *path, char *errmsg, size_t size);
 /* A file name made by printf ("%s.tmp", path): DEM_OK, or DEM_EINVAL (out "") if it does not
  * fit in size bytes; a path is never silently cut short. */
 int dem_file_name(char *out, size_t size, const char *fmt, ...)

@@ -68,18 +68,26 @@ int dem_h5_create_userblock(struct dem_h5 *h, const char *path, size_t userblock
     return create(h, path, userblock, size_hint, errmsg, size);
 }
 
-/* Writes the in-memory image to h->path and fsyncs it. */
+/* Writes the in-memory image to h->path and fsyncs it (a stream, written in place, is not
+ * fsync'ed: pipes and devices cannot be). Each system call is a failure point of fault
+ * builds (h->fault). */
 static int write_image(struct dem_h5 *h, const unsigned char *image, size_t len)
 {
-    int fd = open(h->path, O_WRONLY | O_CREAT | O_TRUNC, 0666);
+    int fd = h->is_stream ? dem_file_open_stream(h->path, h->errmsg, h->errmsg_size)
+                          : open(h->path, O_WRONLY | O_CREAT | O_TRUNC, 0666);
     if (fd < 0) {
-        dem_h5_fail(h, "cannot create: %s", strerror(errno));
+        if (h->is_stream)
+            h->failed = 1; /* the message is there */
+        else
+            dem_h5_fail(h, "cannot create: %s", strerror(errno));
         return DEM_EIO;
     }
     size_t off = 0;
     int err = 0;
     const char *what = "write";
     while (off < len) {
+        if ((err = dem_file_fault(h->fault, "write")))
+            break;
         ssize_t w = write(fd, image + off, len - off);
         if (w < 0 && errno == EINTR)
             continue;
@@ -89,12 +97,13 @@ static int write_image(struct dem_h5 *h, const unsigned char *image, size_t len)
         }
         off += (size_t)w;
     }
-    if (!err && fsync(fd) != 0) {
-        err = errno;
+    if (!err && !h->is_stream && ((err = dem_file_fault(h->fault, "fsync")) || fsync(fd) != 0)) {
+        err = err ? err : errno;
         what = "fsync";
     }
-    if (close(fd) != 0 && !err) {
-        err = errno;
+    const int err_close = err ? 0 : dem_file_fault(h->fault, "close");
+    if ((close(fd) != 0 || err_close) && !err) {
+        err = err_close ? err_close : errno;
         what = "close";
     }
     if (err) {
@@ -107,7 +116,13 @@ static int write_image(struct dem_h5 *h, const unsigned char *image, size_t len)
 int dem_h5_open(struct dem_h5 *h, const char *path, char *errmsg, size_t size)
 {
     quiet();
-    *h = (struct dem_h5){.errmsg = errmsg, .errmsg_size = size, .path = path};
+    *h = (struct dem_h5){.file = -1, .errmsg = errmsg, .errmsg_size = size, .path = path};
+    /* HDF5 opens by name and would block on a FIFO: a regular file with data, or nothing */
+    int rc = dem_file_check_input(path, errmsg, size);
+    if (rc) {
+        h->failed = 1;
+        return rc;
+    }
     htri_t is = H5Fis_hdf5(path); /* H5Fis_accessible is 1.12; Debian 12 has 1.10 */
     if (is <= 0) {
         dem_h5_fail(h, is < 0 ? "cannot open" : "not an HDF5 file");
@@ -230,8 +245,12 @@ static hid_t open_dataset(struct dem_h5 *h, const char *name, hsize_t dims[2], i
     }
     hid_t d = H5Dopen2(h->file, name, H5P_DEFAULT);
     hid_t space = d >= 0 ? H5Dget_space(d) : -1;
-    dims[0] = dims[1] = 0;
-    *rank = space >= 0 ? H5Sget_simple_extent_dims(space, dims, NULL) : -1;
+    /* HDF5 writes as many dimensions as the dataset has (up to 32): never into dims[2] */
+    hsize_t all[H5S_MAX_RANK] = {0};
+    const int ndims = space >= 0 ? H5Sget_simple_extent_ndims(space) : -1;
+    *rank = ndims >= 0 && ndims <= H5S_MAX_RANK ? H5Sget_simple_extent_dims(space, all, NULL) : -1;
+    dims[0] = all[0];
+    dims[1] = all[1];
     if (space >= 0)
         H5Sclose(space);
     if (d < 0)
@@ -250,6 +269,51 @@ int dem_h5_rows(struct dem_h5 *h, const char *name, size_t *rows)
     if (rank < 1 || rank > 2)
         return dem_h5_fail(h, "dataset '%s' has rank %d", name, rank);
     *rows = (size_t)dims[0];
+    return DEM_OK;
+}
+
+/* The bytes a dataset's data takes in the file, and whether it passes through filters
+ * (compression: then it may take fewer than its size). */
+static void storage_of(hid_t d, hsize_t *bytes, int *is_filtered)
+{
+    *bytes = H5Dget_storage_size(d);
+    hid_t dcpl = H5Dget_create_plist(d);
+    *is_filtered = dcpl >= 0 && H5Pget_nfilters(dcpl) > 0;
+    if (dcpl >= 0)
+        H5Pclose(dcpl);
+}
+
+int dem_h5_check_dataset(struct dem_h5 *h, const char *name, H5T_class_t cls, size_t rows,
+                         size_t cols)
+{
+    hsize_t dims[2];
+    int rank;
+    hid_t d = open_dataset(h, name, dims, &rank);
+    if (d < 0)
+        return DEM_EFORMAT;
+    hid_t type = H5Dget_type(d);
+    const H5T_class_t got = type >= 0 ? H5Tget_class(type) : H5T_NO_CLASS;
+    const size_t elem = type >= 0 ? H5Tget_size(type) : 0;
+    if (type >= 0)
+        H5Tclose(type);
+    hsize_t stored;
+    int is_filtered;
+    storage_of(d, &stored, &is_filtered);
+    H5Dclose(d);
+    const int want_rank = cols ? 2 : 1;
+    if (rank != want_rank || dims[0] != rows || (cols && dims[1] != cols))
+        return dem_h5_fail(h, "dataset '%s' is %llu x %llu (rank %d), not %zu x %zu", name,
+                           (unsigned long long)dims[0],
+                           (unsigned long long)(rank > 1 ? dims[1] : 1), rank, rows,
+                           cols ? cols : 1);
+    if (got != cls)
+        return dem_h5_fail(h, "dataset '%s' does not hold %s", name,
+                           cls == H5T_FLOAT ? "floating-point numbers" : "integers");
+    /* at most 8 x 10^7 elements (rows is bounded by the caller): no overflow */
+    const hsize_t bytes = (hsize_t)rows * (cols ? cols : 1) * elem;
+    if (bytes && (is_filtered ? stored == 0 : stored < bytes))
+        return dem_h5_fail(h, "dataset '%s' has %llu bytes of data in the file for its %llu", name,
+                           (unsigned long long)stored, (unsigned long long)bytes);
     return DEM_OK;
 }
 

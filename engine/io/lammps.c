@@ -2,7 +2,9 @@
  * box bounds), the Atoms section (id type diameter density x y z [ix iy iz]) and the optional
  * Velocities section (id vx vy vz wx wy wz). No library reads this format, hence a parser
  * here; it is strict: every malformed line is an error naming the file and the line.
- * It does not support triclinic boxes, molecular sections or 3D data.
+ * It does not support triclinic boxes, molecular sections or 3D data. The count of atoms is
+ * checked against the contract's limit and the file's size before anything is allocated, and
+ * the positions (dem_system_check_positions) once read.
  */
 #include <ctype.h>
 #include <errno.h>
@@ -12,11 +14,18 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include "contract.h"
 #include "dem_io.h"
+
+/* the shortest atom line: "1 1 1 1 0 0 0\n" */
+#define ATOM_LINE_MIN_BYTES 14
 
 struct reader {
     FILE *fp;
+    long long size; /* of the file, in bytes */
     const char *path;
     char *line;
     size_t cap;
@@ -271,6 +280,11 @@ static int read_body(struct reader *rd, struct dem_system *s)
         return fail(rd, "the header needs 'N atoms' (N >= 1), 'N atom types', xlo xhi, ylo yhi");
     if (h.has_box[2] && !(h.lo[2] <= 0.0 && h.hi[2] >= 0.0))
         return fail(rd, "zlo zhi must contain z = 0");
+    if (h.n_atoms > DEMQ_N_MAX)
+        return fail(rd, "%lld atoms: a data file holds at most %d", h.n_atoms, DEMQ_N_MAX);
+    if (h.n_atoms > rd->size / ATOM_LINE_MIN_BYTES)
+        return fail(rd, "%lld atoms cannot be in a file of %lld bytes (an atom line takes %d)",
+                    h.n_atoms, rd->size, ATOM_LINE_MIN_BYTES);
     int rc = dem_system_init(s, (size_t)h.n_atoms);
     if (rc)
         return fail(rd, "cannot allocate %lld atoms", h.n_atoms);
@@ -315,6 +329,10 @@ static int read_body(struct reader *rd, struct dem_system *s)
     }
     if (!has_atoms)
         rc = fail(rd, "no Atoms section");
+    else if (dem_system_check_positions(s)) {
+        snprintf(rd->errmsg, rd->errmsg_size, "%s: %s", rd->path, s->errmsg);
+        rc = DEM_EFORMAT;
+    }
 out:
     free(ids);
     free(seen);
@@ -326,9 +344,16 @@ int dem_lammps_read(struct dem_system *s, const char *path)
     char msg[sizeof s->errmsg];
     struct reader rd = {.path = path, .errmsg = msg, .errmsg_size = sizeof msg};
     memset(s, 0, sizeof *s);
-    rd.fp = fopen(path, "r");
+    /* a regular file with data, opened without blocking (a FIFO is refused, not waited on) */
+    const int fd = dem_file_open_input(path, s->errmsg, sizeof s->errmsg);
+    struct stat st;
+    if (fd < 0)
+        return fd;
+    rd.size = fstat(fd, &st) == 0 ? (long long)st.st_size : 0;
+    rd.fp = fdopen(fd, "r");
     if (!rd.fp) {
         snprintf(s->errmsg, sizeof s->errmsg, "cannot open '%s': %s", path, strerror(errno));
+        close(fd);
         return DEM_EIO;
     }
     int rc = read_body(&rd, s);
@@ -370,13 +395,39 @@ static void write_body(FILE *fp, const struct dem_system *s)
                 s->w[i]);
 }
 
+/* A device or a FIFO (/dev/stdout, a pipe to a reader) is written in place, never replaced. */
+static int write_stream(struct dem_system *s, const char *path)
+{
+    const int fd = dem_file_open_stream(path, s->errmsg, sizeof s->errmsg);
+    if (fd < 0)
+        return fd;
+    FILE *fp = fdopen(fd, "w");
+    if (!fp) {
+        snprintf(s->errmsg, sizeof s->errmsg, "cannot write '%.400s': %s", path, strerror(errno));
+        close(fd);
+        return DEM_EIO;
+    }
+    write_body(fp, s);
+    return dem_file_close_stream(fp, path, s->errmsg, sizeof s->errmsg);
+}
+
 int dem_lammps_write(struct dem_system *s, const char *path)
 {
-    char tmp[PATH_MAX];
+    char tmp[PATH_MAX], msg[sizeof s->errmsg];
     if (dem_file_name(tmp, sizeof tmp, "%s.tmp", path)) {
         snprintf(s->errmsg, sizeof s->errmsg, "path too long: '%s'", path);
         return DEM_EINVAL;
     }
+    if (dem_system_check_state(s)) {
+        snprintf(msg, sizeof msg, "'%.200s' not written: %.290s", path, s->errmsg);
+        memcpy(s->errmsg, msg, sizeof msg);
+        return DEM_EINVAL;
+    }
+    const int kind = dem_file_output_kind(path, s->errmsg, sizeof s->errmsg);
+    if (kind < 0)
+        return kind;
+    if (kind == DEM_FILE_STREAM)
+        return write_stream(s, path);
     FILE *fp = fopen(tmp, "w");
     if (!fp) {
         snprintf(s->errmsg, sizeof s->errmsg, "cannot create '%.400s': %s", tmp, strerror(errno));

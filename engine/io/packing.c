@@ -1,17 +1,25 @@
 /* packing.c - packing files: HDF5 with the particles, the box, the contact history and every
  * parameter used to make them (schema/packing.md). What `demq-engine jam` writes and
- * `integrate` and the shear protocol read. Not a checkpoint: forces are recomputed on load. */
+ * `integrate` and the shear protocol read. Not a checkpoint: forces are recomputed on load.
+ * A packing is input from anyone: the reader checks the particle count against the contract's
+ * limit and every dataset's shape, type and data in the file against it before it allocates
+ * anything, then the positions (dem_system_check_positions); the writer never writes a state
+ * that is not finite. */
 #include <errno.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "contract.h"
 #include "dem_h5.h"
 #include "dem_io.h"
 
 #define PACKING_FORMAT "demq-packing"
 #define PACKING_VERSION 1
+/* A disk touches at most 7 or 8 others, so a packing has fewer than 4 n touching pairs: a
+ * list of more than 8 n is not a packing's (and is not allocated) */
+#define PACKING_PAIRS_PER_DISK 8
 
 static void write_law(struct dem_h5 *h, const struct dem_law *law)
 {
@@ -128,15 +136,26 @@ static int write_contacts(struct dem_h5 *h, const struct dem_system *s)
 
 int dem_packing_write(struct dem_system *s, const char *path, const struct dem_packing_info *info)
 {
-    char tmp[PATH_MAX];
+    char tmp[PATH_MAX], msg[sizeof s->errmsg];
     if (dem_file_name(tmp, sizeof tmp, "%s.tmp", path)) {
         snprintf(s->errmsg, sizeof s->errmsg, "path too long: '%.300s'", path);
         return DEM_EINVAL;
     }
+    if (dem_system_check_state(s)) {
+        snprintf(msg, sizeof msg, "'%.200s' not written: %.290s", path, s->errmsg);
+        memcpy(s->errmsg, msg, sizeof msg);
+        return DEM_EINVAL;
+    }
+    const int kind = dem_file_output_kind(path, s->errmsg, sizeof s->errmsg);
+    if (kind < 0)
+        return kind;
+    /* a device or a FIFO is written in place, never replaced by a file */
+    const int is_stream = kind == DEM_FILE_STREAM;
     struct dem_h5 h;
-    int rc = dem_h5_create(&h, tmp, s->errmsg, sizeof s->errmsg);
+    int rc = dem_h5_create(&h, is_stream ? path : tmp, s->errmsg, sizeof s->errmsg);
     if (rc)
         return rc;
+    h.is_stream = is_stream;
     dem_h5_attr_string(&h, "/", "format", PACKING_FORMAT);
     dem_h5_attr_u64(&h, "/", "format_version", PACKING_VERSION);
     dem_h5_attr_string(&h, "/", "engine_version", DEM_VERSION);
@@ -155,10 +174,11 @@ int dem_packing_write(struct dem_system *s, const char *path, const struct dem_p
     int rc_close = dem_h5_close(&h);
     rc = rc ? rc : rc_close;
     if (rc) {
-        remove(tmp);
+        if (!is_stream)
+            remove(tmp);
         return rc;
     }
-    return dem_file_commit_path(tmp, path, s->errmsg, sizeof s->errmsg);
+    return is_stream ? DEM_OK : dem_file_commit_path(tmp, path, s->errmsg, sizeof s->errmsg);
 }
 
 static void read_info(struct dem_h5 *h, struct dem_packing_info *info)
@@ -211,23 +231,65 @@ static void read_info(struct dem_h5 *h, struct dem_packing_info *info)
     p->n = 0; /* set by the caller from the particle count */
 }
 
+/* Before anything is allocated: every dataset is there with n rows (the contacts: *m, at
+ * most PACKING_PAIRS_PER_DISK n) of numbers of the expected kind, and its data is in the file:
+ * a 40 kB file that says it holds 10^9 disks (datasets declared but never written read as
+ * their fill value) is refused here, not allocated and read for minutes. */
+static int check_shapes(struct dem_h5 *h, size_t n, size_t *m)
+{
+    static const struct {
+        const char *name;
+        H5T_class_t cls;
+        size_t cols;
+    } per_disk[] = {{"/particles/id", H5T_INTEGER, 0},     {"/particles/type", H5T_INTEGER, 0},
+                    {"/particles/radius", H5T_FLOAT, 0},   {"/particles/omega", H5T_FLOAT, 0},
+                    {"/particles/position", H5T_FLOAT, 2}, {"/particles/velocity", H5T_FLOAT, 2},
+                    {"/particles/image", H5T_INTEGER, 2}};
+    int rc = dem_h5_check_dataset(h, "/box", H5T_FLOAT, 4, 0);
+    for (size_t k = 0; !rc && k < sizeof per_disk / sizeof per_disk[0]; k++)
+        rc = dem_h5_check_dataset(h, per_disk[k].name, per_disk[k].cls, n, per_disk[k].cols);
+    if (!rc)
+        rc = dem_h5_rows(h, "/contacts/pair", m);
+    if (!rc && *m > PACKING_PAIRS_PER_DISK * n) {
+        snprintf(h->errmsg, h->errmsg_size,
+                 "'%.300s': %zu contacts for %zu disks (more than %d per disk: not a packing)",
+                 h->path, *m, n, PACKING_PAIRS_PER_DISK);
+        h->failed = 1;
+        return DEM_EFORMAT;
+    }
+    if (!rc)
+        rc = dem_h5_check_dataset(h, "/contacts/pair", H5T_INTEGER, *m, 2);
+    if (!rc)
+        rc = dem_h5_check_dataset(h, "/contacts/spring", H5T_FLOAT, *m, 2);
+    return rc;
+}
+
 static int read_particles(struct dem_h5 *h, struct dem_system *s)
 {
     const size_t n = s->n;
     double box[4];
-    dem_h5_read(h, "/box", H5T_NATIVE_DOUBLE, 4, 0, box);
+    int rc = dem_h5_read(h, "/box", H5T_NATIVE_DOUBLE, 4, 0, box);
     s->box = (struct dem_box){box[0], box[1], box[2], box[3]};
-    dem_h5_read(h, "/particles/id", H5T_NATIVE_INT64, n, 0, s->id);
-    dem_h5_read(h, "/particles/type", H5T_NATIVE_INT32, n, 0, s->type);
-    dem_h5_read(h, "/particles/radius", H5T_NATIVE_DOUBLE, n, 0, s->r);
-    dem_h5_read(h, "/particles/omega", H5T_NATIVE_DOUBLE, n, 0, s->w);
+    if (!rc)
+        rc = dem_h5_read(h, "/particles/id", H5T_NATIVE_INT64, n, 0, s->id);
+    if (!rc)
+        rc = dem_h5_read(h, "/particles/type", H5T_NATIVE_INT32, n, 0, s->type);
+    if (!rc)
+        rc = dem_h5_read(h, "/particles/radius", H5T_NATIVE_DOUBLE, n, 0, s->r);
+    if (!rc)
+        rc = dem_h5_read(h, "/particles/omega", H5T_NATIVE_DOUBLE, n, 0, s->w);
+    if (rc)
+        return rc;
     double *pos = malloc(2 * n * sizeof *pos), *vel = malloc(2 * n * sizeof *vel);
     int32_t *img = malloc(2 * n * sizeof *img);
-    int rc = pos && vel && img ? DEM_OK : DEM_ENOMEM;
+    rc = pos && vel && img ? DEM_OK : DEM_ENOMEM;
+    if (!rc)
+        rc = dem_h5_read(h, "/particles/position", H5T_NATIVE_DOUBLE, n, 2, pos);
+    if (!rc)
+        rc = dem_h5_read(h, "/particles/velocity", H5T_NATIVE_DOUBLE, n, 2, vel);
+    if (!rc)
+        rc = dem_h5_read(h, "/particles/image", H5T_NATIVE_INT32, n, 2, img);
     if (!rc) {
-        dem_h5_read(h, "/particles/position", H5T_NATIVE_DOUBLE, n, 2, pos);
-        dem_h5_read(h, "/particles/velocity", H5T_NATIVE_DOUBLE, n, 2, vel);
-        dem_h5_read(h, "/particles/image", H5T_NATIVE_INT32, n, 2, img);
         unpack2(pos, s->x, s->y, n, sizeof(double));
         unpack2(vel, s->vx, s->vy, n, sizeof(double));
         unpack2(img, s->ix, s->iy, n, sizeof(int32_t));
@@ -238,21 +300,16 @@ static int read_particles(struct dem_h5 *h, struct dem_system *s)
     return rc;
 }
 
-static int read_contacts(struct dem_h5 *h, struct dem_history *hist)
+static int read_contacts(struct dem_h5 *h, struct dem_history *hist, size_t m)
 {
     memset(hist, 0, sizeof *hist);
-    size_t m = 0;
-    int rc = dem_h5_rows(h, "/contacts/pair", &m);
-    if (rc)
-        return rc;
     hist->pair = malloc((2 * m + 1) * sizeof *hist->pair);
     hist->spring = malloc((2 * m + 1) * sizeof *hist->spring);
     if (!hist->pair || !hist->spring)
         return DEM_ENOMEM;
     hist->n = m;
-    dem_h5_read(h, "/contacts/pair", H5T_NATIVE_UINT32, m, 2, hist->pair);
-    dem_h5_read(h, "/contacts/spring", H5T_NATIVE_DOUBLE, m, 2, hist->spring);
-    return DEM_OK;
+    int rc = dem_h5_read(h, "/contacts/pair", H5T_NATIVE_UINT32, m, 2, hist->pair);
+    return rc ? rc : dem_h5_read(h, "/contacts/spring", H5T_NATIVE_DOUBLE, m, 2, hist->spring);
 }
 
 int dem_packing_read(struct dem_system *s, const char *path, struct dem_history *hist,
@@ -270,31 +327,42 @@ int dem_packing_read(struct dem_system *s, const char *path, struct dem_history 
     }
     char format[64] = "";
     uint64_t version = 0, n = 0;
+    size_t m = 0;
     dem_h5_get_string(&h, "/", "format", format, sizeof format);
     dem_h5_get_u64(&h, "/", "format_version", &version);
     dem_h5_get_u64(&h, "/", "n", &n);
     if (!h.failed && (strcmp(format, PACKING_FORMAT) != 0 || version != PACKING_VERSION))
         rc = DEM_EFORMAT, snprintf(msg, sizeof msg, "'%.300s': not a %s file of version %d", path,
                                    PACKING_FORMAT, PACKING_VERSION);
-    if (!rc && !h.failed && (n < 1 || n > UINT32_MAX - 1))
-        rc = DEM_EFORMAT, snprintf(msg, sizeof msg, "'%.300s': invalid particle count", path);
+    if (!rc && !h.failed && (n < 1 || n > DEMQ_N_MAX))
+        rc = DEM_EFORMAT,
+        snprintf(msg, sizeof msg, "'%.300s': n = %llu disks (a packing holds 1 to %d)", path,
+                 (unsigned long long)n, DEMQ_N_MAX);
     if (!rc && !h.failed)
-        rc = dem_system_init(s, (size_t)n);
+        rc = check_shapes(&h, (size_t)n, &m);
+    if (!rc && !h.failed && (rc = dem_system_init(s, (size_t)n)) != DEM_OK)
+        snprintf(msg, sizeof msg, "'%.200s': %.300s", path, s->errmsg);
     if (!rc) {
         read_info(&h, info ? info : &local);
         rc = read_particles(&h, s);
     }
     if (!rc)
-        rc = read_contacts(&h, hist);
+        rc = read_contacts(&h, hist, m);
     int rc_close = dem_h5_close(&h);
     if (!rc)
         rc = rc_close;
+    if (!rc && (rc = dem_system_check_positions(s)) != DEM_OK)
+        snprintf(msg, sizeof msg, "'%.200s': %.300s", path, s->errmsg);
     if (info && !rc && info->has_jam)
         info->jam.n = s->n;
     if (rc) {
         dem_system_release(s);
         dem_history_release(hist);
-        snprintf(s->errmsg, sizeof s->errmsg, "%s", msg[0] ? msg : "cannot read the packing");
+        if (msg[0])
+            snprintf(s->errmsg, sizeof s->errmsg, "%s", msg);
+        else
+            snprintf(s->errmsg, sizeof s->errmsg, "'%.300s': %s", path,
+                     rc == DEM_ENOMEM ? "out of memory" : "cannot read the packing");
         return rc == DEM_ENOMEM ? rc : DEM_EFORMAT;
     }
     return DEM_OK;
@@ -303,6 +371,11 @@ int dem_packing_read(struct dem_system *s, const char *path, struct dem_history 
 int dem_packing_load(struct dem_system *s, const char *path, struct dem_history *h)
 {
     memset(h, 0, sizeof *h);
+    memset(s, 0, sizeof *s);
+    /* a regular file with data, opened without blocking (a FIFO is refused, not waited on) */
+    int rc = dem_file_check_input(path, s->errmsg, sizeof s->errmsg);
+    if (rc)
+        return rc;
     const int is_h5 = dem_file_is_hdf5(path);
     if (is_h5 < 0) {
         snprintf(s->errmsg, sizeof s->errmsg, "cannot open '%.400s': %s", path, strerror(errno));

@@ -1,0 +1,77 @@
+"""hostile_packing.py - packing files shaped to hurt a reader (issue 16 item 6), made from a good
+one with h5py (Debian's /usr/bin/python3). Each keeps the good file's attributes unless said.
+usage: hostile_packing.py GOOD.h5 KIND OUT.h5
+  n-huge     the attribute n = 2^31 + 5 (the datasets hold the good file's 64 rows)
+  sparse     n = 10^7, every dataset declared at that size but never written (a 40 kB file)
+  short      n as in the file, /particles/position one row short
+  rank3      /particles/position of shape n x 2 x 1
+  text       /particles/radius of strings
+  contacts   10^6 contact pairs declared (not written) for the good file's few disks
+  far        particle 0 at x = 1e300 (its place in the box lost to rounding)
+  far-image  particle 0 one box length left of the box with image counter 2^30 - 1 already
+"""
+import sys
+
+import h5py
+import numpy as np
+
+good, kind, out = sys.argv[1:4]
+src = h5py.File(good, "r")
+n = int(src.attrs["n"])
+dst = h5py.File(out, "w")
+for k, v in src.attrs.items():
+    dst.attrs[k] = v
+
+
+def copy_all(skip=()):
+    for name in ("box",):
+        dst.create_dataset(name, data=src[name][...])
+    for group in ("particles", "contacts"):
+        g = dst.create_group(group)
+        for k in src[group]:
+            if f"{group}/{k}" not in skip:
+                g.create_dataset(k, data=src[group][k][...])
+
+
+if kind == "n-huge":
+    copy_all()
+    dst.attrs["n"] = np.uint64(2**31 + 5)
+elif kind == "sparse":
+    big = 10**7
+    dst.attrs["n"] = np.uint64(big)
+    dst.create_dataset("box", data=src["box"][...])
+    p = dst.create_group("particles")
+    for k in src["particles"]:
+        d = src["particles"][k]
+        p.create_dataset(k, shape=(big,) + d.shape[1:], dtype=d.dtype)  # never written
+    c = dst.create_group("contacts")
+    for k in src["contacts"]:
+        c.create_dataset(k, data=src["contacts"][k][...])
+elif kind == "short":
+    copy_all(skip=("particles/position",))
+    dst["particles"].create_dataset("position", data=src["particles/position"][:-1])
+elif kind == "rank3":
+    copy_all(skip=("particles/position",))
+    dst["particles"].create_dataset("position", data=src["particles/position"][...][:, :, None])
+elif kind == "text":
+    copy_all(skip=("particles/radius",))
+    dst["particles"].create_dataset("radius", data=np.array([b"one"] * n))
+elif kind == "contacts":
+    copy_all(skip=("contacts/pair", "contacts/spring"))
+    dst["contacts"].create_dataset("pair", shape=(10**6, 2), dtype="u4")
+    dst["contacts"].create_dataset("spring", shape=(10**6, 2), dtype="f8")
+elif kind in ("far", "far-image"):
+    copy_all(skip=("particles/position", "particles/image"))
+    pos = src["particles/position"][...]
+    img = src["particles/image"][...]
+    box = src["box"][...]  # xlo, ylo, lx, ly
+    if kind == "far":
+        pos[0, 0] = 1e300
+    else:
+        pos[0, 0] = box[0] - 0.5 * box[2]
+        img[0, 0] = -(2**30 - 1)
+    dst["particles"].create_dataset("position", data=pos)
+    dst["particles"].create_dataset("image", data=img)
+else:
+    sys.exit(f"unknown kind {kind}")
+dst.close()
