@@ -3,12 +3,14 @@
  * is {"error": "..."} with a 4xx or 5xx status. */
 #include <errno.h>
 #include <http_parser.h>
+#include <linux/magic.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/vfs.h>
 #include <unistd.h>
 
 #include "demqd.h"
@@ -126,6 +128,15 @@ static int check_packing(const struct demq_job_params *p, char *err, size_t n_er
     }
     if (!S_ISREG(st.st_mode)) {
         snprintf(err, n_err, "packing '%.400s' is not a regular file", p->packing);
+        return -EINVAL;
+    }
+    /* what the engine cannot read as a packing: an empty file, or the kernel's files under
+     * /proc and /sys (regular files by stat, /proc/self/mem among them) */
+    struct statfs fs;
+    if (st.st_size == 0 || (statfs(p->packing, &fs) == 0 &&
+                            (fs.f_type == PROC_SUPER_MAGIC || fs.f_type == SYSFS_MAGIC))) {
+        snprintf(err, n_err, "packing '%.400s' is %s: not a packing file", p->packing,
+                 st.st_size == 0 ? "empty" : "a file of the kernel's (/proc, /sys)");
         return -EINVAL;
     }
     return 0;

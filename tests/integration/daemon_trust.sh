@@ -85,6 +85,16 @@ check grep -q "not a socket" "$xs"
 
 echo "== slowloris, a connection flood, a sweep of 10^5 jobs =="
 start_daemon --workers 0 --request-timeout 2
+# a packing the engine cannot read is refused at submission (issue 16 item 14): /proc/self/mem
+# is a regular file by stat, and so is an empty file
+: >"$work/empty.h5"
+for p in /proc/self/mem /sys/kernel/mm/transparent_hugepage/enabled "$work/empty.h5"; do
+  out=$(dq req POST /v1/jobs '{"mu":0.1,"gamma":0.05,"seed":9,"n":256,"cycles":1,"packing":"'"$p"'"}')
+  case $out in
+    "400 "*"not a packing file"*) ok ;;
+    *) bad "packing $p: $out" ;;
+  esac
+done
 check abuse slowloris 2
 check abuse flood 1100
 check abuse sweep 100000
