@@ -109,6 +109,12 @@ if(DEMQ_FAULTS)
                    $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
   set_tests_properties(daemon_faults PROPERTIES LABELS fault FIXTURES_REQUIRED daemon_packing
                        TIMEOUT 600)
+  # the engine's checkpoint and trajectory writes through theirs (ckpt.*, traj.*)
+  add_test(NAME engine_faults
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/engine_faults.sh
+                   $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
+  set_tests_properties(engine_faults PROPERTIES LABELS fault FIXTURES_REQUIRED daemon_packing
+                       TIMEOUT 900)
 endif()
 # these run two workers each: under ctest -j they take both cores
 set_tests_properties(daemon_sweep daemon_kill_worker daemon_recovery PROPERTIES PROCESSORS 2)

@@ -160,6 +160,7 @@ static int write_segment(struct dem_traj *t, const char *path)
     int rc = dem_h5_create(&h, path, t->errmsg, sizeof t->errmsg);
     if (rc)
         return rc;
+    h.fault = "traj"; /* failure points traj.write, .fsync, .close (fault builds) */
     int64_t *step = malloc((nf + 1) * sizeof *step);
     int64_t *cycle = malloc((nf + 1) * sizeof *cycle);
     double *time = malloc((nf + 1) * sizeof *time);
@@ -252,7 +253,7 @@ int dem_traj_flush(struct dem_traj *t)
     }
     rc = write_segment(t, tmp);
     if (!rc)
-        rc = dem_file_commit_path(tmp, path, t->errmsg, sizeof t->errmsg);
+        rc = dem_file_commit_named(tmp, path, "traj", t->errmsg, sizeof t->errmsg);
     if (rc) {
         remove(tmp);
         return rc;

@@ -405,6 +405,7 @@ static int write_file(struct dem_job *r, const char *tmp, const struct sizes *z,
     if (rc)
         return rc;
     h.fill = fill_userblock; /* the image gets its size and checksum before it is written */
+    h.fault = "ckpt";        /* failure points ckpt.write, .fsync, .close (fault builds) */
     char *pj = json_dumps(r->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
     dem_h5_attr_string(&h, "/", "format", CKPT_FORMAT);
     dem_h5_attr_u64(&h, "/", "format_version", CKPT_VERSION);
@@ -453,7 +454,8 @@ int dem_ckpt_write(struct dem_job *r)
         rc = write_file(r, tmp, &z, f, nf, msg, sizeof msg);
     }
     scratch_release(&c);
-    if (!rc && dem_file_commit_path(tmp, path, msg, sizeof msg) != DEM_OK)
+    /* failure points ckpt.rename, .dirsync */
+    if (!rc && dem_file_commit_named(tmp, path, "ckpt", msg, sizeof msg) != DEM_OK)
         rc = DEM_EIO;
     if (rc) {
         unlink(tmp);
