@@ -110,13 +110,30 @@ static void sort_u32(uint32_t *a, size_t n)
     }
 }
 
+/* The cells of side >= cut along a box side of length len: at most 2^26 (then the sparse-box
+ * rule below shrinks the grid), never a double past size_t (a box of 1e300). */
+static size_t cells_along(double len, double cut)
+{
+    const double c = floor(len / cut);
+    return c >= 67108864.0 ? 67108864 : c >= 0.0 ? (size_t)c : 0;
+}
+
+/* The cell of coordinate u along a side [lo, lo + l) of c cells. A disk the integrator has
+ * left outside the box (more than a box length in one step: dem_system_check_state says so
+ * afterwards), or a NaN, goes to an end cell instead of converting a double past size_t. */
+static size_t cell_along(double u, double lo, double l, size_t c)
+{
+    const double f = (u - lo) / l * (double)c;
+    return f >= 0.0 && f < (double)c ? (size_t)f : f >= (double)c ? c - 1 : 0;
+}
+
 /* Bins every particle into cells of side >= the largest cut-off. Returns the number of cells
  * per side in *ncx, *ncy, or 0 when the box holds fewer than three per side (then the build
  * looks at all pairs: only tiny test systems do that). */
 static int bin(struct dem_system *s, double cutmax, size_t *ncx, size_t *ncy)
 {
     struct dem_neigh *nl = &s->nl;
-    size_t cx = (size_t)floor(s->box.lx / cutmax), cy = (size_t)floor(s->box.ly / cutmax);
+    size_t cx = cells_along(s->box.lx, cutmax), cy = cells_along(s->box.ly, cutmax);
     if (cx < 3 || cy < 3) {
         *ncx = *ncy = 0;
         return DEM_OK;
@@ -142,10 +159,8 @@ static int bin(struct dem_system *s, double cutmax, size_t *ncx, size_t *ncy)
         nl->cell_head[c] = UINT32_MAX;
     /* insert in descending index so each cell's chain comes out ascending */
     for (size_t k = s->n; k-- > 0;) {
-        size_t a = (size_t)((s->x[k] - s->box.xlo) / s->box.lx * (double)cx);
-        size_t b = (size_t)((s->y[k] - s->box.ylo) / s->box.ly * (double)cy);
-        a = a < cx ? a : cx - 1;
-        b = b < cy ? b : cy - 1;
+        const size_t a = cell_along(s->x[k], s->box.xlo, s->box.lx, cx);
+        const size_t b = cell_along(s->y[k], s->box.ylo, s->box.ly, cy);
         nl->cell_next[k] = nl->cell_head[b * cx + a];
         nl->cell_head[b * cx + a] = (uint32_t)k;
     }
@@ -156,11 +171,8 @@ static int bin(struct dem_system *s, double cutmax, size_t *ncx, size_t *ncy)
 
 static size_t cell_of(const struct dem_system *s, size_t k, size_t cx, size_t cy)
 {
-    size_t a = (size_t)((s->x[k] - s->box.xlo) / s->box.lx * (double)cx);
-    size_t b = (size_t)((s->y[k] - s->box.ylo) / s->box.ly * (double)cy);
-    a = a < cx ? a : cx - 1;
-    b = b < cy ? b : cy - 1;
-    return b * cx + a;
+    return cell_along(s->y[k], s->box.ylo, s->box.ly, cy) * cx +
+           cell_along(s->x[k], s->box.xlo, s->box.lx, cx);
 }
 
 /* Collects the partners j > i of row i into nl->scratch, ascending; returns their number. */

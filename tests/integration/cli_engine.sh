@@ -156,6 +156,10 @@ awk 'BEGIN { OFMT = CONVFMT = "%.17g" } NR >= 12 && NF >= 7 && !done { $5 = 5; $
      /^Velocities/ { done = 1 } { print }' start.data >same.data
 expect 65 "particles 1 and 2 are at the same position (5, 5)" -- integ same.data x.data
 [ ! -e x.data ] && ok || bad "a NaN state was written to x.data"
+# a disk at 1e300 leaves the box by 1e298 lengths in one step: said, and nothing written
+# (the neighbour binning converted its cell past size_t before: UBSan, fuzz_packing)
+hostile fast && expect 65 "particle 1 is at .* more than a box length outside the box" -- integ fast.h5
+[ ! -e x.h5 ] && ok || bad "a state out of the box was written to x.h5"
 # item 9: a character device or a FIFO named as the output is written in place, never replaced
 mknod full c 1 7 && mknod null c 1 3
 expect 73 "cannot write 'full': No space left on device" -- integ start.data full

@@ -9,6 +9,7 @@ usage: hostile_packing.py GOOD.h5 KIND OUT.h5
   contacts   10^6 contact pairs declared (not written) for the good file's few disks
   far        particle 0 at x = 1e300 (its place in the box lost to rounding)
   far-image  particle 0 one box length left of the box with image counter 2^30 - 1 already
+  fast       particle 0 at a speed of 1e300 (it leaves the box by 1e298 lengths in one step)
 """
 import sys
 
@@ -72,6 +73,11 @@ elif kind in ("far", "far-image"):
         img[0, 0] = -(2**30 - 1)
     dst["particles"].create_dataset("position", data=pos)
     dst["particles"].create_dataset("image", data=img)
+elif kind == "fast":
+    copy_all(skip=("particles/velocity",))
+    vel = src["particles/velocity"][...]
+    vel[0] = (1e300, -1e300)
+    dst["particles"].create_dataset("velocity", data=vel)
 else:
     sys.exit(f"unknown kind {kind}")
 dst.close()
