@@ -110,7 +110,10 @@ echo "== hostile inputs (issue 16 items 6-11): refused with a message, never a h
 py=/usr/bin/python3 # Debian's, with h5py and numpy
 # a release build runs them in 2 GB of address space: a reader that allocates what a file
 # claims (2^31 disks: 24 GB) fails instead of taking the machine (ASan needs its own space)
-limited() { if ldd "$engine" | grep -q libasan; then "$@"; else (ulimit -v 2000000; "$@"); fi; }
+# (grep without -q reads all of ldd's output: with pipefail, -q's early exit could fail ldd)
+is_asan=0
+ldd "$engine" | grep libasan >/dev/null && is_asan=1
+limited() { if [ "$is_asan" = 1 ]; then "$@"; else (ulimit -v 2000000; "$@"); fi; }
 in_time() { limited timeout 60 "$@"; }
 hostile() { "$py" "$here/hostile_packing.py" j1.h5 "$1" "$1.h5"; }
 integ() { in_time "$engine" integrate --input "$1" --output "${2:-x.h5}" --steps 3 --mu 0.5; }
