@@ -109,6 +109,12 @@ if(DEMQ_FAULTS)
                    $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
   set_tests_properties(daemon_faults PROPERTIES LABELS fault FIXTURES_REQUIRED daemon_packing
                        TIMEOUT 600)
+  # the engine's checkpoint and trajectory writes through theirs (ckpt.*, traj.*)
+  add_test(NAME engine_faults
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/engine_faults.sh
+                   $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
+  set_tests_properties(engine_faults PROPERTIES LABELS fault FIXTURES_REQUIRED daemon_packing
+                       TIMEOUT 900)
 endif()
 # these run two workers each: under ctest -j they take both cores
 set_tests_properties(daemon_sweep daemon_kill_worker daemon_recovery PROPERTIES PROCESSORS 2)
@@ -174,4 +180,11 @@ if(DEMQ_FUZZ)
   add_executable(fuzz_http fuzz/fuzz_http.c)
   target_link_libraries(fuzz_http PRIVATE demqd-lib)
   target_link_options(fuzz_http PRIVATE -fsanitize=fuzzer)
+  # the configuration readers: LAMMPS data and packing (HDF5) files
+  foreach(t fuzz_lammps fuzz_packing)
+    add_executable(${t} fuzz/${t}.c)
+    target_include_directories(${t} PRIVATE fuzz)
+    target_link_libraries(${t} PRIVATE demq-engine-lib)
+    target_link_options(${t} PRIVATE -fsanitize=fuzzer)
+  endforeach()
 endif()
