@@ -172,6 +172,11 @@ int dem_system_clone(struct dem_system *dst, const struct dem_system *src);
  * springs and counters are kept; the next force evaluation rebuilds the list. */
 void dem_system_scale(struct dem_system *s, double factor);
 
+/* Changes the time step of a set-up system (law.dt and the integration factors derived from it,
+ * computed as dem_system_setup computes them). For relaxations that adapt their step (FIRE in
+ * jamming); the state is otherwise untouched. */
+void dem_system_set_dt(struct dem_system *s, double dt);
+
 /* Reorders the particles (every per-particle array, ids included) in the engine's order:
  * bands of a quarter of a large diameter in y, bottom to top, cells of that width in x within
  * a band (core_internal.h). Before dem_system_setup() only. */

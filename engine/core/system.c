@@ -118,6 +118,12 @@ static void derive(struct dem_system *s)
     }
 }
 
+void dem_system_set_dt(struct dem_system *s, double dt)
+{
+    s->law.dt = dt;
+    derive(s);
+}
+
 static void wrap_all(struct dem_system *s)
 {
     for (size_t i = 0; i < s->n; i++) {
