@@ -25,12 +25,29 @@ static const char jam_usage[] =
     "  --pressure P      target pressure in units of k_n (default 4e-3)\n"
     "  --dphi D          compression increment (default 2e-4)\n"
     "  --write-data FILE also write the packing as a LAMMPS data file\n"
-    "  --damping G       background damping rate of the relaxation (default 0.01)\n"
+    "  --relax R         how each relaxation runs: fire (default: FIRE velocity control on the\n"
+    "                    model's dynamics) or viscous (the model's dynamics plus a background\n"
+    "                    damping, the protocol of engine 0.1-0.3)\n"
+    "  --damping G       viscous: background damping rate (default 0.01)\n"
+    "  --fire-dt-max F   fire: largest time step, in model time steps (default 10)\n"
     "  --skin S          neighbour-list skin (default 0.3; results do not depend on it)\n"
     "  --threads T       threads of the DEM steps (default 1; at most one per 2500 disks; the\n"
     "                    packing does not depend on it, bit for bit)\n"
     "\n"
     "example: demq-engine jam --mu 0.1 --seed 1 --n 1000 --output packing.h5\n";
+
+static int set_relax(const struct dem_cli_opt *opt, const char *text)
+{
+    int *relaxation = opt->value;
+    if (!strcmp(text, "fire"))
+        *relaxation = DEM_JAM_FIRE;
+    else if (!strcmp(text, "viscous"))
+        *relaxation = DEM_JAM_VISCOUS;
+    else
+        return dem_cli_fail(DEMQ_EXIT_USAGE, "jam", "--relax expects fire or viscous, got '%s'",
+                            text);
+    return 0;
+}
 
 static int parse(int argc, char **argv, struct dem_jam_params *p, const char **output,
                  const char **data)
@@ -39,17 +56,20 @@ static int parse(int argc, char **argv, struct dem_jam_params *p, const char **o
     *output = *data = NULL;
     int has_mu = 0, has_seed = 0;
     uint64_t n = p->n;
-    const struct dem_cli_opt opts[] = {{"mu", DEM_CLI_REAL, &p->mu, &has_mu, NULL, NULL},
-                                       {"seed", DEM_CLI_COUNT, &p->seed, &has_seed, NULL, NULL},
-                                       {"output", DEM_CLI_STRING, output, NULL, NULL, NULL},
-                                       {"n", DEM_CLI_COUNT, &n, NULL, NULL, NULL},
-                                       {"pressure", DEM_CLI_REAL, &p->pressure, NULL, NULL, NULL},
-                                       {"dphi", DEM_CLI_REAL, &p->dphi, NULL, NULL, NULL},
-                                       {"write-data", DEM_CLI_STRING, data, NULL, NULL, NULL},
-                                       {"damping", DEM_CLI_REAL, &p->damping, NULL, NULL, NULL},
-                                       {"skin", DEM_CLI_REAL, &p->skin, NULL, NULL, NULL},
-                                       {"threads", DEM_CLI_THREADS, &p->threads, NULL, NULL, NULL},
-                                       {NULL, 0, NULL, NULL, NULL, NULL}};
+    const struct dem_cli_opt opts[] = {
+        {"mu", DEM_CLI_REAL, &p->mu, &has_mu, NULL, NULL},
+        {"seed", DEM_CLI_COUNT, &p->seed, &has_seed, NULL, NULL},
+        {"output", DEM_CLI_STRING, output, NULL, NULL, NULL},
+        {"n", DEM_CLI_COUNT, &n, NULL, NULL, NULL},
+        {"pressure", DEM_CLI_REAL, &p->pressure, NULL, NULL, NULL},
+        {"dphi", DEM_CLI_REAL, &p->dphi, NULL, NULL, NULL},
+        {"write-data", DEM_CLI_STRING, data, NULL, NULL, NULL},
+        {"relax", DEM_CLI_CALL, &p->relaxation, NULL, set_relax, NULL},
+        {"damping", DEM_CLI_REAL, &p->damping, NULL, NULL, NULL},
+        {"fire-dt-max", DEM_CLI_REAL, &p->fire_dt_max, NULL, NULL, NULL},
+        {"skin", DEM_CLI_REAL, &p->skin, NULL, NULL, NULL},
+        {"threads", DEM_CLI_THREADS, &p->threads, NULL, NULL, NULL},
+        {NULL, 0, NULL, NULL, NULL, NULL}};
     int rc = dem_cli_parse("jam", jam_usage, argc, argv, opts, NULL);
     if (!rc && (!has_mu || !has_seed || !*output))
         rc = dem_cli_fail(DEMQ_EXIT_USAGE, "jam",
@@ -102,5 +122,8 @@ int dem_cmd_jam(int argc, char **argv)
         (json_int_t)r.n_relaxations, "n_bisections", (json_int_t)r.n_bisections, "n_dem_steps",
         (json_int_t)r.n_dem_steps, "wall_s", wall);
     dem_system_release(&s);
+    if (out)
+        json_object_set_new(out, "relaxation",
+                            json_string(p.relaxation == DEM_JAM_VISCOUS ? "viscous" : "fire"));
     return dem_cli_print_json(out);
 }

@@ -9,6 +9,11 @@
 
 /* ---- jammed packings: quasi-static isotropic compression (MODEL.md section 4) -------- */
 
+/* How each relaxation runs (docs/jamming.md): FIRE, the model's dynamics with its velocities
+ * steered along the forces and its time step adapted (Bitzek et al. 2006), or the model's
+ * dynamics plus a background viscous damping (the protocol of engine 0.1-0.3). */
+enum dem_jam_relaxation { DEM_JAM_FIRE = 0, DEM_JAM_VISCOUS = 1 };
+
 struct dem_jam_params {
     size_t n;                 /* disks, half small and half large (default 5000) */
     double mu;                /* friction */
@@ -19,7 +24,9 @@ struct dem_jam_params {
     double phi_fine;          /* below it, increments of dphi_coarse (default 0.7) */
     double dphi_coarse;       /* (default 20 dphi) */
     double phi_start;         /* random overlap-free start (default 0.08, must be < 0.1) */
-    double damping;           /* background damping rate during relaxation (see jam.c) */
+    int relaxation;           /* enum dem_jam_relaxation (default FIRE) */
+    double damping;           /* viscous: background damping rate (1/time) */
+    double fire_dt_max;       /* FIRE: largest time step, in units of the model's dt */
     double force_tol;         /* relaxed: max |F_i| and |tau_i| / R_S below force_tol x f_mean */
     double final_force_tol;   /* the same, for the packing that is returned */
     double ke_tol;            /* relaxed: kinetic energy per disk below ke_tol x f_mean^2 / kn */
@@ -41,8 +48,62 @@ struct dem_jam_result {
     uint64_t n_bisections;
 };
 /* Makes the packing: on success s is a set-up system holding it (velocities zero, springs of
- * the touching pairs kept, background damping off). */
+ * the touching pairs kept, background damping off). dem_jam_start + dem_jam_advance until done
+ * + dem_jam_take. */
 int dem_jam(const struct dem_jam_params *p, struct dem_system *s, struct dem_jam_result *r);
+
+/* ---- the same, resumable: a jam in progress ------------------------------------------- */
+
+enum dem_jam_phase {
+    DEM_JAM_COMPRESS = 0, /* at a compression step: the last relaxation is over */
+    DEM_JAM_RELAX = 1,    /* relaxing after a compression step (before: the state ahead of it) */
+    DEM_JAM_BISECT = 2,   /* relaxing a bisection of the last increment, which overshot */
+    DEM_JAM_FINAL = 3,    /* the pressure is in the band: relaxing to the final tolerance */
+    DEM_JAM_DONE = 4
+};
+
+/* A relaxation in progress. */
+struct dem_jam_relax {
+    double force_tol;    /* its tolerance (force_tol, or final_force_tol) */
+    uint64_t max_steps;  /* its limit */
+    uint64_t k;          /* steps done; checks fall every 10 */
+    double dt;           /* FIRE: the time step in use */
+    double alpha;        /* FIRE: the mixing of velocities toward the forces */
+    uint64_t n_positive; /* FIRE: steps since the last stop with power F . v > 0 */
+};
+
+/* Everything the protocol's next step reads: with the systems, what a checkpoint holds
+ * (engine/job/ckpt.c). The system is rebuilt on load without a force evaluation
+ * (dem_system_restore), so a jam resumed from a checkpoint makes the same bits. */
+struct dem_jam {
+    struct dem_jam_params p;
+    struct dem_system s;      /* the packing being made */
+    struct dem_system before; /* RELAX and BISECT: the state before the last increment */
+    int has_before;
+    uint32_t phase;          /* enum dem_jam_phase */
+    double phi;              /* packing fraction of s, as the protocol set it */
+    uint64_t k_grid;         /* phi = phi_start + k_grid dphi at the last grid step */
+    double phi_before;       /* RELAX, BISECT: phi of before */
+    double increment;        /* RELAX, BISECT: the increment from before */
+    double lo, hi;           /* BISECT: the bracket of the increment */
+    uint64_t n_bisect;       /* BISECT: trials of this bisection */
+    double relaxed_pressure; /* the pressure the last relaxation ended at (0: unjammed) */
+    struct dem_jam_relax rx;
+    struct dem_jam_result r;
+};
+
+/* Checks p, places the disks and sets the system up: a jam at its first compression step.
+ * Release jam in every case. */
+int dem_jam_start(struct dem_jam *jam, const struct dem_jam_params *p);
+/* Runs the protocol for about max_steps DEM steps (it stops at a relaxation check, every 10
+ * steps, or when done): 1 done, 0 not yet, negative on error (message in jam->s.errmsg). */
+int dem_jam_advance(struct dem_jam *jam, uint64_t max_steps);
+/* The finished packing into *s (the jam gives it up; velocities zeroed, engine order,
+ * observables in *r). */
+int dem_jam_take(struct dem_jam *jam, struct dem_system *s, struct dem_jam_result *r);
+/* The contact pressure of s (virial of the last force evaluation over the box area). */
+double dem_jam_pressure(const struct dem_jam *jam);
+void dem_jam_release(struct dem_jam *jam);
 
 /* ---- quasi-static cyclic shear at constant pressure (MODEL.md section 5; shear.c) ------ */
 

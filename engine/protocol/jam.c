@@ -58,7 +58,9 @@ void dem_jam_defaults(struct dem_jam_params *p)
                                  .phi_fine = 0.7,
                                  .dphi_coarse = 4e-3,
                                  .phi_start = 0.08,
+                                 .relaxation = DEM_JAM_FIRE,
                                  .damping = 0.01,
+                                 .fire_dt_max = 10.0,
                                  .force_tol = 1e-4,
                                  .final_force_tol = 1e-7,
                                  .ke_tol = 1e-8,
@@ -88,8 +90,12 @@ int dem_jam_check(const struct dem_jam_params *p, char *errmsg, size_t size)
         bad = "phi_fine must be in [0, 1)";
     else if (!(p->phi_start > 0.0 && p->phi_start < 0.1))
         bad = "the start packing fraction must be in (0, 0.1)";
+    else if (p->relaxation != DEM_JAM_FIRE && p->relaxation != DEM_JAM_VISCOUS)
+        bad = "the relaxation must be FIRE or viscous";
     else if (!(p->damping >= 0.0) || !isfinite(p->damping))
         bad = "the damping rate must be >= 0";
+    else if (!(p->fire_dt_max >= 1.0 && p->fire_dt_max <= 50.0))
+        bad = "the largest FIRE time step must be 1 to 50 model time steps";
     else if (!(p->force_tol > 0.0) || !(p->final_force_tol > 0.0) || !(p->ke_tol > 0.0))
         bad = "the relaxation tolerances must be > 0";
     else if (!(p->phi_max > p->phi_start && p->phi_max < 1.0))
@@ -253,23 +259,119 @@ static double contact_pressure(const struct dem_system *s)
     return 0.5 * (s->virial[0] + s->virial[3]) / (s->box.lx * s->box.ly);
 }
 
-static int relax(struct dem_system *s, const struct dem_jam_params *p, double force_tol,
-                 struct dem_jam_result *r)
+double dem_jam_pressure(const struct dem_jam *jam)
 {
-    r->n_relaxations++;
-    for (uint64_t k = 0; k <= p->max_relax_steps; k += JAM_CHECK_EVERY) {
-        if (dem_observe_n_contacts(s) == 0 || contact_pressure(s) < p->pressure_zero * p->pressure)
-            return RELAXED_UNJAMMED;
-        if (is_static(s, force_tol, p->ke_tol, JAM_FORCE_FLOOR * 2.0 * DEM_R_SMALL * p->pressure))
-            return RELAXED_STATIC;
+    return jam->s.n ? contact_pressure(&jam->s) : 0.0;
+}
+
+/* FIRE (Bitzek et al., PRL 97, 170201, 2006), its published constants. The time step never
+ * falls below the model's: that one resolves a collision; smaller ones only slow the search. */
+#define FIRE_N_DELAY 5
+#define FIRE_F_INC 1.1
+#define FIRE_F_DEC 0.5
+#define FIRE_ALPHA_START 0.1
+#define FIRE_F_ALPHA 0.99
+
+/* After a DEM step: the power P = sum F . v + tau w decides. Going downhill (P > 0), the
+ * velocities turn toward the forces, v <- (1 - alpha) v + alpha |v| F / |F| (spins as velocities
+ * w R against forces tau / R), and after FIRE_N_DELAY such steps the time step grows and alpha
+ * shrinks; uphill, every disk stops, the time step shrinks and alpha starts over. The sums run
+ * over the disks in order, one thread, so the result does not depend on the thread count. */
+static void fire_control(struct dem_system *s, struct dem_jam_relax *rx, double dt0, double dt_max)
+{
+    double power = 0.0, vv = 0.0, ff = 0.0;
+    const size_t n = s->n;
+    for (size_t i = 0; i < n; i++) {
+        const double wr = s->w[i] * s->r[i], tr = s->tq[i] / s->r[i];
+        power += s->fx[i] * s->vx[i] + s->fy[i] * s->vy[i] + s->tq[i] * s->w[i];
+        vv += s->vx[i] * s->vx[i] + s->vy[i] * s->vy[i] + wr * wr;
+        ff += s->fx[i] * s->fx[i] + s->fy[i] * s->fy[i] + tr * tr;
+    }
+    double dt = rx->dt;
+    if (power > 0.0) {
+        const double a = rx->alpha, b = 1.0 - a, c = ff > 0.0 ? a * sqrt(vv / ff) : 0.0;
+        for (size_t i = 0; i < n; i++) {
+            s->vx[i] = b * s->vx[i] + c * s->fx[i];
+            s->vy[i] = b * s->vy[i] + c * s->fy[i];
+            s->w[i] = b * s->w[i] + c * s->tq[i] / (s->r[i] * s->r[i]);
+        }
+        if (++rx->n_positive > FIRE_N_DELAY) {
+            dt = dt * FIRE_F_INC < dt_max ? dt * FIRE_F_INC : dt_max;
+            rx->alpha *= FIRE_F_ALPHA;
+        }
+    } else {
+        for (size_t i = 0; i < n; i++)
+            s->vx[i] = s->vy[i] = s->w[i] = 0.0;
+        rx->n_positive = 0;
+        rx->alpha = FIRE_ALPHA_START;
+        dt = dt * FIRE_F_DEC > dt0 ? dt * FIRE_F_DEC : dt0;
+    }
+    if (dt != rx->dt) {
+        rx->dt = dt;
+        dem_system_set_dt(s, dt);
+    }
+}
+
+/* The model's time step, which FIRE departs from during a relaxation only. */
+static double model_dt(const struct dem_jam *jam)
+{
+    struct dem_law law;
+    dem_law_paper(&law, jam->p.mu);
+    return law.dt;
+}
+
+static void relax_begin(struct dem_jam *jam, double force_tol, uint64_t max_steps)
+{
+    jam->r.n_relaxations++;
+    jam->rx = (struct dem_jam_relax){.force_tol = force_tol,
+                                     .max_steps = max_steps,
+                                     .dt = jam->s.law.dt,
+                                     .alpha = FIRE_ALPHA_START};
+}
+
+/* One check of the relaxation in progress and, unless it has ended, JAM_CHECK_EVERY more
+ * steps: 0 going on, RELAXED_* ended, negative on error. A relaxation ends with the model's
+ * time step back in place. */
+static int relax_block(struct dem_jam *jam)
+{
+    struct dem_system *s = &jam->s;
+    struct dem_jam_relax *rx = &jam->rx;
+    const struct dem_jam_params *p = &jam->p;
+    int ended = 0;
+    if (rx->k > rx->max_steps) {
+        snprintf(s->errmsg, sizeof s->errmsg,
+                 "relaxation at phi %.6f did not converge in %llu steps",
+                 dem_observe_packing_fraction(s), (unsigned long long)rx->max_steps);
+        return DEM_EINVAL;
+    }
+    if (dem_observe_n_contacts(s) == 0 || contact_pressure(s) < p->pressure_zero * p->pressure)
+        ended = RELAXED_UNJAMMED;
+    else if (is_static(s, rx->force_tol, p->ke_tol,
+                       JAM_FORCE_FLOOR * 2.0 * DEM_R_SMALL * p->pressure))
+        ended = RELAXED_STATIC;
+    if (ended) {
+        const double dt0 = model_dt(jam);
+        if (s->law.dt != dt0)
+            dem_system_set_dt(s, dt0);
+        rx->dt = dt0;
+        return ended;
+    }
+    if (p->relaxation == DEM_JAM_VISCOUS) {
         int rc = dem_system_run(s, JAM_CHECK_EVERY);
         if (rc)
             return rc;
-        r->n_dem_steps += JAM_CHECK_EVERY;
+    } else {
+        const double dt0 = model_dt(jam);
+        for (int i = 0; i < JAM_CHECK_EVERY; i++) {
+            int rc = dem_system_step(s);
+            if (rc)
+                return rc;
+            fire_control(s, rx, dt0, p->fire_dt_max * dt0);
+        }
     }
-    snprintf(s->errmsg, sizeof s->errmsg, "relaxation at phi %.6f did not converge in %llu steps",
-             dem_observe_packing_fraction(s), (unsigned long long)p->max_relax_steps);
-    return DEM_EINVAL;
+    rx->k += JAM_CHECK_EVERY;
+    jam->r.n_dem_steps += JAM_CHECK_EVERY;
+    return 0;
 }
 
 /* The largest factor c <= 1 such that scaling all distances by c makes no pair overlap:
@@ -297,28 +399,30 @@ static double touching_factor(struct dem_system *s)
 }
 
 /* Compression steps that create no overlap are taken as one affine jump. */
-static void jump(struct dem_system *s, const struct dem_jam_params *p, double *phi,
-                 uint64_t *k_grid, struct dem_jam_result *r)
+static int jump(struct dem_jam *jam)
 {
+    struct dem_system *s = &jam->s;
+    const struct dem_jam_params *p = &jam->p;
     for (;;) {
         const double c = touching_factor(s);
         if (c >= 1.0)
-            return;
+            return DEM_OK;
         /* largest k with phi_start + (k_grid + k) dphi < phi / c^2, with a margin for the
          * rounding of the scaling */
-        const double phi_touch = *phi / (c * c);
+        const double phi_touch = jam->phi / (c * c);
         uint64_t k = 0;
-        while (p->phi_start + (double)(*k_grid + k + 1) * p->dphi < phi_touch * (1.0 - 1e-12))
+        while (p->phi_start + (double)(jam->k_grid + k + 1) * p->dphi < phi_touch * (1.0 - 1e-12))
             k++;
         if (k == 0)
-            return;
-        *k_grid += k;
-        if (set_phi(s, phi, p->phi_start + (double)*k_grid * p->dphi))
-            return;
-        r->n_compressions += k;
-        r->n_jumps++;
-        if (*phi > p->phi_max)
-            return;
+            return DEM_OK;
+        jam->k_grid += k;
+        int rc = set_phi(s, &jam->phi, p->phi_start + (double)jam->k_grid * p->dphi);
+        if (rc)
+            return rc;
+        jam->r.n_compressions += k;
+        jam->r.n_jumps++;
+        if (jam->phi > p->phi_max)
+            return DEM_OK;
     }
 }
 
@@ -327,121 +431,172 @@ static int in_band(const struct dem_jam_params *p, double pressure)
     return fabs(pressure - p->pressure) <= p->pressure_tol * p->pressure;
 }
 
-/* The last increment overshot: bisect it, always compressing from the state before it. */
-static int bisect(const struct dem_jam_params *p, struct dem_system *before, double phi_before,
-                  double increment, struct dem_system *s, struct dem_jam_result *r)
+static void drop_before(struct dem_jam *jam)
 {
-    double lo = 0.0, hi = increment;
-    for (int it = 0; it < JAM_MAX_BISECTIONS; it++) {
-        const double mid = 0.5 * (lo + hi);
-        dem_system_release(s);
-        int rc = dem_system_clone(s, before);
-        if (rc)
-            return rc;
-        double phi = phi_before;
-        rc = set_phi(s, &phi, phi_before + mid);
-        if (rc)
-            return rc;
-        r->n_compressions++;
-        r->n_bisections++;
-        rc = relax(s, p, p->force_tol, r);
-        if (rc < 0)
-            return rc;
-        const double pr = rc == RELAXED_UNJAMMED ? 0.0 : contact_pressure(s);
-        if (in_band(p, pr))
+    if (jam->has_before)
+        dem_system_release(&jam->before);
+    memset(&jam->before, 0, sizeof jam->before);
+    jam->has_before = 0;
+}
+
+/* At a compression step: the contact-free stretch jumped, the state kept as `before`, the next
+ * increment (dphi_coarse far from jamming, dphi near it) applied, its relaxation begun. */
+static int compress(struct dem_jam *jam)
+{
+    struct dem_system *s = &jam->s;
+    const struct dem_jam_params *p = &jam->p;
+    int rc = dem_observe_n_contacts(s) == 0 ? jump(jam) : DEM_OK;
+    if (rc)
+        return rc;
+    if (jam->phi > p->phi_max) {
+        snprintf(s->errmsg, sizeof s->errmsg,
+                 "the relaxed pressure stays below %g up to phi %.4f: target unreachable",
+                 p->pressure, p->phi_max);
+        return DEM_EINVAL;
+    }
+    drop_before(jam);
+    if ((rc = dem_system_clone(&jam->before, s)))
+        return rc;
+    jam->has_before = 1;
+    jam->phi_before = jam->phi;
+    /* far from jamming, increments of dphi_coarse (a whole number of dphi) */
+    const uint64_t coarse = (uint64_t)llround(p->dphi_coarse / p->dphi);
+    const int is_coarse = p->phi_start + (double)(jam->k_grid + coarse) * p->dphi <= p->phi_fine;
+    jam->k_grid += is_coarse ? coarse : 1;
+    rc = set_phi(s, &jam->phi, p->phi_start + (double)jam->k_grid * p->dphi);
+    jam->increment = jam->phi - jam->phi_before;
+    jam->r.n_compressions++;
+    relax_begin(jam, p->force_tol, p->max_relax_steps);
+    jam->phase = DEM_JAM_RELAX;
+    return rc;
+}
+
+/* A trial of the bisection: the midpoint of the bracket, compressed from `before`. */
+static int bisect_trial(struct dem_jam *jam)
+{
+    struct dem_system *s = &jam->s;
+    if (jam->n_bisect >= JAM_MAX_BISECTIONS) {
+        snprintf(s->errmsg, sizeof s->errmsg,
+                 "cannot land the pressure within %g%% of %g near phi %.6f (bisected %d times)",
+                 100.0 * jam->p.pressure_tol, jam->p.pressure, jam->phi_before, JAM_MAX_BISECTIONS);
+        return DEM_EINVAL;
+    }
+    jam->n_bisect++;
+    const double mid = 0.5 * (jam->lo + jam->hi);
+    dem_system_release(s);
+    int rc = dem_system_clone(s, &jam->before);
+    if (rc)
+        return rc;
+    jam->phi = jam->phi_before;
+    rc = set_phi(s, &jam->phi, jam->phi_before + mid);
+    jam->r.n_compressions++;
+    jam->r.n_bisections++;
+    relax_begin(jam, jam->p.force_tol, jam->p.max_relax_steps);
+    jam->phase = DEM_JAM_BISECT;
+    return rc;
+}
+
+/* The pressure is in the band: the state is relaxed once more, to the final tolerance. */
+static void final_begin(struct dem_jam *jam)
+{
+    drop_before(jam);
+    relax_begin(jam, jam->p.final_force_tol, 10 * jam->p.max_relax_steps);
+    jam->phase = DEM_JAM_FINAL;
+}
+
+/* A relaxation ended: where the protocol goes from there. */
+static int relaxed(struct dem_jam *jam, int how)
+{
+    const struct dem_jam_params *p = &jam->p;
+    const double pr = how == RELAXED_UNJAMMED ? 0.0 : contact_pressure(&jam->s);
+    jam->relaxed_pressure = pr;
+    switch (jam->phase) {
+    case DEM_JAM_RELAX:
+        if (in_band(p, pr)) {
+            final_begin(jam);
+        } else if (pr > p->pressure) {
+            /* the last increment overshot: bisect it, always compressing from before */
+            jam->lo = 0.0;
+            jam->hi = jam->increment;
+            jam->n_bisect = 0;
+            return bisect_trial(jam);
+        } else {
+            jam->phase = DEM_JAM_COMPRESS;
+        }
+        return DEM_OK;
+    case DEM_JAM_BISECT: {
+        const double mid = 0.5 * (jam->lo + jam->hi);
+        if (in_band(p, pr)) {
+            final_begin(jam);
             return DEM_OK;
+        }
         if (pr > p->pressure)
-            hi = mid;
+            jam->hi = mid;
         else
-            lo = mid;
+            jam->lo = mid;
+        return bisect_trial(jam);
     }
-    snprintf(s->errmsg, sizeof s->errmsg,
-             "cannot land the pressure within %g%% of %g near phi %.6f (bisected %d times)",
-             100.0 * p->pressure_tol, p->pressure, phi_before, JAM_MAX_BISECTIONS);
-    return DEM_EINVAL;
-}
-
-static int compress_until_target(const struct dem_jam_params *p, struct dem_system *s,
-                                 struct dem_jam_result *r)
-{
-    double phi = dem_observe_packing_fraction(s);
-    uint64_t k_grid = 0;
-    struct dem_system before;
-    memset(&before, 0, sizeof before);
-    for (;;) {
-        if (dem_observe_n_contacts(s) == 0)
-            jump(s, p, &phi, &k_grid, r);
-        if (phi > p->phi_max) {
-            snprintf(s->errmsg, sizeof s->errmsg,
-                     "the relaxed pressure stays below %g up to phi %.4f: target unreachable",
-                     p->pressure, p->phi_max);
-            dem_system_release(&before);
-            return DEM_EINVAL;
-        }
-        dem_system_release(&before);
-        int rc = dem_system_clone(&before, s);
-        if (rc)
-            return rc;
-        const double phi_before = phi;
-        /* far from jamming, increments of dphi_coarse (a whole number of dphi) */
-        const uint64_t coarse = (uint64_t)llround(p->dphi_coarse / p->dphi);
-        const int is_coarse = p->phi_start + (double)(k_grid + coarse) * p->dphi <= p->phi_fine;
-        k_grid += is_coarse ? coarse : 1;
-        rc = set_phi(s, &phi, p->phi_start + (double)k_grid * p->dphi);
-        r->n_compressions++;
-        if (!rc)
-            rc = relax(s, p, p->force_tol, r);
-        if (rc < 0) {
-            dem_system_release(&before);
-            return rc;
-        }
-        const double pr = rc == RELAXED_UNJAMMED ? 0.0 : contact_pressure(s);
-        if (in_band(p, pr) || pr > p->pressure) {
-            if (!in_band(p, pr))
-                rc = bisect(p, &before, phi_before, phi - phi_before, s, r);
-            else
-                rc = DEM_OK;
-            dem_system_release(&before);
-            return rc;
-        }
+    default: /* DEM_JAM_FINAL */
+        jam->phase = DEM_JAM_DONE;
+        return DEM_OK;
     }
 }
 
-int dem_jam(const struct dem_jam_params *p, struct dem_system *s, struct dem_jam_result *r)
+int dem_jam_start(struct dem_jam *jam, const struct dem_jam_params *p)
 {
-    memset(r, 0, sizeof *r);
+    memset(jam, 0, sizeof *jam);
+    jam->p = *p;
     char msg[256];
     int rc = dem_jam_check(p, msg, sizeof msg);
     if (rc) {
-        memset(s, 0, sizeof *s);
-        snprintf(s->errmsg, sizeof s->errmsg, "%s", msg);
+        snprintf(jam->s.errmsg, sizeof jam->s.errmsg, "%s", msg);
         return rc;
     }
-    rc = dem_system_init(s, p->n);
+    rc = dem_system_init(&jam->s, p->n);
     if (rc)
         return rc;
-    s->n_threads = p->threads;
-    dem_law_paper(&s->law, p->mu);
-    rc = place_random(s, p);
+    jam->s.n_threads = p->threads;
+    dem_law_paper(&jam->s.law, p->mu);
+    rc = place_random(&jam->s, p);
     if (!rc)
-        rc = dem_system_setup(s, p->skin);
-    s->damping = p->damping;
-    if (!rc)
-        rc = compress_until_target(p, s, r);
-    /* the returned packing is relaxed to the final tolerance at its box */
-    if (!rc) {
-        struct dem_jam_params fin = *p;
-        fin.max_relax_steps = 10 * p->max_relax_steps;
-        int st = relax(s, &fin, p->final_force_tol, r);
-        rc = st < 0 ? st : DEM_OK;
+        rc = dem_system_setup(&jam->s, p->skin);
+    jam->s.damping = p->relaxation == DEM_JAM_VISCOUS ? p->damping : 0.0;
+    jam->phi = dem_observe_packing_fraction(&jam->s);
+    jam->phase = DEM_JAM_COMPRESS;
+    return rc;
+}
+
+int dem_jam_advance(struct dem_jam *jam, uint64_t max_steps)
+{
+    const uint64_t done = jam->r.n_dem_steps;
+    const uint64_t until = max_steps > UINT64_MAX - done ? UINT64_MAX : done + max_steps;
+    while (jam->phase != DEM_JAM_DONE) {
+        int rc;
+        if (jam->phase == DEM_JAM_COMPRESS) {
+            if ((rc = compress(jam)))
+                return rc;
+            continue;
+        }
+        if (jam->r.n_dem_steps >= until)
+            return 0;
+        rc = relax_block(jam);
+        if (rc > 0)
+            rc = relaxed(jam, rc);
+        if (rc < 0)
+            return rc;
     }
-    if (rc) {
-        char keep[sizeof s->errmsg];
-        memcpy(keep, s->errmsg, sizeof keep);
-        dem_system_release(s);
-        memcpy(s->errmsg, keep, sizeof keep);
-        return rc;
+    return 1;
+}
+
+int dem_jam_take(struct dem_jam *jam, struct dem_system *s, struct dem_jam_result *r)
+{
+    if (jam->phase != DEM_JAM_DONE) {
+        snprintf(s->errmsg, sizeof s->errmsg, "the jam is not finished");
+        return DEM_EINVAL;
     }
+    *s = jam->s;
+    memset(&jam->s, 0, sizeof jam->s);
+    *r = jam->r;
     s->damping = 0.0;
     for (size_t i = 0; i < s->n; i++)
         s->vx[i] = s->vy[i] = s->w[i] = 0.0;
@@ -449,14 +604,45 @@ int dem_jam(const struct dem_jam_params *p, struct dem_system *s, struct dem_jam
      * engine's order (dem_system_order_key), whose half-list rows are even (3.3 list slots per
      * disk at N = 1000 against 4.0), so every run from it is faster. Done at the end only, the
      * protocol's path and its packing are those of the placement order. */
-    int ro = dem_system_reorder(s);
-    if (ro)
-        return ro;
+    int rc = dem_system_reorder(s);
+    if (rc)
+        return rc;
     for (size_t i = 0; i < s->n; i++) /* a fresh packing numbers its disks 1..n in order */
         s->id[i] = (int64_t)i + 1;
     dem_contact_forces(s, 0);
     r->phi = dem_observe_packing_fraction(s);
     r->pressure = contact_pressure(s);
     dem_observe_stress(s, r->sigma);
-    return dem_observe_coordination(s, dem_observe_rattler_min_contacts(p->mu), &r->coord);
+    return dem_observe_coordination(s, dem_observe_rattler_min_contacts(jam->p.mu), &r->coord);
+}
+
+void dem_jam_release(struct dem_jam *jam)
+{
+    drop_before(jam);
+    if (jam->s.n)
+        dem_system_release(&jam->s);
+    memset(&jam->s, 0, sizeof jam->s);
+}
+
+int dem_jam(const struct dem_jam_params *p, struct dem_system *s, struct dem_jam_result *r)
+{
+    memset(r, 0, sizeof *r);
+    memset(s, 0, sizeof *s);
+    struct dem_jam jam;
+    int rc = dem_jam_start(&jam, p);
+    while (rc == 0)
+        rc = dem_jam_advance(&jam, UINT64_MAX);
+    if (rc == 1) {
+        rc = dem_jam_take(&jam, s, r);
+        if (rc && s->n) {
+            char keep[sizeof s->errmsg];
+            memcpy(keep, s->errmsg, sizeof keep);
+            dem_system_release(s);
+            memcpy(s->errmsg, keep, sizeof keep);
+        }
+    } else {
+        memcpy(s->errmsg, jam.s.errmsg, sizeof s->errmsg);
+    }
+    dem_jam_release(&jam);
+    return rc;
 }
