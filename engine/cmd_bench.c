@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 #include <sys/resource.h>
+#include <time.h>
 
 #include "cli.h"
 #include "dem.h"
@@ -12,11 +13,12 @@
 static const char bench_usage[] =
     "usage: demq-engine bench [--input FILE | --n N [--phi PHI] [--seed S]] [--steps K]\n"
     "                         [--warmup W] [--mu MU] [--skin S] [--write-data FILE]\n"
-    "                         [--replicate K | KxM] [--threads T]\n"
+    "                         [--replicate K | KxM] [--threads T] [--kernel K]\n"
     "\n"
     "Times K steps (after W untimed warm-up steps) of the force + integrate loop and prints\n"
     "one JSON object: n, steps, wall_s, ns_per_particle_step, contacts_per_particle,\n"
-    "neighbors_per_particle, neighbor_builds, build (compiler and flags), the cost split of a\n"
+    "neighbors_per_particle, neighbor_builds, build (compiler and flags), kernel, the CPU time\n"
+    "of the timed steps (cpu_s; below wall_s when the core was shared), the cost split of a\n"
     "further steps/4 timed phase by phase, engine_bytes_per_particle and max_rss_kb.\n"
     "\n"
     "  --input FILE       a packing (.h5) or LAMMPS data file (e.g. dense5000.data)\n"
@@ -32,6 +34,8 @@ static const char bench_usage[] =
     "                     KxM: K copies along x, M along y (e.g. 5x4: 20 copies)\n"
     "  --threads T        threads (default 1; at most one per 2500 disks; the same bits for\n"
     "                     any T)\n"
+    "  --kernel K         contact kernel: auto (default: DEMQ_KERNEL, else the fastest this\n"
+    "                     CPU runs), scalar, avx2 or avx512 (the same bits with any)\n"
     "\n"
     "example: taskset -c 0 demq-engine bench --input dense5000.data --steps 20000\n";
 
@@ -40,6 +44,7 @@ struct bench_opts {
     uint64_t n, seed, steps, warmup, rep_x, rep_y;
     double phi, mu, skin;
     int threads;
+    int kernel; /* enum dem_kernel */
 };
 
 /* "K" (K x K) or "KxM" */
@@ -76,6 +81,7 @@ static int parse(int argc, char **argv, struct bench_opts *o)
                                              {"write-data", required_argument, 0, 'd'},
                                              {"replicate", required_argument, 0, 'r'},
                                              {"threads", required_argument, 0, 'T'},
+                                             {"kernel", required_argument, 0, 'K'},
                                              {"help", no_argument, 0, 'h'},
                                              {0, 0, 0, 0}};
     *o = (struct bench_opts){.n = 5000,
@@ -121,6 +127,23 @@ static int parse(int argc, char **argv, struct bench_opts *o)
         case 'd':
             o->write_data = optarg;
             break;
+        case 'K':
+            o->kernel = dem_contact_kernel_parse(optarg);
+            if (o->kernel < 0) {
+                fprintf(stderr,
+                        "demq-engine bench: --kernel expects auto, scalar, avx2 or avx512, "
+                        "got '%s'\n",
+                        optarg);
+                rc = EX_USAGE;
+            } else if (o->kernel != DEM_KERNEL_AUTO &&
+                       !dem_contact_kernel_available((enum dem_kernel)o->kernel)) {
+                fprintf(stderr,
+                        "demq-engine bench: this CPU (or build) cannot run the '%s' "
+                        "kernel\n",
+                        optarg);
+                rc = EX_UNAVAILABLE;
+            }
+            break;
         case 'r':
             rc = parse_replicate(optarg, &o->rep_x, &o->rep_y);
             break;
@@ -164,8 +187,8 @@ static int replicate(struct dem_system *s, uint64_t kx, uint64_t ky)
     if (rc)
         return rc;
     t.law = s->law;
-    t.box = (struct dem_box){s->box.xlo, s->box.ylo, s->box.lx * (double)kx,
-                             s->box.ly * (double)ky};
+    t.box =
+        (struct dem_box){s->box.xlo, s->box.ylo, s->box.lx * (double)kx, s->box.ly * (double)ky};
     size_t c = 0;
     for (uint64_t a = 0; a < kx; a++)
         for (uint64_t b = 0; b < ky; b++)
@@ -231,8 +254,16 @@ static double engine_bytes(const struct dem_system *s)
                                 3 * sizeof(size_t) + 3 * sizeof(uint32_t) + 8 * sizeof(double);
     const double per_slot = sizeof(uint32_t) + 1 + 5 * sizeof(double);
     return per_particle * (double)s->n + per_slot * (double)nl->cap_slots +
-           sizeof(uint32_t) * (double)nl->n_pairs +
-           sizeof(uint32_t) * (double)nl->cap_cells;
+           sizeof(uint32_t) * (double)nl->n_pairs + sizeof(uint32_t) * (double)nl->cap_cells;
+}
+
+/* CPU time of this process (all its threads), user and system. */
+static double cpu_s(void)
+{
+    struct timespec t;
+    if (clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t))
+        return 0.0;
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
 /* A shorter run timed phase by phase (the clock calls add a little to each step, so the
@@ -270,6 +301,7 @@ int cmd_bench(int argc, char **argv)
     int rc = parse(argc, argv, &o);
     if (rc)
         return rc < 0 ? 0 : rc;
+    dem_contact_kernel_select((enum dem_kernel)o.kernel);
     struct dem_system s;
     rc = load(&o, &s);
     if (rc)
@@ -282,10 +314,10 @@ int cmd_bench(int argc, char **argv)
     }
     int err = dem_system_run(&s, o.warmup);
     const uint64_t builds0 = s.nl.n_builds;
-    const double t0 = cli_now_s();
+    const double t0 = cli_now_s(), c0 = cpu_s();
     if (!err)
         err = dem_system_run(&s, o.steps);
-    const double wall = cli_now_s() - t0;
+    const double wall = cli_now_s() - t0, cpu = cpu_s() - c0;
     double split[4] = {0.0, 0.0, 0.0, 0.0};
     if (!err)
         err = time_phases(&s, o.steps / 4 + 1, split);
@@ -302,18 +334,21 @@ int cmd_bench(int argc, char **argv)
         (json_int_t)o.steps, "warmup", (json_int_t)o.warmup, "mu", o.mu, "skin", o.skin, "wall_s",
         wall, "ns_per_particle_step", wall * 1e9 / ((double)o.steps * (double)s.n),
         "contacts_per_particle", (double)dem_observe_n_contacts(&s) / (double)s.n,
-        "neighbor_builds", (json_int_t)(s.nl.n_builds - builds0), "build", DEMQ_BUILD_FLAGS, "kernel", dem_contact_kernel_name(),
-        "version", DEM_VERSION);
+        "neighbor_builds", (json_int_t)(s.nl.n_builds - builds0), "build", DEMQ_BUILD_FLAGS,
+        "kernel", dem_contact_kernel_name(), "version", DEM_VERSION);
     if (out) {
         json_object_set_new(out, "neighbors_per_particle",
                             json_real((double)s.nl.n_pairs / (double)s.n));
         json_object_set_new(out, "threads", json_integer(dem_system_threads(&s)));
+        json_object_set_new(out, "cpu_s", json_real(cpu));
+        json_object_set_new(out, "ns_per_particle_step_cpu",
+                            json_real(cpu * 1e9 / ((double)o.steps * (double)s.n)));
         json_object_set_new(out, "list_slots_per_particle",
                             json_real((double)s.nl.n_slots / (double)s.n));
         json_object_set_new(out, "split_ns_per_particle_step",
                             json_pack("{s:f, s:f, s:f, s:f}", "first_half_kick_drift", split[0],
-                                      "neighbor_check_and_rebuild", split[1], "forces",
-                                      split[2], "second_half_kick", split[3]));
+                                      "neighbor_check_and_rebuild", split[1], "forces", split[2],
+                                      "second_half_kick", split[3]));
         json_object_set_new(out, "engine_bytes_per_particle",
                             json_real(engine_bytes(&s) / (double)s.n));
         json_object_set_new(out, "max_rss_kb", json_integer((json_int_t)ru.ru_maxrss));

@@ -1125,6 +1125,7 @@ static int run_job(struct run *r)
                             json_integer((json_int_t)r->checkpoint_bytes));
         json_object_set_new(res, "ns_per_particle_step", json_real(per * loop));
         json_object_set_new(res, "threads", json_integer(dem_system_threads(&r->s)));
+        json_object_set_new(res, "kernel", json_string(dem_contact_kernel_name()));
         json_object_set_new(
             res, "split_ns_per_particle_step",
             json_pack("{s:f, s:f, s:f, s:f}", "neighbour_list", per * r->s.timing.neigh_s,

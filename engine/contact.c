@@ -16,10 +16,11 @@
  * Threads (dem_system.n_threads, par.h) each take whole blocks of rows, then a range of
  * columns: every sum keeps its order, so any thread count gives the same bits.
  *
- * Pass 1 has two implementations with identical IEEE operations per pair and identical order
- * of every sum: rows_scalar() below, and the AVX-512 one in contact_avx512.c, which works a
- * slice of eight rows at a time, one row per lane. Non-touching lanes are masked out of every
- * sum, so both give the same bits; tests/unit/test_kernel.c checks it.
+ * Pass 1 has three implementations with identical IEEE operations per pair and identical order
+ * of every sum: rows_scalar() below, the AVX-512 one in contact_avx512.c, which works a slice
+ * of eight rows at a time, one row per lane, and the AVX2 one in contact_avx2.c (half a slice
+ * per vector). Non-touching lanes are masked out of every sum, so all give the same bits;
+ * tests/unit/test_kernel.c checks it.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -151,8 +152,8 @@ static void rows_scalar(struct dem_system *s, int update_history, size_t b0, siz
                 double delx = 0.0, dely = 0.0, f1 = 0.0, f2 = 0.0, tor3 = 0.0;
                 nl->is_touching[k] = (uint8_t)pair(
                     &s->law, &s->box, update_history, x[i], y[i], vx[i], vy[i], w[i], rad[i],
-                    mass[i], driven[i], x[j], y[j], vx[j], vy[j], w[j], rad[j], mass[j],
-                    driven[j], &nl->sx[k], &nl->sy[k], &delx, &dely, &f1, &f2, &tor3);
+                    mass[i], driven[i], x[j], y[j], vx[j], vy[j], w[j], rad[j], mass[j], driven[j],
+                    &nl->sx[k], &nl->sy[k], &delx, &dely, &f1, &f2, &tor3);
                 if (!nl->is_touching[k]) {
                     nl->pf1[k] = nl->pf2[k] = nl->ptj[k] = 0.0;
                     continue;
@@ -184,17 +185,41 @@ static void rows_scalar(struct dem_system *s, int update_history, size_t b0, siz
 
 static enum dem_kernel kernel = DEM_KERNEL_AUTO;
 
+int dem_contact_kernel_available(enum dem_kernel k)
+{
+    switch (k) {
+    case DEM_KERNEL_SCALAR:
+        return 1;
+    case DEM_KERNEL_AVX2:
+        return dem_contact_avx2_available();
+    case DEM_KERNEL_AVX512:
+        return dem_contact_avx512_available();
+    default:
+        return 0;
+    }
+}
+
+int dem_contact_kernel_parse(const char *name)
+{
+    static const char *const names[] = {"auto", "scalar", "avx2", "avx512"};
+    for (int k = 0; k < 4; k++)
+        if (strcmp(name, names[k]) == 0)
+            return k; /* the order of enum dem_kernel */
+    return -1;
+}
+
 enum dem_kernel dem_contact_kernel_select(enum dem_kernel k)
 {
     if (k == DEM_KERNEL_AUTO) {
         const char *e = getenv("DEMQ_KERNEL");
-        if (e && strcmp(e, "scalar") == 0)
-            k = DEM_KERNEL_SCALAR;
-        else
-            k = dem_contact_avx512_available() ? DEM_KERNEL_AVX512 : DEM_KERNEL_SCALAR;
-    } else if (k == DEM_KERNEL_AVX512 && !dem_contact_avx512_available()) {
-        k = DEM_KERNEL_SCALAR;
+        const int asked = e ? dem_contact_kernel_parse(e) : -1;
+        if (asked > 0 && dem_contact_kernel_available((enum dem_kernel)asked))
+            k = (enum dem_kernel)asked;
     }
+    if (k == DEM_KERNEL_AUTO || !dem_contact_kernel_available(k))
+        k = dem_contact_avx512_available()
+                ? DEM_KERNEL_AVX512
+                : (dem_contact_avx2_available() ? DEM_KERNEL_AVX2 : DEM_KERNEL_SCALAR);
     kernel = k;
     return k;
 }
@@ -203,7 +228,7 @@ const char *dem_contact_kernel_name(void)
 {
     if (kernel == DEM_KERNEL_AUTO)
         dem_contact_kernel_select(DEM_KERNEL_AUTO);
-    return kernel == DEM_KERNEL_AVX512 ? "avx512" : "scalar";
+    return kernel == DEM_KERNEL_AVX512 ? "avx512" : (kernel == DEM_KERNEL_AVX2 ? "avx2" : "scalar");
 }
 
 /* columns p0..p1-1: the partners below each disk, in ascending row */
@@ -232,15 +257,20 @@ static void columns(struct dem_system *s, size_t p0, size_t p1)
 static void passes(struct dem_system *s, int update_history, double (*blk)[8][DEM_NL_W])
 {
     size_t lo, hi;
-    const int avx = kernel == DEM_KERNEL_AVX512;
-    if (avx) {
+    const enum dem_kernel k = kernel;
+    if (k != DEM_KERNEL_SCALAR) {
         dem_par_range(s->n, DEM_NL_W, &lo, &hi);
-        dem_contact_pack_avx512(s, lo, hi);
+        if (k == DEM_KERNEL_AVX512)
+            dem_contact_pack_avx512(s, lo, hi);
+        else
+            dem_contact_pack_avx2(s, lo, hi);
         DEM_BARRIER;
     }
     dem_par_range(s->nl.n_slices, DEM_VIRIAL_BLOCK, &lo, &hi);
-    if (avx)
+    if (k == DEM_KERNEL_AVX512)
         dem_contact_rows_avx512(s, update_history, lo, hi, blk);
+    else if (k == DEM_KERNEL_AVX2)
+        dem_contact_rows_avx2(s, update_history, lo, hi, blk);
     else
         rows_scalar(s, update_history, lo, hi, blk);
     DEM_BARRIER;

@@ -1,8 +1,8 @@
-/* contact_avx512.c - pass 1 of the contact forces (contact.c) for CPUs with AVX-512 F, DQ,
- * BW and VL: one slice of eight rows of the list (dem.h, struct dem_neigh) at a time, row
- * i0 + l in lane l, slot by slot. Every lane does the IEEE operations of pair() in contact.c
- * in the same order (no FMA: the engine is built with -ffp-contract=off), and every sum is
- * masked to the touching lanes, so the result is the scalar kernel's, bit for bit.
+/* contact_avx512.c - pass 1 of the contact forces (contact.c) for CPUs with AVX-512 F, CD,
+ * DQ, BW and VL (x86-64-v4): one slice of eight rows of the list (dem.h, struct dem_neigh) at a
+ * time, row i0 + l in lane l, slot by slot. Every lane does the IEEE operations of pair() in
+ * contact.c in the same order (no FMA: the engine is built with -ffp-contract=off), and every sum
+ * is masked to the touching lanes, so the result is the scalar kernel's, bit for bit.
  *
  * The partners' data are fetched as one 64-byte record per particle (nl->rec: x y vx vy w r m
  * driven, packed at the start of each evaluation) and transposed in registers: eight loads
@@ -18,11 +18,11 @@
 enum { G_DELX, G_DELY, G_R, G_RINV, G_RSQINV, G_VNNR, G_VTR1, G_VTR2, G_MEFF, G_KNOV, G_RJ, G_N };
 #define CHUNK 16 /* slots per stage: a slice has 3 to 5, a chunk's results stay in L1 */
 
+/* the level this file is compiled for (engine/CMakeLists.txt) */
 int dem_contact_avx512_available(void)
 {
     __builtin_cpu_init();
-    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
-           __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl");
+    return __builtin_cpu_supports("x86-64-v4");
 }
 
 /* r[l] (row l of an 8 x 8 matrix of doubles) becomes column l. */

@@ -1,5 +1,5 @@
-/* contact_kernel.h - internal: the AVX-512 pass over the rows (contact_avx512.c, compiled for
- * AVX-512), called by contact.c. Not part of the public API (dem.h). */
+/* contact_kernel.h - internal: the vector passes over the rows (contact_avx512.c compiled for
+ * AVX-512, contact_avx2.c for AVX2), called by contact.c. Not part of the public API (dem.h). */
 #ifndef DEMQ_CONTACT_KERNEL_H
 #define DEMQ_CONTACT_KERNEL_H
 
@@ -9,7 +9,7 @@
  * in block order, so that threads working whole blocks give the bits of one thread. */
 #define DEM_VIRIAL_BLOCK (DEM_NL_VBLOCK_DISKS / DEM_NL_W)
 
-/* 1 if this CPU runs the AVX-512 kernel (F, DQ, BW, VL) and it was built in. */
+/* 1 if this CPU runs the AVX-512 kernel (x86-64-v4) and it was built in. */
 int dem_contact_avx512_available(void);
 /* The partner records (nl->rec) of particles lo..hi-1, lo a multiple of 8: before the rows. */
 void dem_contact_pack_avx512(const struct dem_system *s, size_t lo, size_t hi);
@@ -20,5 +20,11 @@ void dem_contact_pack_avx512(const struct dem_system *s, size_t lo, size_t hi);
  * partner), each summed from +0 in slot order. */
 void dem_contact_rows_avx512(struct dem_system *s, int update_history, size_t b0, size_t b1,
                              double (*blk)[8][DEM_NL_W]);
+
+/* The same for AVX2 (contact_avx2.c): the same records, the same results, bit for bit. */
+int dem_contact_avx2_available(void);
+void dem_contact_pack_avx2(const struct dem_system *s, size_t lo, size_t hi);
+void dem_contact_rows_avx2(struct dem_system *s, int update_history, size_t b0, size_t b1,
+                           double (*blk)[8][DEM_NL_W]);
 
 #endif

@@ -236,15 +236,22 @@ double dem_wall_s(void);
 
 /* Clears and recomputes fx, fy, tq (and virial) from the current state. With update_history
  * the tangential springs advance by one time step; without it they are only read.
- * Two kernels compute it, with the same IEEE operations in the same order and so the same
- * bits: a portable scalar one and an AVX-512 one (one slice of rows per vector), chosen at run
- * time from the CPU; the environment variable DEMQ_KERNEL=scalar forces the portable one. */
+ * Three kernels compute it, with the same IEEE operations in the same order and so the same
+ * bits: a portable scalar one, an AVX2 one (four rows per vector) and an AVX-512 one (eight),
+ * chosen at run time from the CPU; the environment variable DEMQ_KERNEL (scalar, avx2,
+ * avx512) asks for one. */
 void dem_contact_forces(struct dem_system *s, int update_history);
-enum dem_kernel { DEM_KERNEL_AUTO, DEM_KERNEL_SCALAR, DEM_KERNEL_AVX512 };
-/* Selects the kernel for the whole process (AUTO: the fastest this CPU runs, unless
- * DEMQ_KERNEL says otherwise); returns the one in use. */
+enum dem_kernel { DEM_KERNEL_AUTO, DEM_KERNEL_SCALAR, DEM_KERNEL_AVX2, DEM_KERNEL_AVX512 };
+/* Selects the kernel for the whole process and returns the one in use: AUTO is DEMQ_KERNEL's
+ * if this CPU runs it, else the fastest this CPU runs; a kernel this CPU (or build) cannot run
+ * gives AUTO's choice. */
 enum dem_kernel dem_contact_kernel_select(enum dem_kernel k);
+/* 1 if this CPU runs kernel k (and it was built in). */
+int dem_contact_kernel_available(enum dem_kernel k);
+/* "scalar", "avx2" or "avx512": the kernel in use. */
 const char *dem_contact_kernel_name(void);
+/* The kernel of a name (as above), or DEM_KERNEL_AUTO for "auto"; -1 if unknown. */
+int dem_contact_kernel_parse(const char *name);
 
 /* Minimum-image separation in the periodic box (the one rule used by every module). */
 static inline void dem_box_min_image(const struct dem_box *b, double *dx, double *dy)

@@ -1,9 +1,9 @@
 /* test_threads.c - the engine's threads (dem_system.n_threads, engine/par.h) change no bit:
  * a dense, sheared, partly driven periodic system whose contacts slide, stick, open and close
- * (the system of test_kernel) is run 2000 steps with 1, 2 and 3 threads, with each contact
- * kernel, and positions, velocities, forces, torques, virials, springs and touch flags are
- * compared after every step. 7601 disks (a thread needs 2500: three can run): the last block
- * of the virial's partial sums and the last slice are partly empty, and the 3 threads get
+ * (the system of test_kernel) is run 1000 steps with 1, 2 and 3 threads, with each contact
+ * kernel this CPU runs, and positions, velocities, forces, torques, virials, springs and touch
+ * flags are compared after every step. 7601 disks (a thread needs 2500: three can run): the last
+ * block of the virial's partial sums and the last slice are partly empty, and the 3 threads get
  * ranges of unequal length. */
 #include <math.h>
 #include <stdlib.h>
@@ -90,6 +90,7 @@ int main(void)
     dem_system_release(&c);
 
     run(DEM_KERNEL_SCALAR, "scalar");
+    run(DEM_KERNEL_AVX2, "AVX2");
     run(DEM_KERNEL_AVX512, "AVX-512");
     return CHECK_SUMMARY();
 }
