@@ -30,8 +30,17 @@
 #include "dem.h"
 #include "par.h"
 
-/* One pair, exactly the scalar form of the vector kernel. Returns 0 if the pair does not touch
- * (history cleared). Otherwise sets the pair force (f1, f2) on i, tor3, and the spring. */
+/* One pair, exactly the scalar form of the vector kernels. Returns 0 if the pair does not touch
+ * (history cleared). Otherwise sets the pair force (f1, f2) on i, tor3, and the spring.
+ *
+ * The operations are LAMMPS's (pair_gran_hooke_history.cpp) with its z components zero, in an
+ * order of demq's own that shortens each pair's dependency chain and takes fewer divisions
+ * (DEM_VERSION 0.2.0; docs/engine.md): 1/r is r * (1/r^2) instead of a second division after
+ * the square root; (v_r . del) / r^2 is formed once for the normal velocity and the damping;
+ * the Coulomb test compares |F_t|^2 with (mu |F_n|)^2, so the root of |F_t|^2 is taken only
+ * where a contact slides; the spring's rescaling uses m_eff gamma_t v_t * (1/k_t). Each of
+ * these rounds at most an ulp or two differently from LAMMPS's form; the LAMMPS cross-check
+ * (tests/integration/lammps_crosscheck.sh) holds them to its tolerances. */
 static inline int pair(const struct dem_law *law, const struct dem_box *box, int update_history,
                        double xi, double yi, double vxi, double vyi, double wi, double ri,
                        double mi, int drv_i, double xj, double yj, double vxj, double vyj,
@@ -51,13 +60,13 @@ static inline int pair(const struct dem_law *law, const struct dem_box *box, int
         return 0;
     }
     const double r = sqrt(rsq);
-    const double rinv = 1.0 / r;
     const double rsqinv = 1.0 / rsq;
+    const double rinv = r * rsqinv;
 
     /* relative translational velocity, its normal and tangential parts */
     const double vr1 = vxi - vxj, vr2 = vyi - vyj;
-    const double vnnr = vr1 * delx + vr2 * dely;
-    const double vn1 = delx * vnnr * rsqinv, vn2 = dely * vnnr * rsqinv;
+    const double vnr = (vr1 * delx + vr2 * dely) * rsqinv;
+    const double vn1 = delx * vnr, vn2 = dely * vnr;
     const double vt1 = vr1 - vn1, vt2 = vr2 - vn2;
 
     /* relative rotational velocity (z) */
@@ -71,7 +80,7 @@ static inline int pair(const struct dem_law *law, const struct dem_box *box, int
         meff = mi;
 
     /* normal force: Hookean spring + velocity damping, not clamped */
-    const double damp = meff * gamman * vnnr * rsqinv;
+    const double damp = meff * gamman * vnr;
     const double ccel = kn * (radsum - r) * rinv - damp;
 
     /* tangential slip velocity at the contact */
@@ -84,8 +93,7 @@ static inline int pair(const struct dem_law *law, const struct dem_box *box, int
         s1 += vtr1 * dt;
         s2 += vtr2 * dt;
     }
-    /* LAMMPS tests shrmag = |s| != 0; |s|^2 != 0 is the same test without the root */
-    const double shrmag2 = s1 * s1 + s2 * s2;
+    const double s1_adv = s1, s2_adv = s2; /* LAMMPS's shrmag is |s| before the projection */
     const double rsht = (s1 * delx + s2 * dely) * rsqinv;
     if (update_history) {
         s1 -= rsht * delx;
@@ -93,27 +101,23 @@ static inline int pair(const struct dem_law *law, const struct dem_box *box, int
     }
 
     /* tangential force = spring + damping, capped at mu |F_n| */
-    double fs1 = -(kt * s1 + meff * gammat * vtr1);
-    double fs2 = -(kt * s2 + meff * gammat * vtr2);
-    /* The Coulomb test |F_t| > fn, as LAMMPS makes it (sqrt, then compare), but the root is
-     * only taken when the squares do not already decide: |F_t|^2 below fn^2 (1 - 1e-12) means
-     * sqrt(|F_t|^2) < fn after correct rounding. */
+    const double mgv1 = meff * gammat * vtr1, mgv2 = meff * gammat * vtr2;
+    double fs1 = -(kt * s1 + mgv1);
+    double fs2 = -(kt * s2 + mgv2);
     const double fs2sq = fs1 * fs1 + fs2 * fs2;
     const double fn = xmu * fabs(ccel * r);
-    const int surely_below = fn > 1e-150 && fs2sq < fn * fn * (1.0 - 1e-12);
-    if (!surely_below) {
-        const double fs = sqrt(fs2sq);
-        if (fs > fn) {
-            if (shrmag2 != 0.0) {
-                const double ratio = fn / fs;
-                s1 = ratio * (s1 + meff * gammat * vtr1 / kt) - meff * gammat * vtr1 / kt;
-                s2 = ratio * (s2 + meff * gammat * vtr2 / kt) - meff * gammat * vtr2 / kt;
-                fs1 *= ratio;
-                fs2 *= ratio;
-            } else {
-                fs1 = 0.0;
-                fs2 = 0.0;
-            }
+    if (fs2sq > fn * fn) {
+        /* LAMMPS tests shrmag = |s| != 0; |s|^2 != 0 is the same test without the root */
+        if (s1_adv * s1_adv + s2_adv * s2_adv != 0.0) {
+            const double ratio = fn / sqrt(fs2sq), ktinv = 1.0 / kt;
+            const double t1 = mgv1 * ktinv, t2 = mgv2 * ktinv;
+            s1 = ratio * (s1 + t1) - t1;
+            s2 = ratio * (s2 + t2) - t2;
+            fs1 *= ratio;
+            fs2 *= ratio;
+        } else {
+            fs1 = 0.0;
+            fs2 = 0.0;
         }
     }
     *shx = s1;
@@ -126,8 +130,9 @@ static inline int pair(const struct dem_law *law, const struct dem_box *box, int
     return 1;
 }
 
-/* A slice at a time, slot by slot, lane by lane: the order of memory, and for each row (lane)
- * its entries in slot order, as the vector kernel; slices b0..b1-1, the virial per block. */
+/* Row by row, each row's entries in slot order: for every row the order of the vector kernels,
+ * and for each lane's (row mod 8) virial partial sums too, since a lane holds the rows of
+ * consecutive slices one after another. Slices b0..b1-1, the virial per block. */
 static void rows_scalar(struct dem_system *s, int update_history, size_t b0, size_t b1,
                         double (*blk)[8][DEM_NL_W])
 {
@@ -141,13 +146,13 @@ static void rows_scalar(struct dem_system *s, int update_history, size_t b0, siz
         if (b % DEM_VIRIAL_BLOCK == 0)
             memset(acc, 0, sizeof blk[0]);
         const size_t i0 = b * DEM_NL_W, lanes = n - i0 < DEM_NL_W ? n - i0 : DEM_NL_W;
-        double fxi[DEM_NL_W] = {0.0}, fyi[DEM_NL_W] = {0.0}, tqi[DEM_NL_W] = {0.0};
-        const size_t q_end = nl->slice_first[b + 1] - nl->slice_first[b];
-        for (size_t q = 0; q < q_end; q++)
-            for (size_t lane = 0; lane < lanes; lane++) {
-                const size_t i = i0 + lane, k = (nl->slice_first[b] + q) * DEM_NL_W + lane;
-                if (q >= nl->len[i])
-                    continue;
+        for (size_t lane = 0; lane < lanes; lane++) {
+            const size_t i = i0 + lane;
+            double fxi = 0.0, fyi = 0.0, tqi = 0.0, a[8];
+            for (int c = 0; c < 8; c++)
+                a[c] = acc[c][lane];
+            const size_t k_end = (nl->slice_first[b] + nl->len[i]) * DEM_NL_W + lane;
+            for (size_t k = nl->slice_first[b] * DEM_NL_W + lane; k < k_end; k += DEM_NL_W) {
                 const uint32_t j = nl->j[k];
                 double delx = 0.0, dely = 0.0, f1 = 0.0, f2 = 0.0, tor3 = 0.0;
                 nl->is_touching[k] = (uint8_t)pair(
@@ -158,27 +163,28 @@ static void rows_scalar(struct dem_system *s, int update_history, size_t b0, siz
                     nl->pf1[k] = nl->pf2[k] = nl->ptj[k] = 0.0;
                     continue;
                 }
-                fxi[lane] += f1;
-                fyi[lane] += f2;
-                tqi[lane] -= rad[i] * tor3;
+                fxi += f1;
+                fyi += f2;
+                tqi -= rad[i] * tor3;
                 nl->pf1[k] = f1;
                 nl->pf2[k] = f2;
                 nl->ptj[k] = rad[j] * tor3;
-                acc[0][lane] += f1 * delx;
-                acc[1][lane] += f1 * dely;
-                acc[2][lane] += f2 * delx;
-                acc[3][lane] += f2 * dely;
+                a[0] += f1 * delx;
+                a[1] += f1 * dely;
+                a[2] += f2 * delx;
+                a[3] += f2 * dely;
                 if (driven[i] | driven[j]) {
-                    acc[4][lane] += f1 * delx;
-                    acc[5][lane] += f1 * dely;
-                    acc[6][lane] += f2 * delx;
-                    acc[7][lane] += f2 * dely;
+                    a[4] += f1 * delx;
+                    a[5] += f1 * dely;
+                    a[6] += f2 * delx;
+                    a[7] += f2 * dely;
                 }
             }
-        for (size_t lane = 0; lane < lanes; lane++) {
-            s->fx[i0 + lane] = fxi[lane];
-            s->fy[i0 + lane] = fyi[lane];
-            s->tq[i0 + lane] = tqi[lane];
+            for (int c = 0; c < 8; c++)
+                acc[c][lane] = a[c];
+            s->fx[i] = fxi;
+            s->fy[i] = fyi;
+            s->tq[i] = tqi;
         }
     }
 }

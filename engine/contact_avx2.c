@@ -20,7 +20,7 @@
 #include <string.h>
 
 /* stage A's results per slot (see dem_contact_rows_avx2) */
-enum { G_DELX, G_DELY, G_R, G_RINV, G_RSQINV, G_VNNR, G_VTR1, G_VTR2, G_MEFF, G_KNOV, G_RJ, G_N };
+enum { G_DELX, G_DELY, G_R, G_RINV, G_RSQINV, G_VNR, G_VTR1, G_VTR2, G_MEFF, G_KNOV, G_RJ, G_N };
 #define CHUNK 8 /* slots per stage: a slice has 3 to 5 */
 #define H 4     /* lanes */
 
@@ -168,7 +168,7 @@ void dem_contact_rows_avx2(struct dem_system *s, int update_history, size_t b0, 
     const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
     const __m256d sign = _mm256_set1_pd(-0.0),
                   abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
-    const __m256d tiny = _mm256_set1_pd(1e-150), below_f = _mm256_set1_pd(1.0 - 1e-12);
+    const __m256d ktinv = _mm256_set1_pd(1.0 / law.kt);
 
     const double *rec = nl->rec;
     /* Stage A of a chunk of slots: geometry and kinematics of every pair, into g (L1); stage B:
@@ -234,14 +234,15 @@ void dem_contact_rows_avx2(struct dem_system *s, int update_history, size_t b0, 
                         if (!g_any[c])
                             continue;
                         const __m256d r = _mm256_sqrt_pd(rsq);
-                        const __m256d rinv = _mm256_div_pd(one, r);
                         const __m256d rsqinv = _mm256_div_pd(one, rsq);
+                        const __m256d rinv = _mm256_mul_pd(r, rsqinv);
 
                         const __m256d vr1 = _mm256_sub_pd(vxi, vxj), vr2 = _mm256_sub_pd(vyi, vyj);
-                        const __m256d vnnr =
-                            _mm256_add_pd(_mm256_mul_pd(vr1, delx), _mm256_mul_pd(vr2, dely));
-                        const __m256d vn1 = _mm256_mul_pd(_mm256_mul_pd(delx, vnnr), rsqinv);
-                        const __m256d vn2 = _mm256_mul_pd(_mm256_mul_pd(dely, vnnr), rsqinv);
+                        const __m256d vnr = _mm256_mul_pd(
+                            _mm256_add_pd(_mm256_mul_pd(vr1, delx), _mm256_mul_pd(vr2, dely)),
+                            rsqinv);
+                        const __m256d vn1 = _mm256_mul_pd(delx, vnr),
+                                      vn2 = _mm256_mul_pd(dely, vnr);
                         const __m256d vt1 = _mm256_sub_pd(vr1, vn1), vt2 = _mm256_sub_pd(vr2, vn2);
                         const __m256d wr3 = _mm256_mul_pd(
                             _mm256_add_pd(_mm256_mul_pd(ri, wi), _mm256_mul_pd(rj, wj)), rinv);
@@ -255,7 +256,7 @@ void dem_contact_rows_avx2(struct dem_system *s, int update_history, size_t b0, 
                         g[c][G_R] = r;
                         g[c][G_RINV] = rinv;
                         g[c][G_RSQINV] = rsqinv;
-                        g[c][G_VNNR] = vnnr;
+                        g[c][G_VNR] = vnr;
                         g[c][G_VTR1] = _mm256_add_pd(vt1, _mm256_mul_pd(dely, wr3));
                         g[c][G_VTR2] = _mm256_sub_pd(vt2, _mm256_mul_pd(delx, wr3));
                         g[c][G_MEFF] = meff;
@@ -276,11 +277,10 @@ void dem_contact_rows_avx2(struct dem_system *s, int update_history, size_t b0, 
                         const __m256d touch = g_touch[c];
                         const __m256d delx = g[c][G_DELX], dely = g[c][G_DELY], r = g[c][G_R];
                         const __m256d rinv = g[c][G_RINV], rsqinv = g[c][G_RSQINV];
-                        const __m256d vnnr = g[c][G_VNNR], vtr1 = g[c][G_VTR1];
+                        const __m256d vnr = g[c][G_VNR], vtr1 = g[c][G_VTR1];
                         const __m256d vtr2 = g[c][G_VTR2], meff = g[c][G_MEFF];
 
-                        const __m256d damp =
-                            _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(meff, gamman), vnnr), rsqinv);
+                        const __m256d damp = _mm256_mul_pd(_mm256_mul_pd(meff, gamman), vnr);
                         const __m256d ccel = _mm256_sub_pd(_mm256_mul_pd(g[c][G_KNOV], rinv), damp);
 
                         __m256d s1 = _mm256_load_pd(nl->sx + k0), s2 = _mm256_load_pd(nl->sy + k0);
@@ -288,8 +288,8 @@ void dem_contact_rows_avx2(struct dem_system *s, int update_history, size_t b0, 
                             s1 = _mm256_add_pd(s1, _mm256_mul_pd(vtr1, dt));
                             s2 = _mm256_add_pd(s2, _mm256_mul_pd(vtr2, dt));
                         }
-                        const __m256d shrmag2 =
-                            _mm256_add_pd(_mm256_mul_pd(s1, s1), _mm256_mul_pd(s2, s2));
+                        /* LAMMPS's shrmag is |s| before the projection */
+                        const __m256d s1_adv = s1, s2_adv = s2;
                         const __m256d rsht = _mm256_mul_pd(
                             _mm256_add_pd(_mm256_mul_pd(s1, delx), _mm256_mul_pd(s2, dely)),
                             rsqinv);
@@ -299,8 +299,8 @@ void dem_contact_rows_avx2(struct dem_system *s, int update_history, size_t b0, 
                         }
 
                         const __m256d mg = _mm256_mul_pd(meff, gammat);
-                        const __m256d mgv1 = _mm256_mul_pd(mg, vtr1);
-                        const __m256d mgv2 = _mm256_mul_pd(mg, vtr2);
+                        const __m256d mgv1 = _mm256_mul_pd(mg, vtr1),
+                                      mgv2 = _mm256_mul_pd(mg, vtr2);
                         __m256d fs1 =
                             _mm256_xor_pd(_mm256_add_pd(_mm256_mul_pd(kt, s1), mgv1), sign);
                         __m256d fs2 =
@@ -309,35 +309,27 @@ void dem_contact_rows_avx2(struct dem_system *s, int update_history, size_t b0, 
                             _mm256_add_pd(_mm256_mul_pd(fs1, fs1), _mm256_mul_pd(fs2, fs2));
                         const __m256d fn =
                             _mm256_mul_pd(xmu, _mm256_and_pd(abs_mask, _mm256_mul_pd(ccel, r)));
-                        const __m256d below = _mm256_and_pd(
-                            _mm256_cmp_pd(fn, tiny, _CMP_GT_OQ),
-                            _mm256_cmp_pd(fs2sq, _mm256_mul_pd(_mm256_mul_pd(fn, fn), below_f),
-                                          _CMP_LT_OQ));
-                        const __m256d need = _mm256_andnot_pd(below, touch);
-                        if (_mm256_movemask_pd(need)) {
-                            const __m256d fs = _mm256_sqrt_pd(fs2sq);
-                            const __m256d slide =
-                                _mm256_and_pd(need, _mm256_cmp_pd(fs, fn, _CMP_GT_OQ));
-                            if (_mm256_movemask_pd(slide)) {
-                                const __m256d nz =
-                                    _mm256_and_pd(slide, _mm256_cmp_pd(shrmag2, zero, _CMP_NEQ_UQ));
-                                const __m256d z = _mm256_andnot_pd(nz, slide);
-                                const __m256d ratio = _mm256_div_pd(fn, fs);
-                                const __m256d t1 = _mm256_div_pd(mgv1, kt);
-                                const __m256d t2 = _mm256_div_pd(mgv2, kt);
-                                s1 = _mm256_blendv_pd(
-                                    s1,
-                                    _mm256_sub_pd(_mm256_mul_pd(ratio, _mm256_add_pd(s1, t1)), t1),
-                                    nz);
-                                s2 = _mm256_blendv_pd(
-                                    s2,
-                                    _mm256_sub_pd(_mm256_mul_pd(ratio, _mm256_add_pd(s2, t2)), t2),
-                                    nz);
-                                fs1 = _mm256_blendv_pd(fs1, _mm256_mul_pd(fs1, ratio), nz);
-                                fs2 = _mm256_blendv_pd(fs2, _mm256_mul_pd(fs2, ratio), nz);
-                                fs1 = _mm256_andnot_pd(z, fs1);
-                                fs2 = _mm256_andnot_pd(z, fs2);
-                            }
+                        const __m256d slide = _mm256_and_pd(
+                            touch, _mm256_cmp_pd(fs2sq, _mm256_mul_pd(fn, fn), _CMP_GT_OQ));
+                        if (_mm256_movemask_pd(slide)) {
+                            const __m256d shrmag2 = _mm256_add_pd(_mm256_mul_pd(s1_adv, s1_adv),
+                                                                  _mm256_mul_pd(s2_adv, s2_adv));
+                            const __m256d nz =
+                                _mm256_and_pd(slide, _mm256_cmp_pd(shrmag2, zero, _CMP_NEQ_UQ));
+                            const __m256d z = _mm256_andnot_pd(nz, slide);
+                            const __m256d ratio = _mm256_div_pd(fn, _mm256_sqrt_pd(fs2sq));
+                            const __m256d t1 = _mm256_mul_pd(mgv1, ktinv),
+                                          t2 = _mm256_mul_pd(mgv2, ktinv);
+                            s1 = _mm256_blendv_pd(
+                                s1, _mm256_sub_pd(_mm256_mul_pd(ratio, _mm256_add_pd(s1, t1)), t1),
+                                nz);
+                            s2 = _mm256_blendv_pd(
+                                s2, _mm256_sub_pd(_mm256_mul_pd(ratio, _mm256_add_pd(s2, t2)), t2),
+                                nz);
+                            fs1 = _mm256_blendv_pd(fs1, _mm256_mul_pd(fs1, ratio), nz);
+                            fs2 = _mm256_blendv_pd(fs2, _mm256_mul_pd(fs2, ratio), nz);
+                            fs1 = _mm256_andnot_pd(z, fs1);
+                            fs2 = _mm256_andnot_pd(z, fs2);
                         }
                         _mm256_store_pd(nl->sx + k0, and_pd(touch, s1));
                         _mm256_store_pd(nl->sy + k0, and_pd(touch, s2));

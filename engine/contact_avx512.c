@@ -15,7 +15,7 @@
 #include <string.h>
 
 /* stage A's results per slot (see dem_contact_rows_avx512) */
-enum { G_DELX, G_DELY, G_R, G_RINV, G_RSQINV, G_VNNR, G_VTR1, G_VTR2, G_MEFF, G_KNOV, G_RJ, G_N };
+enum { G_DELX, G_DELY, G_R, G_RINV, G_RSQINV, G_VNR, G_VTR1, G_VTR2, G_MEFF, G_KNOV, G_RJ, G_N };
 #define CHUNK 16 /* slots per stage: a slice has 3 to 5, a chunk's results stay in L1 */
 
 /* the level this file is compiled for (engine/CMakeLists.txt) */
@@ -96,7 +96,7 @@ void dem_contact_rows_avx512(struct dem_system *s, int update_history, size_t b0
     const __m512d mhx = _mm512_set1_pd(-0.5 * s->box.lx), mhy = _mm512_set1_pd(-0.5 * s->box.ly);
     const __m512d one = _mm512_set1_pd(1.0), zero = _mm512_setzero_pd();
     const __m512d sign = _mm512_set1_pd(-0.0);
-    const __m512d tiny = _mm512_set1_pd(1e-150), below_f = _mm512_set1_pd(1.0 - 1e-12);
+    const __m512d ktinv = _mm512_set1_pd(1.0 / law.kt);
     const __m128i ones8 = _mm_set1_epi8(1);
     __m512d a[8]; /* zeroed at each block's first slice (b0 is one) */
     for (int c = 0; c < 8; c++)
@@ -163,14 +163,13 @@ void dem_contact_rows_avx512(struct dem_system *s, int update_history, size_t b0
                     if (!touch)
                         continue;
                     const __m512d r = _mm512_sqrt_pd(rsq);
-                    const __m512d rinv = _mm512_div_pd(one, r);
                     const __m512d rsqinv = _mm512_div_pd(one, rsq);
+                    const __m512d rinv = _mm512_mul_pd(r, rsqinv);
 
                     const __m512d vr1 = _mm512_sub_pd(vxi, vxj), vr2 = _mm512_sub_pd(vyi, vyj);
-                    const __m512d vnnr =
-                        _mm512_add_pd(_mm512_mul_pd(vr1, delx), _mm512_mul_pd(vr2, dely));
-                    const __m512d vn1 = _mm512_mul_pd(_mm512_mul_pd(delx, vnnr), rsqinv);
-                    const __m512d vn2 = _mm512_mul_pd(_mm512_mul_pd(dely, vnnr), rsqinv);
+                    const __m512d vnr = _mm512_mul_pd(
+                        _mm512_add_pd(_mm512_mul_pd(vr1, delx), _mm512_mul_pd(vr2, dely)), rsqinv);
+                    const __m512d vn1 = _mm512_mul_pd(delx, vnr), vn2 = _mm512_mul_pd(dely, vnr);
                     const __m512d vt1 = _mm512_sub_pd(vr1, vn1), vt2 = _mm512_sub_pd(vr2, vn2);
                     const __m512d wr3 = _mm512_mul_pd(
                         _mm512_add_pd(_mm512_mul_pd(ri, wi), _mm512_mul_pd(rj, wj)), rinv);
@@ -184,7 +183,7 @@ void dem_contact_rows_avx512(struct dem_system *s, int update_history, size_t b0
                     g[c][G_R] = r;
                     g[c][G_RINV] = rinv;
                     g[c][G_RSQINV] = rsqinv;
-                    g[c][G_VNNR] = vnnr;
+                    g[c][G_VNR] = vnr;
                     g[c][G_VTR1] = _mm512_add_pd(vt1, _mm512_mul_pd(dely, wr3));
                     g[c][G_VTR2] = _mm512_sub_pd(vt2, _mm512_mul_pd(delx, wr3));
                     g[c][G_MEFF] = meff;
@@ -205,11 +204,10 @@ void dem_contact_rows_avx512(struct dem_system *s, int update_history, size_t b0
                     }
                     const __m512d delx = g[c][G_DELX], dely = g[c][G_DELY], r = g[c][G_R];
                     const __m512d rinv = g[c][G_RINV], rsqinv = g[c][G_RSQINV];
-                    const __m512d vnnr = g[c][G_VNNR], vtr1 = g[c][G_VTR1], vtr2 = g[c][G_VTR2];
+                    const __m512d vnr = g[c][G_VNR], vtr1 = g[c][G_VTR1], vtr2 = g[c][G_VTR2];
                     const __m512d meff = g[c][G_MEFF];
 
-                    const __m512d damp =
-                        _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(meff, gamman), vnnr), rsqinv);
+                    const __m512d damp = _mm512_mul_pd(_mm512_mul_pd(meff, gamman), vnr);
                     const __m512d ccel = _mm512_sub_pd(_mm512_mul_pd(g[c][G_KNOV], rinv), damp);
 
                     __m512d s1 = _mm512_load_pd(nl->sx + k0), s2 = _mm512_load_pd(nl->sy + k0);
@@ -217,8 +215,8 @@ void dem_contact_rows_avx512(struct dem_system *s, int update_history, size_t b0
                         s1 = _mm512_add_pd(s1, _mm512_mul_pd(vtr1, dt));
                         s2 = _mm512_add_pd(s2, _mm512_mul_pd(vtr2, dt));
                     }
-                    const __m512d shrmag2 =
-                        _mm512_add_pd(_mm512_mul_pd(s1, s1), _mm512_mul_pd(s2, s2));
+                    /* LAMMPS's shrmag is |s| before the projection */
+                    const __m512d s1_adv = s1, s2_adv = s2;
                     const __m512d rsht = _mm512_mul_pd(
                         _mm512_add_pd(_mm512_mul_pd(s1, delx), _mm512_mul_pd(s2, dely)), rsqinv);
                     if (update_history) {
@@ -233,30 +231,24 @@ void dem_contact_rows_avx512(struct dem_system *s, int update_history, size_t b0
                     const __m512d fs2sq =
                         _mm512_add_pd(_mm512_mul_pd(fs1, fs1), _mm512_mul_pd(fs2, fs2));
                     const __m512d fn = _mm512_mul_pd(xmu, _mm512_abs_pd(_mm512_mul_pd(ccel, r)));
-                    const __mmask8 below =
-                        _mm512_cmp_pd_mask(fn, tiny, _CMP_GT_OQ) &
-                        _mm512_cmp_pd_mask(fs2sq, _mm512_mul_pd(_mm512_mul_pd(fn, fn), below_f),
-                                           _CMP_LT_OQ);
-                    const __mmask8 need = touch & (__mmask8)~below;
-                    if (need) {
-                        const __m512d fs = _mm512_sqrt_pd(fs2sq);
-                        const __mmask8 slide = need & _mm512_cmp_pd_mask(fs, fn, _CMP_GT_OQ);
-                        if (slide) {
-                            const __mmask8 nz =
-                                slide & _mm512_cmp_pd_mask(shrmag2, zero, _CMP_NEQ_UQ);
-                            const __mmask8 z = slide & (__mmask8)~nz;
-                            const __m512d ratio = _mm512_div_pd(fn, fs);
-                            const __m512d t1 = _mm512_div_pd(mgv1, kt),
-                                          t2 = _mm512_div_pd(mgv2, kt);
-                            s1 = _mm512_mask_sub_pd(
-                                s1, nz, _mm512_mul_pd(ratio, _mm512_add_pd(s1, t1)), t1);
-                            s2 = _mm512_mask_sub_pd(
-                                s2, nz, _mm512_mul_pd(ratio, _mm512_add_pd(s2, t2)), t2);
-                            fs1 = _mm512_mask_mul_pd(fs1, nz, fs1, ratio);
-                            fs2 = _mm512_mask_mul_pd(fs2, nz, fs2, ratio);
-                            fs1 = _mm512_mask_mov_pd(fs1, z, zero);
-                            fs2 = _mm512_mask_mov_pd(fs2, z, zero);
-                        }
+                    const __mmask8 slide =
+                        touch & _mm512_cmp_pd_mask(fs2sq, _mm512_mul_pd(fn, fn), _CMP_GT_OQ);
+                    if (slide) {
+                        const __m512d shrmag2 = _mm512_add_pd(_mm512_mul_pd(s1_adv, s1_adv),
+                                                              _mm512_mul_pd(s2_adv, s2_adv));
+                        const __mmask8 nz = slide & _mm512_cmp_pd_mask(shrmag2, zero, _CMP_NEQ_UQ);
+                        const __mmask8 z = slide & (__mmask8)~nz;
+                        const __m512d ratio = _mm512_div_pd(fn, _mm512_sqrt_pd(fs2sq));
+                        const __m512d t1 = _mm512_mul_pd(mgv1, ktinv),
+                                      t2 = _mm512_mul_pd(mgv2, ktinv);
+                        s1 = _mm512_mask_sub_pd(s1, nz, _mm512_mul_pd(ratio, _mm512_add_pd(s1, t1)),
+                                                t1);
+                        s2 = _mm512_mask_sub_pd(s2, nz, _mm512_mul_pd(ratio, _mm512_add_pd(s2, t2)),
+                                                t2);
+                        fs1 = _mm512_mask_mul_pd(fs1, nz, fs1, ratio);
+                        fs2 = _mm512_mask_mul_pd(fs2, nz, fs2, ratio);
+                        fs1 = _mm512_mask_mov_pd(fs1, z, zero);
+                        fs2 = _mm512_mask_mov_pd(fs2, z, zero);
                     }
                     _mm512_store_pd(nl->sx + k0, _mm512_maskz_mov_pd(touch, s1));
                     _mm512_store_pd(nl->sy + k0, _mm512_maskz_mov_pd(touch, s2));
