@@ -190,7 +190,11 @@ void dem_contact_rows_avx2(struct dem_system *s, int update_history, size_t b0, 
                 const __m256d ri = ri4.r, mi = ri4.m, di = ri4.driven;
                 const __m128i len = _mm_loadu_si128((const __m128i *)(nl->len + i0));
                 __m256d fxi = zero, fyi = zero, tqi = zero;
-                const size_t q_all = nl->slice_first[b + 1] - nl->slice_first[b];
+                /* the half's own length: past its longest row the slots are padding, whose
+                 * entries are zero from the list's layout and stay so */
+                uint32_t q_all = 0;
+                for (size_t l = 0; l < H; l++)
+                    q_all = nl->len[i0 + l] > q_all ? nl->len[i0 + l] : q_all;
                 for (size_t c0 = 0; c0 < q_all; c0 += CHUNK) {
                     const size_t c_end = q_all - c0 < CHUNK ? q_all - c0 : CHUNK;
                     for (size_t c = 0; c < c_end; c++) {
