@@ -58,11 +58,12 @@ struct dem_box {
     double xlo, ylo, lx, ly;
 };
 
-/* Hot per-particle loops are compiled twice, for x86-64 baseline and for AVX-512 (x86-64-v4),
- * and the loader picks the version this CPU runs. Both do the same IEEE operations (the engine
- * is built without FMA contraction), so the results are the same bits. */
+/* Hot per-particle loops are compiled three times, for x86-64 baseline, AVX2 (x86-64-v3) and
+ * AVX-512 (x86-64-v4), and the loader picks the version this CPU runs. All do the same IEEE
+ * operations (the engine is built without FMA contraction), so the results are the same bits. */
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__AVX512F__)
-#define DEM_HOT_LOOP __attribute__((target_clones("arch=x86-64-v4", "default")))
+#define DEM_HOT_LOOP                                                                          \
+    __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define DEM_HOT_LOOP
 #endif
@@ -217,6 +218,10 @@ int dem_system_run(struct dem_system *s, uint64_t n_steps);
  * first half kick + drift + wrap; then neighbour check and forces; then second half kick. */
 void dem_integrate_first(struct dem_system *s);
 void dem_integrate_second(struct dem_system *s);
+/* dem_integrate_second, then dem_integrate_first of the next step, in one pass (the same
+ * operations); returns 1 if some particle has now moved more than skin / 2 since the last
+ * list build (the check of dem_neigh_update, for dem_neigh_update_moved). */
+int dem_integrate_second_first(struct dem_system *s);
 int dem_system_forces(struct dem_system *s, int update_history);
 
 /* ---- neighbour list ------------------------------------------------------------------ */
@@ -225,6 +230,8 @@ int dem_system_forces(struct dem_system *s, int update_history);
 int dem_neigh_build(struct dem_system *s);
 /* Rebuilds when some particle moved more than skin / 2 since the last build. */
 int dem_neigh_update(struct dem_system *s);
+/* The same when that check is already made (moved: its outcome, dem_integrate_second_first). */
+int dem_neigh_update_moved(struct dem_system *s, int moved);
 void dem_neigh_release(struct dem_neigh *nl);
 /* 64-byte aligned memory (free() releases it), rounded up to whole 64-byte lines: the arrays
  * the AVX-512 kernel loads whole vectors from. */

@@ -1,7 +1,9 @@
 /* integrate.c - velocity Verlet for disks as LAMMPS fix nve/sphere disc: half kick of v and
  * w, drift of x, (forces), half kick. Driven particles are skipped: their motion is set by
  * whoever drives them. Positions are wrapped into the periodic box after every drift, so the
- * state never depends on when the neighbour list was last rebuilt. */
+ * state never depends on when the neighbour list was last rebuilt. Between two steps of
+ * dem_system_run the second half kick, the next first half kick and drift and the neighbour
+ * check are one pass (dem_integrate_second_first). */
 #include "dem.h"
 #include "par.h"
 
@@ -44,6 +46,41 @@ DEM_HOT_LOOP static void second(struct dem_system *s, size_t lo, size_t n)
     }
 }
 
+/* The second half kick of one step, then the first half kick and drift of the next (the
+ * operations of second() then first(), particle by particle), and the neighbour list's
+ * displacement check on the new positions (neigh.c): one pass instead of three. Returns 1 if
+ * some particle of lo..hi-1 moved more than sqrt(limit) since the last build. */
+DEM_HOT_LOOP static int second_first(struct dem_system *s, double limit, size_t lo, size_t n)
+{
+    const struct dem_box b = s->box;
+    double *restrict x = s->x, *restrict y = s->y, *restrict vx = s->vx, *restrict vy = s->vy;
+    double *restrict w = s->w;
+    const double *restrict fx = s->fx, *restrict fy = s->fy, *restrict tq = s->tq;
+    const double *restrict dtfm = s->dtfm, *restrict dtir = s->dtir, *restrict dtv = s->dtv;
+    const double *restrict x0 = s->nl.x0, *restrict y0 = s->nl.y0;
+    int32_t *restrict ix = s->ix, *restrict iy = s->iy;
+    const double lx = b.lx, ly = b.ly;
+    long beyond = 0;
+    DEM_IVDEP for (size_t i = lo; i < n; i++) {
+        double u = vx[i] + dtfm[i] * fx[i], v = vy[i] + dtfm[i] * fy[i];
+        const double spin = w[i] + dtir[i] * tq[i];
+        u += dtfm[i] * fx[i];
+        v += dtfm[i] * fy[i];
+        vx[i] = u;
+        vy[i] = v;
+        const double xn = wrap1(x[i] + dtv[i] * u, b.xlo, b.lx, &ix[i]);
+        const double yn = wrap1(y[i] + dtv[i] * v, b.ylo, b.ly, &iy[i]);
+        x[i] = xn;
+        y[i] = yn;
+        w[i] = spin + dtir[i] * tq[i];
+        double dx = xn - x0[i], dy = yn - y0[i];
+        dx = dx > 0.5 * lx ? dx - lx : (dx < -0.5 * lx ? dx + lx : dx);
+        dy = dy > 0.5 * ly ? dy - ly : (dy < -0.5 * ly ? dy + ly : dy);
+        beyond |= dx * dx + dy * dy > limit;
+    }
+    return beyond != 0;
+}
+
 static void first_share(struct dem_system *s)
 {
     size_t lo, hi;
@@ -66,4 +103,20 @@ void dem_integrate_first(struct dem_system *s)
 void dem_integrate_second(struct dem_system *s)
 {
     DEM_RUN(s, second_share(s));
+}
+
+int dem_integrate_second_first(struct dem_system *s)
+{
+    const double limit = 0.25 * s->nl.skin * s->nl.skin; /* (skin / 2)^2, as neigh.c */
+    const int nt = dem_threads(s);
+    if (nt == 1)
+        return second_first(s, limit, 0, s->n);
+    int beyond = 0;
+    _Pragma("omp parallel num_threads(nt) reduction(| : beyond)")
+    {
+        size_t lo, hi;
+        dem_par_range(s->n, DEM_NL_W, &lo, &hi);
+        beyond |= second_first(s, limit, lo, hi);
+    }
+    return beyond;
 }

@@ -421,12 +421,22 @@ static int moved_beyond(const struct dem_system *s, double limit)
     return beyond;
 }
 
-int dem_neigh_update(struct dem_system *s)
+static int box_changed(const struct dem_system *s)
 {
     const struct dem_neigh *nl = &s->nl;
-    if (nl->box0.xlo != s->box.xlo || nl->box0.ylo != s->box.ylo || nl->box0.lx != s->box.lx ||
-        nl->box0.ly != s->box.ly)
+    return nl->box0.xlo != s->box.xlo || nl->box0.ylo != s->box.ylo || nl->box0.lx != s->box.lx ||
+           nl->box0.ly != s->box.ly;
+}
+
+int dem_neigh_update(struct dem_system *s)
+{
+    if (box_changed(s))
         return dem_neigh_build(s);
-    const double limit = 0.25 * nl->skin * nl->skin; /* (skin / 2)^2 */
+    const double limit = 0.25 * s->nl.skin * s->nl.skin; /* (skin / 2)^2 */
     return moved_beyond(s, limit) ? dem_neigh_build(s) : DEM_OK;
+}
+
+int dem_neigh_update_moved(struct dem_system *s, int moved)
+{
+    return moved || box_changed(s) ? dem_neigh_build(s) : DEM_OK;
 }

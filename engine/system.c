@@ -153,25 +153,27 @@ double dem_wall_s(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-int dem_system_forces(struct dem_system *s, int update_history)
+/* The list update (check, or its known outcome when moved >= 0) and the forces, timed when
+ * timing.on. */
+static int forces_after(struct dem_system *s, int update_history, int moved)
 {
-    if (!s->timing.on) {
-        int rc = dem_neigh_update(s);
-        if (rc)
-            return rc;
-        dem_contact_forces(s, update_history);
-        return DEM_OK;
-    }
-    const double t0 = dem_wall_s();
-    int rc = dem_neigh_update(s);
+    const double t0 = s->timing.on ? dem_wall_s() : 0.0;
+    const int rc = moved < 0 ? dem_neigh_update(s) : dem_neigh_update_moved(s, moved);
     if (rc)
         return rc;
-    const double t1 = dem_wall_s();
+    const double t1 = s->timing.on ? dem_wall_s() : 0.0;
     dem_contact_forces(s, update_history);
-    const double t2 = dem_wall_s();
-    s->timing.neigh_s += t1 - t0;
-    s->timing.forces_s += t2 - t1;
+    if (s->timing.on) {
+        const double t2 = dem_wall_s();
+        s->timing.neigh_s += t1 - t0;
+        s->timing.forces_s += t2 - t1;
+    }
     return DEM_OK;
+}
+
+int dem_system_forces(struct dem_system *s, int update_history)
+{
+    return forces_after(s, update_history, -1);
 }
 
 int dem_system_step(struct dem_system *s)
@@ -185,13 +187,24 @@ int dem_system_step(struct dem_system *s)
     return DEM_OK;
 }
 
+/* n_steps of dem_system_step, bit for bit. Nothing looks at the state between two of them, so
+ * the second half kick of one, the first half kick and drift of the next and the neighbour
+ * check run as one pass over the particles (dem_integrate_second_first). */
 int dem_system_run(struct dem_system *s, uint64_t n_steps)
 {
-    for (uint64_t k = 0; k < n_steps; k++) {
-        int rc = dem_system_step(s);
-        if (rc)
-            return rc;
+    if (n_steps == 0)
+        return DEM_OK;
+    dem_integrate_first(s);
+    int rc = forces_after(s, 1, -1);
+    for (uint64_t k = 1; rc == DEM_OK && k < n_steps; k++) {
+        const int moved = dem_integrate_second_first(s);
+        s->step++;
+        rc = forces_after(s, 1, moved);
     }
+    if (rc)
+        return rc;
+    dem_integrate_second(s);
+    s->step++;
     return DEM_OK;
 }
 

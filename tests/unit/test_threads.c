@@ -4,7 +4,8 @@
  * kernel this CPU runs, and positions, velocities, forces, torques, virials, springs and touch
  * flags are compared after every step. 7601 disks (a thread needs 2500: three can run): the last
  * block of the virial's partial sums and the last slice are partly empty, and the 3 threads get
- * ranges of unequal length. */
+ * ranges of unequal length. The same steps made by one dem_system_run on 2 threads (the second
+ * half kick, the next first half and the neighbour check in one pass) give the same bits. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -43,13 +44,14 @@ static void run(enum dem_kernel k, const char *name)
         NOTE("%s kernel: not on this CPU, skipped", name);
         return;
     }
-    struct dem_system s[3];
+    /* s[3]: the same steps in one dem_system_run on 2 threads (its fused passes between steps) */
+    struct dem_system s[4];
     make(&s[0]);
-    for (int t = 1; t < 3; t++)
+    for (int t = 1; t < 4; t++)
         CHECK_EQ_INT(dem_system_clone(&s[t], &s[0]), DEM_OK);
-    for (int t = 0; t < 3; t++) {
-        s[t].n_threads = t + 1;
-        CHECK_EQ_INT(dem_system_threads(&s[t]), t + 1);
+    for (int t = 0; t < 4; t++) {
+        s[t].n_threads = t < 3 ? t + 1 : 2;
+        CHECK_EQ_INT(dem_system_threads(&s[t]), t < 3 ? t + 1 : 2);
         CHECK_EQ_INT(dem_system_setup(&s[t], 0.3), DEM_OK);
     }
     CHECK(same_system(&s[0], &s[1]) && same_system(&s[0], &s[2]));
@@ -62,15 +64,18 @@ static void run(enum dem_kernel k, const char *name)
         same3 += same_system(&s[0], &s[2]);
         driven_pairs += s[0].virial_driven[0] != 0.0;
     }
+    CHECK_EQ_INT(dem_system_run(&s[3], steps), DEM_OK);
+    const int run_same = same_system(&s[0], &s[3]) && s[3].step == s[0].step;
     NOTE("%s kernel, %d steps: identical with 2 threads %zu, with 3 threads %zu; %llu list "
-         "builds, %zu contacts, %zu steps with driven pairs",
+         "builds, %zu contacts, %zu steps with driven pairs; dem_system_run on 2 threads %s",
          name, steps, same2, same3, (unsigned long long)s[0].nl.n_builds,
-         dem_observe_n_contacts(&s[0]), driven_pairs);
+         dem_observe_n_contacts(&s[0]), driven_pairs, run_same ? "identical" : "DIFFERENT");
+    CHECK(run_same);
     CHECK_EQ_INT(same2, (size_t)steps);
     CHECK_EQ_INT(same3, (size_t)steps);
     CHECK(s[0].nl.n_builds > 2);
     CHECK(driven_pairs > 0);
-    for (int t = 0; t < 3; t++)
+    for (int t = 0; t < 4; t++)
         dem_system_release(&s[t]);
 }
 
