@@ -4,11 +4,11 @@ add_library(demq-engine-lib STATIC
   lammps_data.c file.c jam.c h5util.c packing.c shear.c traj.c voronoi.c
   d2min.c stats.c vanhove.c cluster.c trajread.c analyze.c
   sweep.c contact_avx512.c contact_avx2.c)
-# The vector contact kernels are compiled for their instruction sets, AVX-512 (F, DQ, BW, VL,
-# x86-64-v4) and AVX2 (x86-64-v3), and chosen at run time from the CPU (contact.c); everything
-# else stays x86-64 baseline. Their flags are fixed per file and come after the engine's, so
-# a DEMQ_NATIVE build compiles them the same way; -mno-fma keeps every product and sum
-# rounded apart (as -ffp-contract=off does), so their bits never depend on the build machine.
+# The vector contact kernels are compiled for their instruction sets, AVX-512 (x86-64-v4: F,
+# CD, DQ, BW, VL) and AVX2 (x86-64-v3), and chosen at run time from the CPU (contact.c);
+# everything else stays x86-64 baseline. Their flags are fixed per file and come after the
+# engine's, so a DEMQ_NATIVE build compiles them the same way; -mno-fma keeps every product and
+# sum rounded apart (as -ffp-contract=off does), so their bits never depend on the build machine.
 include(CheckCCompilerFlag)
 check_c_compiler_flag("-march=x86-64-v4" DEMQ_CC_AVX512)
 if(DEMQ_CC_AVX512)

@@ -1,10 +1,10 @@
 /* contact_avx2.c - pass 1 of the contact forces (contact.c) for CPUs with AVX2 (x86-64-v3:
- * Haswell, Zen and later): each slice of
- * eight rows of the list (dem.h, struct dem_neigh) as two halves of four rows, row i0 + l in
- * lane l, slot by slot. Every lane does the IEEE operations of pair() in contact.c in the same
- * order (no FMA: this file is compiled with -mno-fma and -ffp-contract=off), and every sum
- * adds exact zeros for the lanes that do not touch, so the result is the scalar kernel's bit
- * for bit (and so the AVX-512 kernel's).
+ * Haswell, Zen and later): each slice of eight rows of the list (dem.h, struct dem_neigh) as
+ * two halves of four rows, row i0 + l in lane l, slot by slot, each half up to its own longest
+ * row. Every lane does the IEEE operations of pair() in contact.c in the same order (no FMA:
+ * this file is compiled with -mno-fma and -ffp-contract=off), and every sum adds exact zeros
+ * for the lanes that do not touch, so the result is the scalar kernel's bit for bit (and so
+ * the AVX-512 kernel's).
  *
  * The partners' data come from the same 64-byte records as in the AVX-512 kernel (nl->rec:
  * x y vx vy w r m driven), each read as two halves and transposed four by four in registers.
