@@ -24,11 +24,19 @@ enum { G_DELX, G_DELY, G_R, G_RINV, G_RSQINV, G_VNR, G_VTR1, G_VTR2, G_MEFF, G_K
 #define CHUNK 8 /* slots per stage: a slice has 3 to 5 */
 #define H 4     /* lanes */
 
-/* the level this file is compiled for (engine/CMakeLists.txt) */
+/* the level this file is compiled for (engine/CMakeLists.txt); clang 14 knows only the
+ * level's features by name */
 int dem_contact_avx2_available(void)
 {
     __builtin_cpu_init();
+#if defined(__clang__)
+    return __builtin_cpu_supports("avx2") &&
+           __builtin_cpu_supports("fma") &&
+           __builtin_cpu_supports("bmi") &&
+           __builtin_cpu_supports("bmi2");
+#else
     return __builtin_cpu_supports("x86-64-v3");
+#endif
 }
 
 /* r[l] (row l of a 4 x 4 matrix of doubles) becomes column l. */

@@ -18,11 +18,20 @@
 enum { G_DELX, G_DELY, G_R, G_RINV, G_RSQINV, G_VNR, G_VTR1, G_VTR2, G_MEFF, G_KNOV, G_RJ, G_N };
 #define CHUNK 16 /* slots per stage: a slice has 3 to 5, a chunk's results stay in L1 */
 
-/* the level this file is compiled for (engine/CMakeLists.txt) */
+/* the level this file is compiled for (engine/CMakeLists.txt); clang 14 knows only the
+ * level's features by name */
 int dem_contact_avx512_available(void)
 {
     __builtin_cpu_init();
+#if defined(__clang__)
+    return __builtin_cpu_supports("avx512f") &&
+           __builtin_cpu_supports("avx512cd") &&
+           __builtin_cpu_supports("avx512dq") &&
+           __builtin_cpu_supports("avx512bw") &&
+           __builtin_cpu_supports("avx512vl");
+#else
     return __builtin_cpu_supports("x86-64-v4");
+#endif
 }
 
 /* r[l] (row l of an 8 x 8 matrix of doubles) becomes column l. */
