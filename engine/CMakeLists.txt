@@ -17,17 +17,26 @@ function(demq_engine_layer layer)
 endfunction()
 
 demq_engine_layer(core core/strerror.c core/law.c core/rng.c core/clock.c core/system.c
-  core/history.c core/neigh.c core/contact.c core/contact_avx512.c core/integrate.c
+  core/history.c core/neigh.c core/contact.c core/contact_avx512.c core/contact_avx2.c core/integrate.c
   core/observe.c core/pack.c)
 target_link_libraries(demq-core PUBLIC OpenMP::OpenMP_C m)
-# The AVX-512 contact kernel is compiled for AVX-512 (F, DQ, BW, VL) and chosen at run time
-# from the CPU (contact.c); everything else stays x86-64 baseline.
+# The vector contact kernels are compiled for their instruction sets, AVX-512 (x86-64-v4: F,
+# CD, DQ, BW, VL) and AVX2 (x86-64-v3), and chosen at run time from the CPU (contact.c);
+# everything else stays x86-64 baseline. Their flags are fixed per file and come after the
+# engine's, so a DEMQ_NATIVE build compiles them the same way; -mno-fma keeps every product and
+# sum rounded apart (as -ffp-contract=off does), so their bits never depend on the build machine.
 include(CheckCCompilerFlag)
-check_c_compiler_flag("-mavx512f -mavx512dq -mavx512bw -mavx512vl" DEMQ_CC_AVX512)
+check_c_compiler_flag("-march=x86-64-v4" DEMQ_CC_AVX512)
 if(DEMQ_CC_AVX512)
   set_source_files_properties(core/contact_avx512.c PROPERTIES
-    COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512bw;-mavx512vl"
+    COMPILE_OPTIONS "-march=x86-64-v4;-mtune=generic;-mno-fma;-ffp-contract=off"
     COMPILE_DEFINITIONS DEMQ_HAVE_AVX512)
+endif()
+check_c_compiler_flag("-march=x86-64-v3" DEMQ_CC_AVX2)
+if(DEMQ_CC_AVX2)
+  set_source_files_properties(core/contact_avx2.c PROPERTIES
+    COMPILE_OPTIONS "-march=x86-64-v3;-mtune=generic;-mno-fma;-ffp-contract=off"
+    COMPILE_DEFINITIONS DEMQ_HAVE_AVX2)
 endif()
 
 demq_engine_layer(protocol protocol/jam.c protocol/shear.c)
