@@ -573,6 +573,7 @@ static json_t *result_json(struct dem_job *j, const char *packing, double wall, 
                         json_integer((json_int_t)j->checkpoint_bytes));
     json_object_set_new(res, "ns_per_particle_step", json_real(per * loop));
     json_object_set_new(res, "threads", json_integer(dem_system_threads(&j->s)));
+    json_object_set_new(res, "kernel", json_string(dem_contact_kernel_name()));
     const double neigh = j->s.timing.neigh_s, forces = j->s.timing.forces_s;
     json_object_set_new(res, "split_ns_per_particle_step",
                         json_pack("{s:f, s:f, s:f, s:f}", "neighbour_list", per * neigh, "forces",
