@@ -69,9 +69,12 @@ add_test(NAME shear_run
 add_test(NAME restart
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/restart.sh $<TARGET_FILE:demq-engine>
                  ${DEMQ_PACKING_jam5000})
+add_test(NAME jam_restart
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/jam_restart.sh
+                 $<TARGET_FILE:demq-engine>)
 add_test(NAME analyze_run
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/analyze_run.sh $<TARGET_FILE:demq-engine>)
-set_tests_properties(cli_engine ${DEMQ_CROSSCHECKS} shear_run restart analyze_run
+set_tests_properties(cli_engine ${DEMQ_CROSSCHECKS} shear_run restart jam_restart analyze_run
                      PROPERTIES LABELS integration)
 
 # J4 jams the eight friction values of the paper: minutes, so release build only (label slow)

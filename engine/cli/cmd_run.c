@@ -50,13 +50,17 @@ static const char run_usage[] =
     "  --checkpoint-wall S    and at least every S seconds of work (default 600)\n"
     "  --exit-after-steps N   checkpoint and exit 75 once the run reaches step N (tests,\n"
     "                         scheduling)\n"
+    "  --exit-after-jam-steps N  checkpoint the jam and exit 75 once jamming has run N DEM\n"
+    "                         steps (tests)\n"
     "  --threads T            threads of the DEM steps, jamming included (default 1; at most\n"
     "                         one per 2500 disks): the same files bit for bit with any T,\n"
     "                         also across a resume; worth it from about 10000 disks\n"
     "\n"
     "Checkpoints (DIR/checkpoints/, the newest two kept) hold the whole state; run again on the\n"
     "same DIR (no other option needed) to resume from the newest valid one, bit for bit as if\n"
-    "never stopped. SIGTERM, SIGINT or SIGUSR1: checkpoint at the next step and exit 75.\n"
+    "never stopped. SIGTERM, SIGINT or SIGUSR1: checkpoint at the next step and exit 75;\n"
+    "while jamming, the jam is checkpointed (DIR/jam-checkpoint.h5) within 2e7 / N DEM steps\n"
+    "and resumes, bit for bit too.\n"
     "\n"
     "exit status: 0 finished (or already finished), 64 usage, 65 bad parameters or parameters\n"
     "that conflict with the job's params.json, 66 --packing missing, 75 checkpointed (resume\n"
@@ -131,7 +135,7 @@ static int check_opts(const struct run_opts *o)
     return 0;
 }
 
-#define RUN_OWN_OPTS 8
+#define RUN_OWN_OPTS 9
 
 static int parse(int argc, char **argv, struct run_opts *o)
 {
@@ -147,6 +151,7 @@ static int parse(int argc, char **argv, struct run_opts *o)
         {"checkpoint-wall", DEM_CLI_REAL, &j->checkpoint_wall_s, NULL, NULL, NULL},
         {"checkpoint-min-wall", DEM_CLI_REAL, &j->checkpoint_min_wall_s, NULL, NULL, NULL},
         {"exit-after-steps", DEM_CLI_COUNT, &o->exit_after_steps, NULL, NULL, NULL},
+        {"exit-after-jam-steps", DEM_CLI_COUNT, &j->jam_stop_after, NULL, NULL, NULL},
         {"threads", DEM_CLI_THREADS, &j->threads, NULL, NULL, NULL}};
     /* the job's parameters: one option each, as the contract names them */
     for (size_t i = 0; i < DEMQ_P_COUNT; i++) {
@@ -158,16 +163,15 @@ static int parse(int argc, char **argv, struct run_opts *o)
     return rc ? rc : check_opts(o);
 }
 
-/* Signals: SIGTERM, SIGINT and SIGUSR1 ask for a checkpoint at the next step and exit 75.
- * Before the steps (jamming, loading) there is nothing to save: exit 75 at once (every file is
- * written atomically, so nothing is half-done). */
-static volatile sig_atomic_t stop_requested, in_loop;
+/* Signals: SIGTERM, SIGINT and SIGUSR1 ask for a checkpoint at the next step and exit 75;
+ * while jamming, for a checkpoint of the jam (issue 16: exit 75 always means a checkpoint was
+ * written). A stop that comes while the job is loaded or finished is honoured at the next step,
+ * or not at all if the job finishes first (exit 0). */
+static volatile sig_atomic_t stop_requested;
 
 static void on_stop(int sig)
 {
     (void)sig;
-    if (!in_loop)
-        _exit(DEMQ_EXIT_CHECKPOINTED);
     stop_requested = 1;
 }
 
@@ -204,7 +208,10 @@ static int run(struct dem_job *j, uint64_t exit_after_steps)
     int err = dem_job_start(j);
     if (err)
         return job_fail(j, err);
-    in_loop = 1;
+    if (j->is_suspended)
+        return dem_cli_fail(DEMQ_EXIT_CHECKPOINTED, "run",
+                            "checkpointed while jamming, at DEM step %llu; exit %d (resume me)",
+                            (unsigned long long)j->jam_steps, DEMQ_EXIT_CHECKPOINTED);
     while (!dem_job_is_done(j)) {
         if (stop_requested || (exit_after_steps && j->s.step >= exit_after_steps)) {
             err = dem_job_suspend(j);
@@ -219,7 +226,6 @@ static int run(struct dem_job *j, uint64_t exit_after_steps)
         if (err)
             return job_fail(j, err);
     }
-    in_loop = 0;
     json_t *result;
     err = dem_job_finish(j, &result);
     return err ? job_fail(j, err) : dem_cli_print_json(result);

@@ -685,3 +685,298 @@ int dem_ckpt_resume(struct dem_job *r)
         dem_jobdir_note(r, "no valid checkpoint in '%s': starting over", dir);
     return rc;
 }
+
+/* ---- jamming: DIR/jam-checkpoint.h5 -----------------------------------------------------
+ *
+ * A jam in progress (struct dem_jam: the packing being made, the state before the last
+ * increment while it is relaxed or bisected, the protocol's phase, bracket and counters, and
+ * the relaxation's FIRE state), saved when the job is stopped while jamming (and every
+ * checkpoint_wall_s of jamming), so that a stopped jam resumes to the bits of an uninterrupted
+ * one. The same user block and state checksum as the shear checkpoints; one file, replaced
+ * atomically, removed once the packing is written. The jam's parameters are the job's
+ * (params.json, which the file records and must match) with the protocol's defaults. */
+
+#define JAM_FORMAT "demq-jam-checkpoint"
+#define JAM_VERSION 1
+#define JAM_FIELDS 64
+
+struct jam_sizes {
+    uint64_t n, has_before, n_contacts, n_contacts_before;
+};
+
+/* The springs of s and of before, as the table stores them. */
+struct jam_scratch {
+    struct dem_history hs, hb;
+};
+
+_Static_assert(sizeof(((struct dem_jam_result *)0)->sigma) == 4 * sizeof(double), "sigma");
+
+static size_t jam_table(struct dem_jam *jam, struct jam_scratch *c, const struct jam_sizes *z,
+                        struct field *f)
+{
+    struct dem_system *s = &jam->s, *b = &jam->before;
+    const size_t n = z->n, nb = z->has_before ? z->n : 0;
+    size_t k = 0;
+#define F(nm, kd, ptr, cnt)                                                                        \
+    do {                                                                                           \
+        _Static_assert(sizeof(*(ptr)) == KIND_SIZE(kd), "field " nm ": not of kind " #kd);         \
+        k = add(f, k, nm, kd, (void *)(ptr), (cnt));                                               \
+    } while (0)
+#define FS(nm, kd, ptr, cnt)                                                                       \
+    do {                                                                                           \
+        _Static_assert(sizeof(*(ptr)) == (cnt)*KIND_SIZE(kd), "field " nm ": layout");             \
+        k = add(f, k, nm, kd, (void *)(ptr), (cnt));                                               \
+    } while (0)
+/* a system's state: what dem_system_restore does not derive */
+#define SYSTEM(pf, sys, hist, cnt, ncontacts)                                                      \
+    do {                                                                                           \
+        F(pf "step", K_U64, &(sys)->step, 1);                                                      \
+        FS(pf "box", K_F64, &(sys)->box, 4);                                                       \
+        FS(pf "law", K_F64, &(sys)->law, 6);                                                       \
+        F(pf "damping", K_F64, &(sys)->damping, 1);                                                \
+        F(pf "virial", K_F64, (sys)->virial, 4);                                                   \
+        F(pf "virial_driven", K_F64, (sys)->virial_driven, 4);                                     \
+        F(pf "x", K_F64, (sys)->x, cnt);                                                           \
+        F(pf "y", K_F64, (sys)->y, cnt);                                                           \
+        F(pf "vx", K_F64, (sys)->vx, cnt);                                                         \
+        F(pf "vy", K_F64, (sys)->vy, cnt);                                                         \
+        F(pf "omega", K_F64, (sys)->w, cnt);                                                       \
+        F(pf "fx", K_F64, (sys)->fx, cnt);                                                         \
+        F(pf "fy", K_F64, (sys)->fy, cnt);                                                         \
+        F(pf "torque", K_F64, (sys)->tq, cnt);                                                     \
+        F(pf "radius", K_F64, (sys)->r, cnt);                                                      \
+        F(pf "image_x", K_I32, (sys)->ix, cnt);                                                    \
+        F(pf "image_y", K_I32, (sys)->iy, cnt);                                                    \
+        F(pf "id", K_I64, (sys)->id, cnt);                                                         \
+        F(pf "type", K_I32, (sys)->type, cnt);                                                     \
+        F(pf "is_driven", K_U8, (sys)->is_driven, cnt);                                            \
+        F(pf "contact_pair", K_U32, (hist)->pair, 2 * (ncontacts));                                \
+        F(pf "contact_spring", K_F64, (hist)->spring, 2 * (ncontacts));                            \
+    } while (0)
+    SYSTEM("s_", s, &c->hs, n, z->n_contacts);
+    if (z->has_before)
+        SYSTEM("before_", b, &c->hb, nb, z->n_contacts_before);
+    F("phase", K_U32, &jam->phase, 1);
+    F("phi", K_F64, &jam->phi, 1);
+    F("k_grid", K_U64, &jam->k_grid, 1);
+    F("phi_before", K_F64, &jam->phi_before, 1);
+    F("increment", K_F64, &jam->increment, 1);
+    F("lo", K_F64, &jam->lo, 1);
+    F("hi", K_F64, &jam->hi, 1);
+    F("n_bisect", K_U64, &jam->n_bisect, 1);
+    F("relaxed_pressure", K_F64, &jam->relaxed_pressure, 1);
+    F("relax_force_tol", K_F64, &jam->rx.force_tol, 1);
+    F("relax_max_steps", K_U64, &jam->rx.max_steps, 1);
+    F("relax_k", K_U64, &jam->rx.k, 1);
+    F("relax_dt", K_F64, &jam->rx.dt, 1);
+    F("relax_alpha", K_F64, &jam->rx.alpha, 1);
+    F("relax_n_positive", K_U64, &jam->rx.n_positive, 1);
+    F("n_compressions", K_U64, &jam->r.n_compressions, 1);
+    F("n_jumps", K_U64, &jam->r.n_jumps, 1);
+    F("n_relaxations", K_U64, &jam->r.n_relaxations, 1);
+    F("n_dem_steps", K_U64, &jam->r.n_dem_steps, 1);
+    F("n_bisections", K_U64, &jam->r.n_bisections, 1);
+#undef SYSTEM
+#undef F
+#undef FS
+    return k;
+}
+
+static int jam_path(struct dem_job *j, char *out)
+{
+    return dem_jobdir_path(j, out, j->dir, DEMQ_JOB_JAM_CHECKPOINT);
+}
+
+static void jam_scratch_release(struct jam_scratch *c)
+{
+    dem_history_release(&c->hs);
+    dem_history_release(&c->hb);
+}
+
+static int jam_write_file(struct dem_job *j, const char *tmp, const struct jam_sizes *z,
+                          const struct field *f, size_t nf, char *msg, size_t n_msg)
+{
+    struct dem_h5 h;
+    size_t bytes = 1u << 18;
+    for (size_t k = 0; k < nf; k++)
+        bytes += f[k].count * kind_size(f[k].kind);
+    int rc = dem_h5_create_userblock(&h, tmp, CKPT_USERBLOCK, bytes, msg, n_msg);
+    if (rc)
+        return rc;
+    h.fill = fill_userblock;
+    char *pj = json_dumps(j->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
+    dem_h5_attr_string(&h, "/", "format", JAM_FORMAT);
+    dem_h5_attr_u64(&h, "/", "format_version", JAM_VERSION);
+    dem_h5_attr_string(&h, "/", "engine_version", DEM_VERSION);
+    dem_h5_attr_string(&h, "/", "params", pj ? pj : "{}");
+    free(pj);
+    dem_h5_attr_u64(&h, "/", "n", z->n);
+    dem_h5_attr_u64(&h, "/", "has_before", z->has_before);
+    dem_h5_attr_u64(&h, "/", "n_contacts", z->n_contacts);
+    dem_h5_attr_u64(&h, "/", "n_contacts_before", z->n_contacts_before);
+    dem_h5_attr_u64(&h, "/", "state_crc32", (uint64_t)table_crc(f, nf));
+    dem_h5_group(&h, "/jam");
+    for (size_t k = 0; k < nf; k++) {
+        char name[128];
+        snprintf(name, sizeof name, "/jam/%s", f[k].name);
+        dem_h5_write(&h, name, kind_type(f[k].kind), f[k].count, 0, f[k].data);
+    }
+    return dem_h5_close(&h);
+}
+
+int dem_ckpt_jam_write(struct dem_job *j, struct dem_jam *jam)
+{
+    char path[PATH_MAX], tmp[PATH_MAX], msg[512];
+    int rc = jam_path(j, path);
+    if (!rc && snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
+        rc = dem_jobdir_fail(j, DEM_EINVAL, "path too long: '%s.tmp'", path);
+    if (rc)
+        return rc;
+    struct jam_scratch c;
+    memset(&c, 0, sizeof c);
+    struct jam_sizes z = {.n = jam->s.n, .has_before = (uint64_t)jam->has_before};
+    rc = dem_history_collect(&jam->s, &c.hs);
+    if (!rc && jam->has_before)
+        rc = dem_history_collect(&jam->before, &c.hb);
+    z.n_contacts = c.hs.n;
+    z.n_contacts_before = c.hb.n;
+    struct field f[JAM_FIELDS];
+    size_t nf = 0;
+    if (rc) {
+        snprintf(msg, sizeof msg, "out of memory");
+    } else if ((nf = jam_table(jam, &c, &z, f)) > JAM_FIELDS) {
+        snprintf(msg, sizeof msg, "the field table has %zu fields, more than %d", nf, JAM_FIELDS);
+        rc = DEM_EINVAL;
+    } else {
+        rc = jam_write_file(j, tmp, &z, f, nf, msg, sizeof msg);
+    }
+    jam_scratch_release(&c);
+    if (!rc && dem_file_commit_path(tmp, path, msg, sizeof msg) != DEM_OK)
+        rc = DEM_EIO;
+    if (rc) {
+        unlink(tmp);
+        return dem_jobdir_fail(j, rc == DEM_ENOMEM ? rc : DEM_EIO,
+                               "jamming checkpoint at DEM step %llu not written: %s",
+                               (unsigned long long)jam->r.n_dem_steps, msg);
+    }
+    j->n_checkpoints++;
+    struct stat st;
+    if (stat(path, &st) == 0)
+        j->checkpoint_bytes = (uint64_t)st.st_size;
+    return DEM_OK;
+}
+
+static int jam_alloc(struct dem_system *s, struct dem_history *h, size_t n, size_t n_contacts)
+{
+    int rc = dem_system_init(s, n);
+    h->n = n_contacts;
+    h->pair = malloc((2 * n_contacts + 1) * sizeof *h->pair);
+    h->spring = malloc((2 * n_contacts + 1) * sizeof *h->spring);
+    return rc || !h->pair || !h->spring ? -1 : 0;
+}
+
+/* Loads a verified jamming checkpoint into jam (jam->p set by the caller): 0, or -1 with the
+ * reason in why (jam then holds what was allocated: release it). */
+static int jam_load(struct dem_job *j, struct dem_jam *jam, const char *path, char *why,
+                    size_t size)
+{
+    struct dem_h5 h;
+    if (dem_h5_open(&h, path, why, size))
+        return -1;
+    char format[64] = "";
+    uint64_t version = 0, crc_want = 0;
+    struct jam_sizes z = {0};
+    dem_h5_get_string(&h, "/", "format", format, sizeof format);
+    dem_h5_get_u64(&h, "/", "format_version", &version);
+    dem_h5_get_u64(&h, "/", "n", &z.n);
+    dem_h5_get_u64(&h, "/", "has_before", &z.has_before);
+    dem_h5_get_u64(&h, "/", "n_contacts", &z.n_contacts);
+    dem_h5_get_u64(&h, "/", "n_contacts_before", &z.n_contacts_before);
+    dem_h5_get_u64(&h, "/", "state_crc32", &crc_want);
+    char *pj = json_dumps(j->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
+    char *stored = malloc(1 << 16);
+    const int same_job = pj && stored && !dem_h5_get_string(&h, "/", "params", stored, 1 << 16) &&
+                         strcmp(pj, stored) == 0;
+    free(pj);
+    free(stored);
+    if (h.failed || strcmp(format, JAM_FORMAT) != 0 || version != JAM_VERSION || z.n != jam->p.n ||
+        z.has_before > 1 || !same_job) {
+        if (!h.failed)
+            snprintf(why, size, "not a jamming checkpoint of this job's parameters or format");
+        dem_h5_close(&h);
+        return -1;
+    }
+    struct jam_scratch c;
+    memset(&c, 0, sizeof c);
+    int rc = jam_alloc(&jam->s, &c.hs, (size_t)z.n, (size_t)z.n_contacts);
+    if (!rc && z.has_before) {
+        jam->has_before = 1;
+        rc = jam_alloc(&jam->before, &c.hb, (size_t)z.n, (size_t)z.n_contacts_before);
+    }
+    if (rc) {
+        snprintf(why, size, "out of memory");
+        dem_h5_close(&h);
+        jam_scratch_release(&c);
+        return -1;
+    }
+    struct field f[JAM_FIELDS];
+    const size_t nf = jam_table(jam, &c, &z, f);
+    for (size_t k = 0; k < nf && k < JAM_FIELDS && !h.failed; k++) {
+        char name[128];
+        snprintf(name, sizeof name, "/jam/%s", f[k].name);
+        dem_h5_read(&h, name, kind_type(f[k].kind), f[k].count, 0, f[k].data);
+    }
+    rc = dem_h5_close(&h);
+    if (rc) {
+        /* why holds the message */
+    } else if (nf > JAM_FIELDS) {
+        snprintf(why, size, "the field table has %zu fields, more than %d", nf, JAM_FIELDS);
+        rc = -1;
+    } else if ((uint64_t)table_crc(f, nf) != crc_want) {
+        snprintf(why, size, "the state read back does not match its checksum");
+        rc = -1;
+    } else if (jam->phase >= DEM_JAM_DONE) {
+        snprintf(why, size, "phase %u is not a jam in progress", (unsigned)jam->phase);
+        rc = -1;
+    } else if ((rc = dem_system_restore(&jam->s, jam->p.skin, &c.hs)) != DEM_OK) {
+        snprintf(why, size, "%s", jam->s.errmsg);
+    } else if (z.has_before &&
+               (rc = dem_system_restore(&jam->before, jam->p.skin, &c.hb)) != DEM_OK) {
+        snprintf(why, size, "%s", jam->before.errmsg);
+    }
+    jam_scratch_release(&c);
+    jam->s.n_threads = jam->before.n_threads = jam->p.threads;
+    return rc ? -1 : 0;
+}
+
+int dem_ckpt_jam_resume(struct dem_job *j, struct dem_jam *jam, const struct dem_jam_params *p)
+{
+    char path[PATH_MAX], why[PATH_MAX + 256], aside[PATH_MAX + 16];
+    memset(jam, 0, sizeof *jam);
+    jam->p = *p;
+    int rc = jam_path(j, path);
+    if (rc)
+        return rc;
+    if (access(path, F_OK) != 0)
+        return 0;
+    if (verify_file(path, why, sizeof why) == 0 && jam_load(j, jam, path, why, sizeof why) == 0) {
+        dem_jobdir_note(j, "resuming the jam from '%s' (DEM step %llu, phi %.6f)", path,
+                        (unsigned long long)jam->r.n_dem_steps, jam->phi);
+        return 1;
+    }
+    dem_jam_release(jam);
+    memset(jam, 0, sizeof *jam);
+    jam->p = *p;
+    snprintf(aside, sizeof aside, "%s.damaged", path);
+    const int moved = rename(path, aside) == 0;
+    dem_jobdir_note(j, "jamming checkpoint '%s' is not usable (%s)%s; jamming from the start", path,
+                    why, moved ? ", set aside as .damaged" : "");
+    return 0;
+}
+
+void dem_ckpt_jam_remove(struct dem_job *j)
+{
+    char path[PATH_MAX];
+    if (!jam_path(j, path))
+        unlink(path);
+}

@@ -29,7 +29,11 @@ struct dem_job_opts {
     double checkpoint_min_wall_s;     /* ... this much work after the last one (30; 0: off) */
     double checkpoint_wall_s;         /* and at least every this much work (600) */
     int threads;                      /* dem_system.n_threads (1) */
-    volatile sig_atomic_t *stop;      /* dem_job_step returns at the next step once *stop */
+    volatile sig_atomic_t *stop;      /* dem_job_step returns at the next step once *stop;
+                                       * dem_job_start, while jamming, checkpoints the jam and
+                                       * returns with is_suspended */
+    uint64_t jam_stop_after;          /* tests: the same once jamming has run this many DEM
+                                       * steps (0: never) */
     void (*note)(const char *msg);    /* what the job has to say (resumed from, skipped a
                                        * damaged checkpoint...); NULL: nothing */
 };
@@ -43,6 +47,10 @@ struct dem_job {
     json_t *params_json; /* params.json as written: every checkpoint records it */
     int is_existing;     /* params.json was there: the job existed before this process */
     int is_finished;     /* result.json is there: the job is done, nothing is rewritten */
+    int is_suspended;    /* dem_job_start was stopped while jamming: the jam is checkpointed
+                          * (DIR/jam-checkpoint.h5), the progress record says 'checkpointed';
+                          * release the job, resume it with dem_job_open + dem_job_start */
+    uint64_t jam_steps;  /* the jam's DEM steps when it was suspended */
 
     /* the state: with the system's and the cell's, what a checkpoint holds (ckpt.c) */
     struct dem_system s;
@@ -77,7 +85,9 @@ int dem_job_open(struct dem_job *j, const char *dir, const struct demq_job_param
                  const struct dem_job_opts *o);
 /* Resumes from the newest checkpoint that verifies (skipping and setting aside damaged ones),
  * or starts over: the packing (jammed from the seed, or a copy of p.packing, kept as
- * DIR/packing.*), the cell, frame 0, and a first checkpoint. */
+ * DIR/packing.*), the cell, frame 0, and a first checkpoint. Jamming resumes from
+ * DIR/jam-checkpoint.h5 if there is one, and a stop during it (o.stop, o.jam_stop_after)
+ * checkpoints the jam and returns 0 with is_suspended set. */
 int dem_job_start(struct dem_job *j);
 /* Up to n_steps steps of the protocol, fewer if the job ends or *o.stop is set: frames at each
  * cycle's end, hires frames, progress records and checkpoints as they fall due. */

@@ -226,6 +226,8 @@ int dem_job_open(struct dem_job *j, const char *dir, const struct demq_job_param
 
 /* ---- progress --------------------------------------------------------------------------- */
 
+static void write_progress(struct dem_job *j, json_t *o);
+
 /* DIR/progress, and a JSON line on the progress descriptor (the daemon's pipe); a failure to
  * write either is noted, and the job goes on. */
 static void emit(struct dem_job *j, const char *state, int has_shear)
@@ -245,6 +247,13 @@ static void emit(struct dem_job *j, const char *state, int has_shear)
                                      .eta_s = j->rate > 0.0 ? left / j->rate : -1.0,
                                      .unix_time = (double)time(NULL)};
     json_t *o = demq_progress_json(&pr, has_shear);
+    write_progress(j, o);
+    json_decref(o);
+}
+
+/* The record o (NULL: none) to the descriptor and DIR/progress. */
+static void write_progress(struct dem_job *j, json_t *o)
+{
     char *line = o ? json_dumps(o, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(10)) : NULL;
     if (line && j->o.progress_fd >= 0) {
         size_t len = strlen(line), off = 0;
@@ -264,6 +273,26 @@ static void emit(struct dem_job *j, const char *state, int has_shear)
     char path[PATH_MAX];
     if (o && (path_of(j, DEMQ_JOB_PROGRESS, path) || write_json_file(j, path, o, 0)))
         dem_jobdir_note(j, "%s", j->errmsg);
+}
+
+/* The progress record while jamming: phi and pressure now, and the jam's estimated fraction
+ * and ETA (from the fraction made by this process in its wall time). */
+static void emit_jam(struct dem_job *j, const struct dem_jam *jam, double f0, double t0,
+                     uint64_t steps0)
+{
+    const double now = dem_clock_wall_s(), f = dem_jam_progress(jam);
+    const double rate = now > t0 ? (double)(jam->r.n_dem_steps - steps0) / (now - t0) : 0.0;
+    const struct demq_progress_jam pr = {
+        .phi = jam->phi,
+        .pressure = dem_jam_pressure(jam),
+        .target_pressure = jam->p.pressure,
+        .fraction = f,
+        .steps_per_s = rate,
+        .eta_s = f - f0 > 0.01 && now > t0 ? (1.0 - f) * (now - t0) / (f - f0) : -1.0,
+        .jam_step = jam->r.n_dem_steps,
+        .unix_time = (double)time(NULL)};
+    json_t *o = demq_progress_jam_json(&pr);
+    write_progress(j, o);
     json_decref(o);
 }
 
@@ -312,7 +341,14 @@ static int load_packing(struct dem_job *j, const char *path)
     return DEM_OK;
 }
 
-/* The jammed packing of the seed, written to path. */
+/* The jammed packing of the seed, written to path: resumed from the jamming checkpoint if
+ * there is one, run in stretches of JAM_STRETCH_WORK / N DEM steps (a fraction of a second at
+ * any N, so that a stop is answered as promptly as in the shear), checkpointed every
+ * checkpoint_wall_s and when stopped (*o.stop, or o.jam_stop_after DEM steps): then
+ * JOB_SUSPENDED, with the checkpoint written and the progress record 'checkpointed'. */
+#define JAM_STRETCH_WORK 2e7 /* particle-steps */
+#define JOB_SUSPENDED 1
+
 static int jam(struct dem_job *j, const char *path)
 {
     struct dem_jam_params jp;
@@ -326,16 +362,67 @@ static int jam(struct dem_job *j, const char *path)
     char msg[256];
     if (dem_jam_check(&jp, msg, sizeof msg))
         return dem_jobdir_fail(j, DEM_EINVAL, "%s", msg);
+    struct dem_jam jam;
+    int err = dem_ckpt_jam_resume(j, &jam, &jp);
+    if (err == 0 && (err = dem_jam_start(&jam, &jp)) != DEM_OK)
+        err = dem_jobdir_fail(j, err == DEM_EINVAL ? DEM_EINVAL : DEM_EIO, "jamming: %s",
+                              jam.s.errmsg);
+    double t_ckpt = dem_clock_wall_s();
+    const uint64_t stretch = (uint64_t)fmax(10.0, JAM_STRETCH_WORK / (double)jp.n);
+    int done = err < 0 ? err : 0;
+    const double t0 = dem_clock_wall_s(), f0 = done ? 0.0 : dem_jam_progress(&jam);
+    const uint64_t steps0 = done ? 0 : jam.r.n_dem_steps;
+    double t_progress = t0;
+    if (!done)
+        emit_jam(j, &jam, f0, t0, steps0);
+    while (done == 0) {
+        const uint64_t steps = jam.r.n_dem_steps, after = j->o.jam_stop_after;
+        if ((j->o.stop && *j->o.stop) || (after && steps >= after)) {
+            err = dem_ckpt_jam_write(j, &jam);
+            if (!err) {
+                j->jam_steps = steps;
+                emit(j, DEMQ_PROGRESS_CHECKPOINTED, 0);
+                err = JOB_SUSPENDED;
+            }
+            break;
+        }
+        done = dem_jam_advance(&jam, after && after - steps < stretch ? after - steps : stretch);
+        if (done < 0) {
+            err = dem_jobdir_fail(j, done == DEM_EINVAL ? DEM_EINVAL : DEM_EIO, "jamming: %s",
+                                  jam.s.errmsg);
+            break;
+        }
+        if (!done && dem_clock_wall_s() - t_progress >= j->o.progress_interval_s) {
+            emit_jam(j, &jam, f0, t0, steps0);
+            t_progress = dem_clock_wall_s();
+        }
+        if (!done && dem_clock_wall_s() - t_ckpt >= j->o.checkpoint_wall_s) {
+            if ((err = dem_ckpt_jam_write(j, &jam)) != DEM_OK)
+                break;
+            t_ckpt = dem_clock_wall_s();
+        }
+    }
+    if (done != 1) {
+        dem_jam_release(&jam);
+        return err;
+    }
     struct dem_system js;
     struct dem_jam_result jr;
-    int err = dem_jam(&jp, &js, &jr);
-    if (err)
-        return dem_jobdir_fail(j, err == DEM_EINVAL ? DEM_EINVAL : DEM_EIO, "jamming: %s",
-                               js.errmsg);
+    memset(&js, 0, sizeof js);
+    err = dem_jam_take(&jam, &js, &jr);
+    dem_jam_release(&jam);
+    if (err) {
+        dem_jobdir_fail(j, DEM_EIO, "jamming: %s", js.errmsg);
+        if (js.n)
+            dem_system_release(&js);
+        return DEM_EIO;
+    }
     struct dem_packing_info info = {.has_jam = 1, .jam = jp, .result = jr, .law = js.law};
     err = dem_packing_write(&js, path, &info);
     if (err)
         dem_jobdir_fail(j, DEM_EIO, "%s", js.errmsg);
+    else
+        dem_ckpt_jam_remove(j); /* the packing holds it all now */
     dem_system_release(&js);
     return err ? DEM_EIO : DEM_OK;
 }
@@ -358,6 +445,8 @@ static int prepare_packing(struct dem_job *j)
     int rc = path_of(j, DEMQ_JOB_PACKING_H5, used);
     if (!rc && !exists(used))
         rc = jam(j, used);
+    else if (!rc)
+        dem_ckpt_jam_remove(j); /* left by a stop between the packing and its removal */
     return rc ? rc : load_packing(j, used);
 }
 
@@ -403,6 +492,10 @@ int dem_job_start(struct dem_job *j)
         if (j->is_existing)
             dem_jobdir_note(j, "job '%s' has no usable checkpoint: starting it over", j->dir);
         rc = start_fresh(j);
+        if (rc == JOB_SUSPENDED) {
+            j->is_suspended = 1; /* stopped while jamming, the jam checkpointed */
+            return DEM_OK;
+        }
         if (!rc)
             rc = dem_job_checkpoint(j); /* the start itself: a crash now resumes without
                                          * re-jamming */

@@ -41,5 +41,13 @@ int dem_record_clean(struct dem_job *j, uint64_t first_frame, uint64_t cycle);
 int dem_ckpt_write(struct dem_job *j);
 /* 1 loaded (the newest that verifies), 0 none usable, negative on a fatal error. */
 int dem_ckpt_resume(struct dem_job *j);
+/* The jam in progress, atomically, as DIR/jam-checkpoint.h5 (DEMQ_JOB_JAM_CHECKPOINT). */
+int dem_ckpt_jam_write(struct dem_job *j, struct dem_jam *jam);
+/* jam gets p and, if DIR holds a jamming checkpoint of this job that verifies, its state: 1
+ * loaded, 0 none usable (a damaged one is set aside as .damaged and noted), negative on a
+ * fatal error. Release jam in every case. */
+int dem_ckpt_jam_resume(struct dem_job *j, struct dem_jam *jam, const struct dem_jam_params *p);
+/* Removes the jamming checkpoint (the packing is written). */
+void dem_ckpt_jam_remove(struct dem_job *j);
 
 #endif

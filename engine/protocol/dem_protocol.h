@@ -101,6 +101,12 @@ int dem_jam_advance(struct dem_jam *jam, uint64_t max_steps);
 /* The finished packing into *s (the jam gives it up; velocities zeroed, engine order,
  * observables in *r). */
 int dem_jam_take(struct dem_jam *jam, struct dem_system *s, struct dem_jam_result *r);
+/* An estimate of the fraction of the jam's work done, 0 to 1, for progress records: while
+ * unjammed, how far phi has come from phi_fine toward the phi_0 the protocol gives at this
+ * friction (test_jam_mu's, N = 200), to 0.8; once jammed, log(relaxed pressure) between
+ * pressure_zero and the target, to 0.9; the final relaxation 0.95. Not a result: a guess of
+ * the cost, which is spent mostly near jamming. */
+double dem_jam_progress(const struct dem_jam *jam);
 /* The contact pressure of s (virial of the last force evaluation over the box area). */
 double dem_jam_pressure(const struct dem_jam *jam);
 void dem_jam_release(struct dem_jam *jam);

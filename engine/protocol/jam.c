@@ -259,6 +259,31 @@ static double contact_pressure(const struct dem_system *s)
     return 0.5 * (s->virial[0] + s->virial[3]) / (s->box.lx * s->box.ly);
 }
 
+double dem_jam_progress(const struct dem_jam *jam)
+{
+    static const double mus[] = {0.0, 0.01, 0.03, 0.055, 0.1, 0.2, 0.3, 1.0};
+    static const double phis[] = {0.850, 0.847, 0.841, 0.833, 0.831, 0.817, 0.813, 0.780};
+    const struct dem_jam_params *p = &jam->p;
+    if (jam->phase == DEM_JAM_DONE)
+        return 1.0;
+    if (jam->phase == DEM_JAM_FINAL)
+        return 0.95;
+    if (jam->relaxed_pressure > 0.0) {
+        const double f = log(jam->relaxed_pressure / (p->pressure_zero * p->pressure)) /
+                         log(1.0 / p->pressure_zero);
+        return 0.8 + 0.1 * fmin(fmax(f, 0.0), 1.0);
+    }
+    double phi_0 = phis[7];
+    for (int k = 0; k < 7; k++)
+        if (p->mu < mus[k + 1]) {
+            const double w = (p->mu - mus[k]) / (mus[k + 1] - mus[k]);
+            phi_0 = phis[k] + w * (phis[k + 1] - phis[k]);
+            break;
+        }
+    const double f = (jam->phi - p->phi_fine) / (phi_0 - p->phi_fine);
+    return 0.8 * fmin(fmax(f, 0.0), 1.0);
+}
+
 double dem_jam_pressure(const struct dem_jam *jam)
 {
     return jam->s.n ? contact_pressure(&jam->s) : 0.0;

@@ -158,6 +158,7 @@ int demq_is_valid_name(const char *s);
  * replaces DIR/progress. */
 #define DEMQ_PROGRESS_FD 3
 #define DEMQ_PROGRESS_STARTING "starting"         /* before jamming or loading the packing */
+#define DEMQ_PROGRESS_JAMMING "jamming"           /* making the packing from the seed */
 #define DEMQ_PROGRESS_RUNNING "running"           /* shearing */
 #define DEMQ_PROGRESS_CHECKPOINTED "checkpointed" /* exiting with status 75 */
 #define DEMQ_PROGRESS_FINISHED "finished"
@@ -172,6 +173,16 @@ struct demq_progress {
  * has_shear. NULL on allocation failure. */
 json_t *demq_progress_json(const struct demq_progress *p, int has_shear);
 
+/* The record while jamming (state "jamming"): the packing fraction and contact pressure now,
+ * the target, the jam's DEM steps, an estimate of the fraction of the jam done (0-1) and the
+ * ETA it gives (-1: not yet known). */
+struct demq_progress_jam {
+    double phi, pressure, target_pressure, fraction, steps_per_s, eta_s;
+    uint64_t jam_step;
+    double unix_time;
+};
+json_t *demq_progress_jam_json(const struct demq_progress_jam *p);
+
 /* ---- the files of a job directory (schema/job.md) --------------------------------------- */
 
 #define DEMQ_JOB_PARAMS "params.json"
@@ -180,6 +191,7 @@ json_t *demq_progress_json(const struct demq_progress *p, int has_shear);
 #define DEMQ_JOB_PACKING_H5 "packing.h5"
 #define DEMQ_JOB_PACKING_DATA "packing.data"
 #define DEMQ_JOB_CHECKPOINTS "checkpoints"
+#define DEMQ_JOB_JAM_CHECKPOINT "jam-checkpoint.h5" /* a jam in progress (removed once done) */
 #define DEMQ_JOB_TRAJ "traj"
 #define DEMQ_JOB_ATTEMPTS "attempts"
 #define DEMQ_JOB_ANALYSIS "analysis.h5"

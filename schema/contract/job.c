@@ -64,6 +64,15 @@ json_t *demq_progress_json(const struct demq_progress *p, int has_shear)
     return o;
 }
 
+json_t *demq_progress_jam_json(const struct demq_progress_jam *p)
+{
+    return json_pack("{s:s, s:f, s:f, s:f, s:f, s:I, s:f, s:f, s:f}", "state",
+                     DEMQ_PROGRESS_JAMMING, "phi", p->phi, "pressure", p->pressure,
+                     "target_pressure", p->target_pressure, "fraction", p->fraction, "jam_step",
+                     (json_int_t)p->jam_step, "steps_per_s", p->steps_per_s, "eta_s", p->eta_s,
+                     "unix_time", p->unix_time);
+}
+
 int demq_checkpoint_name(char *out, size_t size, uint64_t step)
 {
     int len = snprintf(out, size, "ckpt-%012llu.h5", (unsigned long long)step);
