@@ -77,6 +77,8 @@ const char *demq_shown_state(json_t *j)
     const char *p = demq_str(json_object_get(j, "progress"), "state");
     if (!strcmp(demq_str(j, "state"), "running") && !strcmp(p, DEMQ_PROGRESS_STARTING))
         return "starting";
+    if (!strcmp(demq_str(j, "state"), "running") && !strcmp(p, DEMQ_PROGRESS_JAMMING))
+        return "jamming";
     return demq_str(j, "state");
 }
 

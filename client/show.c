@@ -62,9 +62,17 @@ static void show_progress(json_t *j)
         printf("  progress: starting (jamming the packing or loading it)\n");
         return;
     }
+    char eta[32];
+    if (!strcmp(demq_str(p, "state"), DEMQ_PROGRESS_JAMMING)) {
+        demq_fmt_eta(eta, sizeof eta, demq_num(p, "eta_s"));
+        printf("  progress: jamming the packing, phi %.5f, pressure %.4g (target %.4g), about "
+               "%.0f%% done, %.0f steps/s, ETA %s\n",
+               demq_num(p, "phi"), demq_num(p, "pressure"), demq_num(p, "target_pressure"),
+               100.0 * demq_num(p, "fraction"), demq_num(p, "steps_per_s"), eta);
+        return;
+    }
     long long done, total;
     demq_job_cycles(j, &done, &total);
-    char eta[32];
     demq_fmt_eta(eta, sizeof eta, demq_num(p, "eta_s"));
     printf("  progress: %s, cycle %lld/%lld, phi %.5f, pressure %.5g, %.0f steps/s, ETA %s\n",
            demq_str(p, "state"), done, total, demq_num(p, "phi"), demq_num(p, "pressure"),
