@@ -6,11 +6,12 @@
 
 #include "dem_core.h"
 
-/* Hot per-particle loops are compiled twice, for x86-64 baseline and for AVX-512 (x86-64-v4),
- * and the loader picks the version this CPU runs. Both do the same IEEE operations (the engine
- * is built without FMA contraction), so the results are the same bits. */
+/* Hot per-particle loops are compiled three times, for x86-64 baseline, AVX2 (x86-64-v3) and
+ * AVX-512 (x86-64-v4), and the loader picks the version this CPU runs. All do the same IEEE
+ * operations (the engine is built without FMA contraction), so the results are the same bits. */
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__AVX512F__)
-#define DEM_HOT_LOOP __attribute__((target_clones("arch=x86-64-v4", "default")))
+#define DEM_HOT_LOOP                                                                               \
+    __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define DEM_HOT_LOOP
 #endif

@@ -12,7 +12,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
-#define DEM_VERSION "0.1.0"
+#define DEM_VERSION "0.2.0"
 
 /* Error codes: 0 is success, every failure is negative. */
 enum {
@@ -186,6 +186,11 @@ int dem_system_check_state(struct dem_system *s);
  * springs and counters are kept; the next force evaluation rebuilds the list. */
 void dem_system_scale(struct dem_system *s, double factor);
 
+/* Changes the time step of a set-up system (law.dt and the integration factors derived from it,
+ * computed as dem_system_setup computes them). For relaxations that adapt their step (FIRE in
+ * jamming); the state is otherwise untouched. */
+void dem_system_set_dt(struct dem_system *s, double dt);
+
 /* Reorders the particles (every per-particle array, ids included) in the engine's order:
  * bands of a quarter of a large diameter in y, bottom to top, cells of that width in x within
  * a band (core_internal.h). Before dem_system_setup() only. */
@@ -208,6 +213,10 @@ int dem_system_run(struct dem_system *s, uint64_t n_steps);
  * first half kick + drift + wrap; then neighbour check and forces; then second half kick. */
 void dem_integrate_first(struct dem_system *s);
 void dem_integrate_second(struct dem_system *s);
+/* dem_integrate_second, then dem_integrate_first of the next step, in one pass (the same
+ * operations); returns 1 if some particle has now moved more than skin / 2 since the last
+ * list build (the check of dem_neigh_update, for dem_neigh_update_moved). */
+int dem_integrate_second_first(struct dem_system *s);
 int dem_system_forces(struct dem_system *s, int update_history);
 
 /* ---- neighbour list ------------------------------------------------------------------ */
@@ -216,6 +225,8 @@ int dem_system_forces(struct dem_system *s, int update_history);
 int dem_neigh_build(struct dem_system *s);
 /* Rebuilds when some particle moved more than skin / 2 since the last build. */
 int dem_neigh_update(struct dem_system *s);
+/* The same when that check is already made (moved: its outcome, dem_integrate_second_first). */
+int dem_neigh_update_moved(struct dem_system *s, int moved);
 void dem_neigh_release(struct dem_neigh *nl);
 /* Seconds on the monotonic clock (the engine's one clock). */
 double dem_clock_wall_s(void);
@@ -224,15 +235,22 @@ double dem_clock_wall_s(void);
 
 /* Clears and recomputes fx, fy, tq (and virial) from the current state. With update_history
  * the tangential springs advance by one time step; without it they are only read.
- * Two kernels compute it, with the same IEEE operations in the same order and so the same
- * bits: a portable scalar one and an AVX-512 one (one slice of rows per vector), chosen at run
- * time from the CPU; the environment variable DEMQ_KERNEL=scalar forces the portable one. */
+ * Three kernels compute it, with the same IEEE operations in the same order and so the same
+ * bits: a portable scalar one, an AVX2 one (four rows per vector) and an AVX-512 one (eight),
+ * chosen at run time from the CPU; the environment variable DEMQ_KERNEL (scalar, avx2,
+ * avx512) asks for one. */
 void dem_contact_forces(struct dem_system *s, int update_history);
-enum dem_kernel { DEM_KERNEL_AUTO, DEM_KERNEL_SCALAR, DEM_KERNEL_AVX512 };
-/* Selects the kernel for the whole process (AUTO: the fastest this CPU runs, unless
- * DEMQ_KERNEL says otherwise); returns the one in use. */
+enum dem_kernel { DEM_KERNEL_AUTO, DEM_KERNEL_SCALAR, DEM_KERNEL_AVX2, DEM_KERNEL_AVX512 };
+/* Selects the kernel for the whole process and returns the one in use: AUTO is DEMQ_KERNEL's
+ * if this CPU runs it, else the fastest this CPU runs; a kernel this CPU (or build) cannot run
+ * gives AUTO's choice. */
 enum dem_kernel dem_contact_kernel_select(enum dem_kernel k);
+/* 1 if this CPU runs kernel k (and it was built in). */
+int dem_contact_kernel_available(enum dem_kernel k);
+/* "scalar", "avx2" or "avx512": the kernel in use. */
 const char *dem_contact_kernel_name(void);
+/* The kernel of a name (as above), or DEM_KERNEL_AUTO for "auto"; -1 if unknown. */
+int dem_contact_kernel_parse(const char *name);
 
 /* Minimum-image separation in the periodic box (the one rule used by every module). */
 static inline void dem_box_min_image(const struct dem_box *b, double *dx, double *dy)
