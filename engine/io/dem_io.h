@@ -17,6 +17,10 @@ struct dem_frame {
     uint64_t step, cycle;
     double time, gamma, L, H;
     double phi, pressure, pressure_mean, sigma_xy, z, rattler_fraction, dx2;
+    /* the pressure band of the cycle the frame ends: min, 5th and 95th percentiles, max over
+     * its steps (NaN for a frame that ends no cycle; a trajectory written before 0.3.0 reads
+     * them as NaN) */
+    double pressure_min, pressure_p05, pressure_p95, pressure_max;
 };
 
 /* Frames are kept in memory and written out as whole, never-reopened segment files of

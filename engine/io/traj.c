@@ -151,6 +151,10 @@ static const struct scalar scalars[] = {
     {"z", offsetof(struct dem_frame, z)},
     {"rattler_fraction", offsetof(struct dem_frame, rattler_fraction)},
     {"dx2", offsetof(struct dem_frame, dx2)},
+    {"pressure_cycle_min", offsetof(struct dem_frame, pressure_min)},
+    {"pressure_cycle_p05", offsetof(struct dem_frame, pressure_p05)},
+    {"pressure_cycle_p95", offsetof(struct dem_frame, pressure_p95)},
+    {"pressure_cycle_max", offsetof(struct dem_frame, pressure_max)},
 };
 
 static int write_segment(struct dem_traj *t, const char *path)

@@ -163,6 +163,25 @@ static int open_segment(struct dem_trajread *r, size_t k, int is_first)
     return DEM_OK;
 }
 
+/* 1 if the dataset /a/b/value exists (each link of the path checked in turn). */
+static int has_dataset(struct dem_h5 *h, const char *path)
+{
+    char part[256];
+    for (const char *c = path + 1;; c++) {
+        if (*c != '/' && *c != '\0')
+            continue;
+        const size_t len = (size_t)(c - path);
+        if (len >= sizeof part)
+            return 0;
+        memcpy(part, path, len);
+        part[len] = '\0';
+        if (H5Lexists(h->file, part, H5P_DEFAULT) <= 0)
+            return 0;
+        if (*c == '\0')
+            return 1;
+    }
+}
+
 /* The scalars of every frame of the open segment, into r->frames. */
 static int read_scalars(struct dem_trajread *r)
 {
@@ -178,23 +197,33 @@ static int read_scalars(struct dem_trajread *r)
     static const struct {
         const char *name;
         size_t offset;
+        int is_optional; /* since 0.3.0: NaN in older trajectories */
     } cols[] = {
-        {"/observables/gamma/value", offsetof(struct dem_frame, gamma)},
-        {"/observables/H/value", offsetof(struct dem_frame, H)},
-        {"/observables/phi/value", offsetof(struct dem_frame, phi)},
-        {"/observables/pressure/value", offsetof(struct dem_frame, pressure)},
-        {"/observables/pressure_cycle_mean/value", offsetof(struct dem_frame, pressure_mean)},
-        {"/observables/sigma_xy/value", offsetof(struct dem_frame, sigma_xy)},
-        {"/observables/z/value", offsetof(struct dem_frame, z)},
-        {"/observables/rattler_fraction/value", offsetof(struct dem_frame, rattler_fraction)},
-        {"/observables/dx2/value", offsetof(struct dem_frame, dx2)},
-        {"/particles/all/position/time", offsetof(struct dem_frame, time)},
+        {"/observables/gamma/value", offsetof(struct dem_frame, gamma), 0},
+        {"/observables/H/value", offsetof(struct dem_frame, H), 0},
+        {"/observables/phi/value", offsetof(struct dem_frame, phi), 0},
+        {"/observables/pressure/value", offsetof(struct dem_frame, pressure), 0},
+        {"/observables/pressure_cycle_mean/value", offsetof(struct dem_frame, pressure_mean), 0},
+        {"/observables/sigma_xy/value", offsetof(struct dem_frame, sigma_xy), 0},
+        {"/observables/z/value", offsetof(struct dem_frame, z), 0},
+        {"/observables/rattler_fraction/value", offsetof(struct dem_frame, rattler_fraction), 0},
+        {"/observables/dx2/value", offsetof(struct dem_frame, dx2), 0},
+        {"/particles/all/position/time", offsetof(struct dem_frame, time), 0},
+        {"/observables/pressure_cycle_min/value", offsetof(struct dem_frame, pressure_min), 1},
+        {"/observables/pressure_cycle_p05/value", offsetof(struct dem_frame, pressure_p05), 1},
+        {"/observables/pressure_cycle_p95/value", offsetof(struct dem_frame, pressure_p95), 1},
+        {"/observables/pressure_cycle_max/value", offsetof(struct dem_frame, pressure_max), 1},
     };
     double *col = malloc((nf + 1) * 4 * sizeof *col);
     int64_t *icol = malloc((nf + 1) * sizeof *icol);
     int rc = col && icol ? DEM_OK : fail(r, DEM_ENOMEM, "out of memory");
     for (size_t q = 0; !rc && q < sizeof cols / sizeof cols[0]; q++) {
-        rc = dem_h5_read(h, cols[q].name, H5T_NATIVE_DOUBLE, nf, 0, col);
+        if (cols[q].is_optional && !has_dataset(h, cols[q].name)) {
+            for (size_t k = 0; k < nf; k++)
+                col[k] = NAN;
+        } else {
+            rc = dem_h5_read(h, cols[q].name, H5T_NATIVE_DOUBLE, nf, 0, col);
+        }
         for (size_t k = 0; !rc && k < nf; k++)
             memcpy((char *)&r->frames[k] + cols[q].offset, &col[k], sizeof(double));
     }

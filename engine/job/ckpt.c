@@ -92,17 +92,28 @@ struct scratch {
     struct dem_history hist;
 };
 
-#define FRAME_F64 11
+#define FRAME_F64 15
 
 static void frames_to_columns(const struct dem_frame *f, size_t m, uint64_t *fu, double *ff)
 {
     for (size_t k = 0; k < m; k++) {
         fu[2 * k] = f[k].step;
         fu[2 * k + 1] = f[k].cycle;
-        const double v[FRAME_F64] = {
-            f[k].time,     f[k].gamma,         f[k].L,        f[k].H, f[k].phi,
-            f[k].pressure, f[k].pressure_mean, f[k].sigma_xy, f[k].z, f[k].rattler_fraction,
-            f[k].dx2};
+        const double v[FRAME_F64] = {f[k].time,
+                                     f[k].gamma,
+                                     f[k].L,
+                                     f[k].H,
+                                     f[k].phi,
+                                     f[k].pressure,
+                                     f[k].pressure_mean,
+                                     f[k].sigma_xy,
+                                     f[k].z,
+                                     f[k].rattler_fraction,
+                                     f[k].dx2,
+                                     f[k].pressure_min,
+                                     f[k].pressure_p05,
+                                     f[k].pressure_p95,
+                                     f[k].pressure_max};
         memcpy(ff + FRAME_F64 * k, v, sizeof v);
     }
 }
@@ -123,11 +134,15 @@ static void columns_to_frames(const uint64_t *fu, const double *ff, size_t m, st
                                   .sigma_xy = v[7],
                                   .z = v[8],
                                   .rattler_fraction = v[9],
-                                  .dx2 = v[10]};
+                                  .dx2 = v[10],
+                                  .pressure_min = v[11],
+                                  .pressure_p05 = v[12],
+                                  .pressure_p95 = v[13],
+                                  .pressure_max = v[14]};
     }
 }
 
-#define MAX_FIELDS 80
+#define MAX_FIELDS 100
 
 /* Entry k of the table, if it fits (the caller refuses a table that did not). */
 static size_t add(struct field *f, size_t k, const char *name, enum kind kind, void *data,
@@ -207,6 +222,24 @@ static size_t table(struct dem_job *r, struct scratch *c, const struct sizes *z,
     F("gamma", K_F64, &sh->gamma, 1);
     F("p_mobile", K_F64, &sh->p_mobile, 1);
     F("sxy_mobile", K_F64, &sh->sxy_mobile, 1);
+    /* the pressure band: this cycle's and the run's (shear.c), P at the frames */
+    F("band_cycle_min", K_F64, &sh->band_cycle.min, 1);
+    F("band_cycle_max", K_F64, &sh->band_cycle.max, 1);
+    F("band_cycle_sum", K_F64, &sh->band_cycle.sum, 1);
+    F("band_cycle_n", K_U64, &sh->band_cycle.n, 1);
+    F("band_cycle_hist", K_U64, sh->band_cycle.hist, DEM_SHEAR_BAND_BINS);
+    F("band_all_min", K_F64, &sh->band_all.min, 1);
+    F("band_all_max", K_F64, &sh->band_all.max, 1);
+    F("band_all_sum", K_F64, &sh->band_all.sum, 1);
+    F("band_all_n", K_U64, &sh->band_all.n, 1);
+    F("band_all_hist", K_U64, sh->band_all.hist, DEM_SHEAR_BAND_BINS);
+    F("frame_p_min", K_F64, &sh->frame_p_min, 1);
+    F("frame_p_max", K_F64, &sh->frame_p_max, 1);
+    F("frame_p_sum", K_F64, &sh->frame_p_sum, 1);
+    F("n_frames", K_U64, &sh->n_frames, 1);
+    F("n_frames_within", K_U64, &sh->n_frames_within, 1);
+    F("n_cycles", K_U64, &sh->n_cycles, 1);
+    F("n_cycles_within", K_U64, &sh->n_cycles_within, 1);
     /* the job's pending output */
     F("prev_x", K_F64, r->prev_x, n);
     F("p_sum", K_F64, &r->p_sum, 1);
@@ -558,6 +591,7 @@ static int alloc_state(struct dem_job *r, struct scratch *c, const struct sizes 
     sh->bx0 = malloc((z->n_boundary + 1) * sizeof *sh->bx0);
     sh->bY = malloc((z->n_boundary + 1) * sizeof *sh->bY);
     r->prev_x = malloc((z->n + 1) * sizeof *r->prev_x);
+    rc |= dem_shear_alloc_bands(sh);
     c->hist.n = (size_t)z->n_contacts;
     c->hist.pair = malloc((2 * z->n_contacts + 1) * sizeof *c->hist.pair);
     c->hist.spring = malloc((2 * z->n_contacts + 1) * sizeof *c->hist.spring);

@@ -546,6 +546,35 @@ int dem_job_suspend(struct dem_job *j)
 
 /* ---- finishing: result.json --------------------------------------------------------------- */
 
+static json_t *num_or_null(double v)
+{
+    return isfinite(v) ? json_real(v) : json_null();
+}
+
+/* The pressure band of the whole run (schema/job.md): every step of every cycle, and the
+ * stroboscopic frames, against the target and the model's bands. */
+static json_t *pressure_band_json(const struct dem_shear *sh)
+{
+    const struct dem_shear_band *b = &sh->band_all;
+    const double P = sh->p.pressure;
+    static const double q[] = {0.001, 0.01, 0.05, 0.5, 0.95, 0.99, 0.999};
+    static const char *const qn[] = {"p001", "p01", "p05", "p50", "p95", "p99", "p999"};
+    json_t *in = json_pack(
+        "{s:o, s:o, s:o, s:I, s:I, s:I, s:f}", "min", num_or_null(b->n ? b->min : NAN), "max",
+        num_or_null(b->n ? b->max : NAN), "mean", num_or_null(b->n ? b->sum / (double)b->n : NAN),
+        "n_steps", (json_int_t)b->n, "n_cycles", (json_int_t)sh->n_cycles, "n_cycles_within",
+        (json_int_t)sh->n_cycles_within, "tolerance", DEM_SHEAR_CYCLE_TOL);
+    for (size_t k = 0; in && k < sizeof q / sizeof q[0]; k++)
+        json_object_set_new(in, qn[k], num_or_null(dem_shear_band_quantile(b, q[k], P)));
+    const double nf = (double)sh->n_frames;
+    json_t *fr = json_pack(
+        "{s:o, s:o, s:o, s:I, s:I, s:f}", "min", num_or_null(nf > 0 ? sh->frame_p_min : NAN), "max",
+        num_or_null(nf > 0 ? sh->frame_p_max : NAN), "mean",
+        num_or_null(nf > 0 ? sh->frame_p_sum / nf : NAN), "n_frames", (json_int_t)sh->n_frames,
+        "n_frames_within", (json_int_t)sh->n_frames_within, "tolerance", DEM_SHEAR_FRAME_TOL);
+    return json_pack("{s:f, s:o, s:o}", "target", P, "in_cycle", in, "frames", fr);
+}
+
 /* result.json: what the job ended at, and this process's share and costs. */
 static json_t *result_json(struct dem_job *j, const char *packing, double wall, double loop)
 {
@@ -573,6 +602,7 @@ static json_t *result_json(struct dem_job *j, const char *packing, double wall, 
                         json_integer((json_int_t)j->checkpoint_bytes));
     json_object_set_new(res, "ns_per_particle_step", json_real(per * loop));
     json_object_set_new(res, "threads", json_integer(dem_system_threads(&j->s)));
+    json_object_set_new(res, "pressure_band", pressure_band_json(sh));
     const double neigh = j->s.timing.neigh_s, forces = j->s.timing.forces_s;
     json_object_set_new(res, "split_ns_per_particle_step",
                         json_pack("{s:f, s:f, s:f, s:f}", "neighbour_list", per * neigh, "forces",

@@ -90,8 +90,9 @@ int dem_record_open_hires(struct dem_job *j)
     return DEM_OK;
 }
 
-/* The observables of the current state as a frame. */
-static int frame_of(const struct dem_job *j, struct dem_frame *f, double dx2)
+/* The observables of the current state as a frame; has_band: it ends a cycle, whose pressure
+ * band it carries (else NaN). */
+static int frame_of(const struct dem_job *j, struct dem_frame *f, double dx2, int has_band)
 {
     struct dem_coordination c;
     int rc = dem_shear_coordination(&j->sh, &j->s, &c);
@@ -111,6 +112,13 @@ static int frame_of(const struct dem_job *j, struct dem_frame *f, double dx2)
                             .z = c.z,
                             .rattler_fraction = c.rattler_fraction,
                             .dx2 = dx2};
+    const struct dem_shear_band *b = &j->sh.band_cycle;
+    const double P = j->sh.p.pressure;
+    const int ok = has_band && b->n > 0;
+    f->pressure_min = ok ? b->min : NAN;
+    f->pressure_p05 = ok ? dem_shear_band_quantile(b, 0.05, P) : NAN;
+    f->pressure_p95 = ok ? dem_shear_band_quantile(b, 0.95, P) : NAN;
+    f->pressure_max = ok ? b->max : NAN;
     return DEM_OK;
 }
 
@@ -142,7 +150,8 @@ int dem_record_strobe_frame(struct dem_job *j)
             j->prev_x[i] = unwrapped_x(&j->s, i);
     }
     struct dem_frame f;
-    if (frame_of(j, &f, is_start ? NAN : one_cycle_dx2(j)) || dem_traj_add(&j->strobe, &j->s, &f))
+    if (frame_of(j, &f, is_start ? NAN : one_cycle_dx2(j), !is_start) ||
+        dem_traj_add(&j->strobe, &j->s, &f))
         return traj_fail(j, &j->strobe);
     if (!is_start)
         j->last_p_mean = f.pressure_mean;
@@ -157,7 +166,7 @@ int dem_record_hires_due(const struct dem_job *j, uint64_t k)
 int dem_record_hires_frame(struct dem_job *j)
 {
     struct dem_frame f;
-    int rc = frame_of(j, &f, NAN);
+    int rc = frame_of(j, &f, NAN, 0);
     if (rc)
         return dem_jobdir_fail(j, rc == DEM_ENOMEM ? rc : DEM_EFAIL, "hires frame: %s",
                                dem_strerror(rc));

@@ -56,10 +56,28 @@ struct dem_shear_params {
     double pressure;      /* target pressure P */
     double inertial;      /* inertial number I: |gammadot| = I sqrt(P) (a = rho = 1) */
     double layer;         /* boundary layer thickness (default 4) */
-    double barostat_time; /* response time tau_p of the barostat; 0: sqrt(t_acoustic t_cycle) */
+    double barostat_time; /* response time tau_p of the barostat; 0: automatic (below) */
 };
+/* The automatic response time of the barostat (shear.c, docs/shear.md): the time the cell takes
+ * to shear by 5e-4 at gammadot, within [t_col, t_acoustic]. */
+double dem_shear_barostat_time(double gammadot, double t_col, double t_acoustic);
 void dem_shear_defaults(struct dem_shear_params *p);
 int dem_shear_check(const struct dem_shear_params *p, char *errmsg, size_t size);
+
+/* The pressure of the mobile disks over many steps (a cycle's, or the whole run's): extremes,
+ * sum and a histogram of P / P_target in DEM_SHEAR_BAND_BINS bins of DEM_SHEAR_BAND_WIDTH from
+ * 0 (values outside [0, 3) counted in the first or last bin), for percentiles to 0.1% of the
+ * target. */
+#define DEM_SHEAR_BAND_BINS 3000
+#define DEM_SHEAR_BAND_WIDTH 1e-3
+struct dem_shear_band {
+    double min, max, sum; /* of P (not divided by the target); min +inf, max -inf when empty */
+    uint64_t n;           /* steps counted */
+    uint64_t *hist;       /* DEM_SHEAR_BAND_BINS counts */
+};
+/* The value below which a fraction q of the counted steps lie (linear within a bin, clamped to
+ * [min, max]); NaN if empty. */
+double dem_shear_band_quantile(const struct dem_shear_band *b, double q, double p_target);
 
 struct dem_shear {
     struct dem_shear_params p;
@@ -82,7 +100,18 @@ struct dem_shear {
     /* measurements of the last force evaluation (derived from the state) */
     double gamma;                /* strain of the current state */
     double p_mobile, sxy_mobile; /* pressure and shear stress of the mobile disks */
+    /* the pressure band (state too: a checkpoint holds it). band_cycle: the steps of the
+     * current cycle, or of the last completed one until the next step starts a new one;
+     * band_all: every step of the run; frame_*: P at the stroboscopic frames (cycle ends) */
+    struct dem_shear_band band_cycle, band_all;
+    double frame_p_min, frame_p_max, frame_p_sum;
+    uint64_t n_frames, n_frames_within; /* frames, and those within DEM_SHEAR_FRAME_TOL of P */
+    uint64_t n_cycles, n_cycles_within; /* cycles, and those within DEM_SHEAR_CYCLE_TOL of P */
 };
+/* The bands the model specification asks for (MODEL.md 5): +-10% at every step of a cycle,
+ * +-3% at the stroboscopic frames. */
+#define DEM_SHEAR_CYCLE_TOL 0.10
+#define DEM_SHEAR_FRAME_TOL 0.03
 
 /* Turns a packing (system initialised and filled, not set up; positions in its periodic
  * L x L box) into the shear cell: marks the boundary disks and moves the box to the
@@ -105,5 +134,8 @@ int dem_shear_coordination(const struct dem_shear *sh, const struct dem_system *
                            struct dem_coordination *out);
 
 int dem_shear_escaped(const struct dem_shear *sh, const struct dem_system *s);
+/* The band histograms of a cell whose state is filled in another way (a checkpoint): 0 or
+ * DEM_ENOMEM. dem_shear_prepare() makes them; dem_shear_release() frees them. */
+int dem_shear_alloc_bands(struct dem_shear *sh);
 
 #endif

@@ -32,18 +32,25 @@
  * The barostat (proportional-integral on the strain rate of the cell):
  *     dH/dt = H (e + (1 / tau_i) int e dt),   e = (P_m - P) / (B_ref tau_p),  B_ref = k_n / 2,
  * explicit in time (H advances with the rate set after the previous force evaluation).
- * Proportional part: linearised about the target, P_m relaxes as exp(-t / tau) with
- * tau = tau_p B_ref / B, B the packing's bulk modulus; B_ref = k_n / 2 is the affine estimate
- * sum_c k_n l_c^2 / (4 A) for these packings (Z about 4, l_c about 2.4 a, phi about 0.84:
- * 0.52 k_n), so tau is about tau_p. Integral part, tau_i = 4 tau_p: while the packing compacts
- * or dilates at a steady rate, a proportional law alone holds P_m off the target by exactly
- * what drives that rate (B_ref tau_p (dH/dt) / H); the integral carries the rate instead, so
- * the cycle-mean pressure stays on target during aging too. With tau_i = 4 tau the loop is
- * critically damped (damping ratio sqrt(B / B_ref)). The default tau_p = sqrt(t_ac t_cycle), the
- * geometric mean of the acoustic time across the cell, t_ac = L / sqrt(k_n / rho), and the cycle
- * time: slower than sound crosses the cell, faster than the strain cycle, as MODEL.md asks. At the
- * paper's scale (N = 5000, L = 166, I = 2e-4, Gamma = 0.05) t_ac = 166, t_cycle = 15,800 and tau_p
- * = 1,620.
+ * Proportional part: an error Delta P moves the walls at the strain rate that would remove it in
+ * tau_p if the packing answered affinely with the bulk modulus B_ref (the affine estimate
+ * sum_c k_n l_c^2 / (4 A) for these packings: Z about 4, l_c about 2.4 a, phi about 0.84: 0.52
+ * k_n). Integral part, tau_i = 4 tau_p: while the packing compacts or dilates at a steady rate
+ * the integral carries that rate, so that P_m is not held off the target to drive it.
+ *
+ * Its response time (docs/shear.md has the measurements behind it): the pressure must hold
+ * within +-10% at every step of a cycle and +-3% at the frames (MODEL.md 5). Under shear the
+ * packing dilates and contracts at a strain rate beta gammadot (beta, the dilatancy, measured
+ * at about 0.25), and a proportional law lags by Delta P / P = (B / P) beta gammadot tau_p: the
+ * error is set by the strain the cell shears through in tau_p, not by the time. So
+ *     tau_p = kappa_p / gammadot,   kappa_p = 5e-4 (BAROSTAT_STRAIN),
+ * clamped to [t_col, t_ac]: the walls never answer faster than a collision (t_col, 4.03, so that
+ * they do not follow single contacts' oscillations) and never slower than sound crosses the cell
+ * (t_ac = L / sqrt(k_n / rho)). Faster than t_ac is stable because P_m includes the
+ * mobile-boundary contacts, which feel a wall at once: the loop has no acoustic delay at high
+ * frequency. At the paper's scale (N = 5000, I = 2e-4) tau_p = 39.5 (t_ac = 166); at I = 2e-3,
+ * t_col. (Until 0.3.0 the default was sqrt(t_ac t_cycle), 150-1600: the pressure swung by
+ * -40% / +50% inside a cycle at I = 2e-3.)
  */
 #include <math.h>
 #include <stdlib.h>
@@ -53,6 +60,13 @@
 
 #define BAROSTAT_B_REF 0.5    /* x k_n, see above */
 #define BAROSTAT_INTEGRAL 4.0 /* tau_i / tau_p, see above */
+#define BAROSTAT_STRAIN 5e-4  /* kappa_p: the strain the cell shears through in tau_p */
+
+double dem_shear_barostat_time(double gammadot, double t_col, double t_acoustic)
+{
+    const double t = BAROSTAT_STRAIN / gammadot;
+    return t < t_col ? t_col : t > t_acoustic ? t_acoustic : t;
+}
 
 void dem_shear_defaults(struct dem_shear_params *p)
 {
@@ -86,8 +100,78 @@ void dem_shear_release(struct dem_shear *sh)
     free(sh->boundary);
     free(sh->bx0);
     free(sh->bY);
+    free(sh->band_cycle.hist);
+    free(sh->band_all.hist);
     sh->boundary = NULL;
     sh->bx0 = sh->bY = NULL;
+    sh->band_cycle.hist = sh->band_all.hist = NULL;
+}
+
+/* ---- the pressure band ---------------------------------------------------------------- */
+
+static void band_reset(struct dem_shear_band *b)
+{
+    b->min = INFINITY;
+    b->max = -INFINITY;
+    b->sum = 0.0;
+    b->n = 0;
+    memset(b->hist, 0, DEM_SHEAR_BAND_BINS * sizeof *b->hist);
+}
+
+static void band_add(struct dem_shear_band *b, double p, double p_target)
+{
+    const double u = floor(p / (p_target * DEM_SHEAR_BAND_WIDTH));
+    const size_t k = !(u >= 0.0)                ? 0
+                     : u >= DEM_SHEAR_BAND_BINS ? DEM_SHEAR_BAND_BINS - 1
+                                                : (size_t)u;
+    b->hist[k]++;
+    b->min = p < b->min ? p : b->min;
+    b->max = p > b->max ? p : b->max;
+    b->sum += p;
+    b->n++;
+}
+
+double dem_shear_band_quantile(const struct dem_shear_band *b, double q, double p_target)
+{
+    if (!b->n || !b->hist)
+        return NAN;
+    const double want = q * (double)b->n;
+    double below = 0.0, v = b->max;
+    for (size_t k = 0; k < DEM_SHEAR_BAND_BINS; k++) {
+        const double c = (double)b->hist[k];
+        if (c > 0.0 && below + c >= want) {
+            v = ((double)k + (want - below) / c) * DEM_SHEAR_BAND_WIDTH * p_target;
+            break;
+        }
+        below += c;
+    }
+    return v < b->min ? b->min : v > b->max ? b->max : v;
+}
+
+int dem_shear_alloc_bands(struct dem_shear *sh)
+{
+    sh->band_cycle.hist = malloc(DEM_SHEAR_BAND_BINS * sizeof *sh->band_cycle.hist);
+    sh->band_all.hist = malloc(DEM_SHEAR_BAND_BINS * sizeof *sh->band_all.hist);
+    if (!sh->band_cycle.hist || !sh->band_all.hist)
+        return DEM_ENOMEM;
+    band_reset(&sh->band_cycle);
+    band_reset(&sh->band_all);
+    return DEM_OK;
+}
+
+/* After the step that completed a cycle: its band and its frame's pressure. */
+static void band_cycle_end(struct dem_shear *sh)
+{
+    const double P = sh->p.pressure, pm = sh->p_mobile;
+    const struct dem_shear_band *c = &sh->band_cycle;
+    sh->n_cycles++;
+    sh->n_cycles_within +=
+        c->min >= (1.0 - DEM_SHEAR_CYCLE_TOL) * P && c->max <= (1.0 + DEM_SHEAR_CYCLE_TOL) * P;
+    sh->frame_p_min = sh->n_frames && sh->frame_p_min < pm ? sh->frame_p_min : pm;
+    sh->frame_p_max = sh->n_frames && sh->frame_p_max > pm ? sh->frame_p_max : pm;
+    sh->frame_p_sum += pm;
+    sh->n_frames++;
+    sh->n_frames_within += fabs(pm - P) <= DEM_SHEAR_FRAME_TOL * P;
 }
 
 static double wrap_into(double x, double lo, double l)
@@ -148,7 +232,7 @@ int dem_shear_prepare(struct dem_shear *sh, struct dem_system *s, const struct d
     sh->boundary = malloc((nb + 1) * sizeof *sh->boundary);
     sh->bx0 = malloc((nb + 1) * sizeof *sh->bx0);
     sh->bY = malloc((nb + 1) * sizeof *sh->bY);
-    if (!sh->boundary || !sh->bx0 || !sh->bY) {
+    if (!sh->boundary || !sh->bx0 || !sh->bY || dem_shear_alloc_bands(sh)) {
         dem_shear_release(sh);
         snprintf(s->errmsg, sizeof s->errmsg, "out of memory");
         return DEM_ENOMEM;
@@ -182,7 +266,9 @@ int dem_shear_prepare(struct dem_shear *sh, struct dem_system *s, const struct d
     sh->dgamma = p->gamma_amp / nq;
     sh->t_acoustic = sh->L / sqrt(s->law.kn);
     sh->t_cycle = 4.0 * nq * dt;
-    sh->tau_p = p->barostat_time > 0.0 ? p->barostat_time : sqrt(sh->t_acoustic * sh->t_cycle);
+    sh->tau_p = p->barostat_time > 0.0
+                    ? p->barostat_time
+                    : dem_shear_barostat_time(rate, dt / DEM_DT_FRACTION, sh->t_acoustic);
     sh->H = sh->H0;
     sh->hdot = 0.0;
     sh->hrate_integral = 0.0;
@@ -258,6 +344,8 @@ int dem_shear_step(struct dem_shear *sh, struct dem_system *s)
     const double sign = k1 <= q ? 1.0 : (k1 <= 3 * q ? -1.0 : 1.0);
     const double gamma = dem_shear_gamma_at(sh, k1);
 
+    if (sh->k == 0)
+        band_reset(&sh->band_cycle); /* a new cycle */
     dem_integrate_first(s);
     sh->H += dt * sh->hdot;
     drive(sh, s, gamma, sign * sh->dgamma / dt);
@@ -277,6 +365,10 @@ int dem_shear_step(struct dem_shear *sh, struct dem_system *s)
     }
     sh->gamma = gamma;
     measure(sh, s, dt);
+    band_add(&sh->band_cycle, sh->p_mobile, sh->p.pressure);
+    band_add(&sh->band_all, sh->p_mobile, sh->p.pressure);
+    if (completed)
+        band_cycle_end(sh);
     if (!isfinite(sh->H) || !(sh->H > 0.0)) {
         snprintf(s->errmsg, sizeof s->errmsg, "the barostat lost the cell (H = %g at step %llu)",
                  sh->H, (unsigned long long)s->step);

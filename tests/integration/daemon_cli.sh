@@ -27,7 +27,7 @@ expect 69 "is in use by another demqd (pid $dpid)" -- "$demqd" --state-dir "$sta
 check [ "$(stat -c %a "$sock")" = 600 ]
 check [ -f "$state/demq.db" ] && check [ -f "$state/demqd.log" ] && check [ -d "$state/jobs" ]
 check [ "$("$py" -c 'import sqlite3,sys; print(sqlite3.connect(sys.argv[1]).execute("PRAGMA journal_mode").fetchone()[0])' "$state/demq.db")" = wal ]
-check [ "$(curl -s --unix-socket "$sock" http://x/v1/status | "$py" -c 'import json,sys; print(json.load(sys.stdin)["engine_version"])')" = 0.1.0 ]
+check [ "$(curl -s --unix-socket "$sock" http://x/v1/status | "$py" -c 'import json,sys; print(json.load(sys.stdin)["engine_version"])')" = 0.3.0 ]
 
 echo "== bad requests: 4xx JSON, and the daemon keeps serving =="
 # req_status WANT BODY: POST /v1/jobs answers WANT with an "error"

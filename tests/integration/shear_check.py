@@ -96,6 +96,31 @@ def main():
     print("  after the first cycle: largest deviation %.2f%% (band +-5%%)" % (100 * abs(dev).max()))
     check(abs(dev).max() <= 0.05, "cycle-mean pressure within +-5% after the first cycle")
 
+    # the pressure band (engine 0.3.0): every cycle within +-10% at every step and +-3% at the
+    # frames (MODEL.md 5; N = 256 reaches it too, docs/shear.md), and result.json's summary is
+    # the trajectory's per-cycle band
+    lo, hi = obs["pressure_cycle_min"], obs["pressure_cycle_max"]
+    p05, p95 = obs["pressure_cycle_p05"], obs["pressure_cycle_p95"]
+    check(np.all(np.isnan([lo[0], hi[0], p05[0], p95[0]])), "frame 0 has no cycle band")
+    check(np.all((lo[1:] <= p05[1:]) & (p05[1:] <= p95[1:]) & (p95[1:] <= hi[1:])),
+          "min <= p05 <= p95 <= max in every cycle")
+    print("  in-cycle band / target: %.4f .. %.4f (cycle 1: %.4f .. %.4f); frames %.4f .. %.4f"
+          % (lo[1:].min() / target, hi[1:].max() / target, lo[1] / target, hi[1] / target,
+             obs["pressure"][1:].min() / target, obs["pressure"][1:].max() / target))
+    check(lo[1:].min() >= 0.9 * target and hi[1:].max() <= 1.1 * target,
+          "pressure within +-10% at every step of every cycle")
+    check(np.all(abs(obs["pressure"][1:] / target - 1.0) <= 0.03),
+          "pressure within +-3% at every stroboscopic frame")
+    band = result["pressure_band"]
+    ic, fr = band["in_cycle"], band["frames"]
+    check(band["target"] == target and ic["min"] == lo[1:].min() and ic["max"] == hi[1:].max()
+          and ic["n_cycles"] == cycles and ic["n_cycles_within"] == cycles
+          and ic["min"] <= ic["p001"] <= ic["p05"] <= ic["p50"] <= ic["p95"] <= ic["p999"]
+          <= ic["max"], "result.json in-cycle band %s" % ic)
+    check(fr["min"] == obs["pressure"][1:].min() and fr["max"] == obs["pressure"][1:].max()
+          and fr["n_frames"] == cycles and fr["n_frames_within"] == cycles,
+          "result.json frame band %s" % fr)
+
     phi = obs["phi"]
     print("  phi(t_w): t=1 %.5f, t=5 %.5f, t=10 %.5f, last %.5f" % (phi[1], phi[5], phi[10], phi[-1]))
     check(phi[10] > phi[1] + 1e-4 and phi[-1] > phi[1] + 1e-4,

@@ -39,7 +39,9 @@ assert "running" in states and states[-1] == "finished", states
 assert all("cycle" in l and "phi" in l and "eta_s" in l for l in lines if l["state"] == "running")
 PY
 
-# a dilute cell (a 16 x 16 lattice of spacing 5, no contacts): no non-affine motion
+# a dilute cell (a 16 x 16 lattice of spacing 5, no contacts): no non-affine motion. The drive,
+# not the barostat, is under test: a slow barostat keeps the lattice apart (the default, seeing
+# no pressure, closes the cell within a cycle, as a barostat should; test_shear does the same)
 "$py" - <<'PY'
 n, a = 16, 5.0
 with open("dilute.data", "w") as f:
@@ -51,7 +53,7 @@ with open("dilute.data", "w") as f:
                                           (i % n + 0.5) * a, (i // n + 0.5) * a))
 PY
 expect 0 "" -- "$engine" run --job-dir dilute --mu 0.3 --seed 1 --packing dilute.data \
-  --gamma 0.03 --inertial-number 1e-2 --cycles 2
+  --gamma 0.03 --inertial-number 1e-2 --cycles 2 --barostat-time 1e4
 pycheck dilute dilute
 
 # bad parameters: 65; usage: 64; nothing is written for them

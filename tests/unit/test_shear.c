@@ -55,8 +55,15 @@ static void test_strain_path(void)
     }
     CHECK(monotone);
     CHECK(fabs(sh.dgamma / s.law.dt / (1e-2 * sqrt(4e-3)) - 1.0) < 0.5 / (double)q);
-    /* the barostat's window: acoustic time < tau_p < cycle time */
-    CHECK(sh.t_acoustic < sh.tau_p && sh.tau_p < sh.t_cycle);
+    /* the barostat's response time: the time to shear by 5e-4, within [t_col, t_acoustic] */
+    const double t_col = s.law.dt / DEM_DT_FRACTION, gd = 1e-2 * sqrt(4e-3);
+    NOTE("tau_p %.4g (t_col %.4g, 5e-4 / gammadot %.4g, t_acoustic %.4g)", sh.tau_p, t_col,
+         5e-4 / gd, sh.t_acoustic);
+    CHECK(sh.tau_p >= t_col && sh.tau_p <= sh.t_acoustic);
+    CHECK_NEAR(dem_shear_barostat_time(1e-2 * sqrt(4e-3), t_col, 1e9), t_col, 0.0);
+    CHECK_NEAR(dem_shear_barostat_time(2e-4 * sqrt(4e-3), t_col, 1e9), 5e-4 / (2e-4 * sqrt(4e-3)),
+               1e-12);
+    CHECK_NEAR(dem_shear_barostat_time(2e-5 * sqrt(4e-3), t_col, 166.0), 166.0, 0.0);
     dem_shear_release(&sh);
     dem_system_release(&s);
 }
@@ -83,6 +90,9 @@ static void test_dilute(void)
     dem_shear_defaults(&p);
     p.gamma_amp = 0.03; /* the side layers shift by at most 1.2 a: the gaps are 2.2 a */
     p.inertial = 1e-2;
+    /* the drive, not the barostat, is under test: a slow one keeps the lattice apart (the
+     * default, seeing no pressure, closes the cell within the cycle, as a barostat should) */
+    p.barostat_time = 1e4;
     CHECK_EQ_INT(dem_shear_prepare(&sh, &s, &p), DEM_OK);
     CHECK_EQ_INT(dem_system_setup(&s, 0.3), DEM_OK);
     CHECK_EQ_INT(dem_shear_start(&sh, &s), DEM_OK);
@@ -187,6 +197,152 @@ static void test_dense_cell(void)
     dem_system_release(&js);
 }
 
+/* ---- the barostat: the pressure band and no motion of its own ---------------------------- */
+
+/* A shear cell of a jammed packing (tests/data/shear: `demq-engine jam --n 256 --seed 1` at
+ * mu = 0 and 0.5, P = 4e-3, springs kept), amplitude Gamma at I = 2e-3; barostat_time T (0: the
+ * default; < 0: the law of 0.1.0, sqrt(t_acoustic t_cycle)). */
+struct cell {
+    struct dem_system s;
+    struct dem_shear sh;
+    double *x0; /* unwrapped x at the last cycle's start */
+};
+
+static void cell_open(struct cell *c, const char *packing, double gamma, double barostat_time)
+{
+    char path[1024];
+    snprintf(path, sizeof path, "%s/%s", DEMQ_SHEAR_DATA, packing);
+    struct dem_history hist;
+    CHECK_EQ_INT(dem_packing_load(&c->s, path, &hist), DEM_OK);
+    const double mu = strstr(packing, "mu0.5") ? 0.5 : 0.0;
+    dem_law_paper(&c->s.law, mu);
+    struct dem_shear_params p;
+    dem_shear_defaults(&p);
+    p.gamma_amp = gamma;
+    p.inertial = 2e-3;
+    p.barostat_time = barostat_time > 0.0 ? barostat_time : 0.0;
+    CHECK_EQ_INT(dem_shear_prepare(&c->sh, &c->s, &p), DEM_OK);
+    if (barostat_time < 0.0)
+        c->sh.tau_p = sqrt(c->sh.t_acoustic * c->sh.t_cycle);
+    CHECK_EQ_INT(dem_system_setup_history(&c->s, 0.3, &hist), DEM_OK);
+    CHECK_EQ_INT(dem_shear_start(&c->sh, &c->s), DEM_OK);
+    c->x0 = malloc(c->s.n * sizeof *c->x0);
+    dem_history_release(&hist);
+}
+
+static void cell_close(struct cell *c)
+{
+    free(c->x0);
+    dem_shear_release(&c->sh);
+    dem_system_release(&c->s);
+}
+
+/* One cycle; returns Dx2(1) of the mobile disks over it. */
+static double cell_cycle(struct cell *c)
+{
+    struct dem_system *s = &c->s;
+    for (size_t i = 0; i < s->n; i++)
+        c->x0[i] = s->x[i] + s->ix[i] * s->box.lx;
+    int rc = 0;
+    while (rc == 0)
+        rc = dem_shear_step(&c->sh, s);
+    CHECK_EQ_INT(rc, 1);
+    double sum = 0.0;
+    size_t m = 0;
+    for (size_t i = 0; i < s->n; i++)
+        if (!s->is_driven[i]) {
+            const double d = s->x[i] + s->ix[i] * s->box.lx - c->x0[i];
+            sum += d * d;
+            m++;
+        }
+    return sum / (double)m;
+}
+
+/* The worst relative deviations from P over `cycles` cycles after `warm` ones: in-cycle (every
+ * step: below and above) and at the frames (gamma = 0 at the cycles' ends). */
+struct band {
+    double lo, hi, frame;
+};
+
+static struct band band_of(const char *packing, double gamma, double barostat_time, int warm,
+                           int cycles)
+{
+    struct cell c;
+    cell_open(&c, packing, gamma, barostat_time);
+    for (int k = 0; k < warm; k++)
+        cell_cycle(&c);
+    const double P = c.sh.p.pressure;
+    struct band b = {0.0, 0.0, 0.0};
+    for (int k = 0; k < cycles; k++) {
+        cell_cycle(&c);
+        const double lo = c.sh.band_cycle.min / P - 1.0, hi = c.sh.band_cycle.max / P - 1.0;
+        const double fr = fabs(c.sh.p_mobile / P - 1.0);
+        b.lo = lo < b.lo ? lo : b.lo;
+        b.hi = hi > b.hi ? hi : b.hi;
+        b.frame = fr > b.frame ? fr : b.frame;
+    }
+    NOTE("%s, Gamma %g, tau_p %.4g: in-cycle [%+.1f%%, %+.1f%%], frames within %.2f%% "
+         "(cycles %d-%d)",
+         packing, gamma, c.sh.tau_p, 100.0 * b.lo, 100.0 * b.hi, 100.0 * b.frame, warm + 1,
+         warm + cycles);
+    cell_close(&c);
+    return b;
+}
+
+/* The model's bands (MODEL.md 5: +-10% in the cycle, +-3% at the frames), asserted at N = 256,
+ * which the default barostat reaches (docs/shear.md: -3% / +2% measured at N = 256); the law
+ * of 0.1.0 (tau_p = sqrt(t_ac t_cycle), 155 here) fails both, which shows the test can. */
+static void test_pressure_band(void)
+{
+    const char *packing[2] = {"jam256-mu0-s1.h5", "jam256-mu0.5-s1.h5"};
+    for (int k = 0; k < 2; k++) {
+        const struct band now = band_of(packing[k], 0.05, 0.0, 0, 2);
+        CHECK(now.lo >= -DEM_SHEAR_CYCLE_TOL && now.hi <= DEM_SHEAR_CYCLE_TOL);
+        CHECK(now.frame <= DEM_SHEAR_FRAME_TOL);
+        const struct band old = band_of(packing[k], 0.05, -1.0, 0, 2);
+        CHECK(old.lo < -DEM_SHEAR_CYCLE_TOL || old.hi > DEM_SHEAR_CYCLE_TOL);
+        CHECK(old.frame > DEM_SHEAR_FRAME_TOL);
+    }
+}
+
+/* No motion of its own: in a reversible case (small Gamma, friction) Dx2(1) with the barostat
+ * is what it is with the cell's height held fixed from the same state on. The same comparison
+ * tells a barostat that does inject motion: one that answers faster than a collision (tau_p =
+ * t_col / 8) and so follows the contacts' oscillations. */
+static void test_no_injection(void)
+{
+    struct cell a, b, c;
+    cell_open(&a, "jam256-mu0.5-s1.h5", 0.005, 0.0);
+    cell_open(&b, "jam256-mu0.5-s1.h5", 0.005, 0.0);
+    cell_open(&c, "jam256-mu0.5-s1.h5", 0.005, 0.0);
+    for (int k = 0; k < 2; k++) {
+        cell_cycle(&a);
+        cell_cycle(&b);
+        cell_cycle(&c);
+    }
+    CHECK(a.sh.H == b.sh.H && a.sh.H == c.sh.H); /* the same run so far */
+    b.sh.tau_p = 1e300;                          /* from here on: H fixed */
+    b.sh.hrate_integral = 0.0;
+    b.sh.hdot = 0.0;
+    c.sh.tau_p = a.sh.tau_p / 8.0; /* from here on: too fast */
+    c.sh.hrate_integral *= 8.0;    /* the same rate carried */
+    double da = 0.0, db = 0.0, dc = 0.0;
+    for (int k = 0; k < 2; k++) {
+        da = cell_cycle(&a);
+        db = cell_cycle(&b);
+        dc = cell_cycle(&c);
+        NOTE("reversible case (mu 0.5, Gamma 0.005), cycle %d: Dx2(1) %.3g with the barostat, "
+             "%.3g at fixed H, %.3g with tau_p / 8 (H / H0 %.6f, %.6f, %.6f; P %.4g, %.4g, %.4g)",
+             k + 3, da, db, dc, a.sh.H / a.sh.H0, b.sh.H / b.sh.H0, c.sh.H / c.sh.H0, a.sh.p_mobile,
+             b.sh.p_mobile, c.sh.p_mobile);
+    }
+    CHECK(da <= 2.0 * db);
+    CHECK(dc > 2.0 * db); /* the comparison can fail */
+    cell_close(&a);
+    cell_close(&b);
+    cell_close(&c);
+}
+
 /* three disks in a row: fixed - mobile - mobile, plus a fixed disk touching only the fixed
  * one. With min_contacts 1 both mobile disks stay: z = (2 + 1) / 2 (the middle disk touches
  * the fixed one and the end one). With min_contacts 2 the end disk (1 contact) goes, which
@@ -242,6 +398,8 @@ int main(void)
     test_strain_path();
     test_dilute();
     test_dense_cell();
+    test_pressure_band();
+    test_no_injection();
     test_coordination_fixed();
     test_too_small();
     return CHECK_SUMMARY();
