@@ -55,13 +55,15 @@ static void *zalloc(size_t count, size_t size)
 
 void dem_analysis_release(struct dem_analysis *a)
 {
-    double **d[] = {&a->radius,   &a->phi,        &a->dx2,     &a->m,         &a->m_xy,
-                    &a->alpha2,   &a->p_dx_gt3,   &a->dr2_cg,  &a->cluster,   &a->z,
-                    &a->pressure, &a->map,        &a->ring,    &a->dx,        &a->dy,
-                    &a->dxp,      &a->dyp,        &a->zero,    &a->cgx,       &a->cgy,
-                    &a->cg2,      &a->origin_pos, &a->msd,     &a->vor_mean,  &a->vor_global,
-                    &a->vor_hist, &a->px,         &a->py,      &a->dx2_s15,   &a->dx2_s50,
-                    &a->m_s15,    &a->m_s50,      &a->m_fig2d, &a->win_level, &a->msd_stationary};
+    double **d[] = {
+        &a->radius,      &a->phi,         &a->dx2,         &a->m,          &a->m_xy,
+        &a->alpha2,      &a->p_dx_gt3,    &a->dr2_cg,      &a->cluster,    &a->z,
+        &a->pressure,    &a->map,         &a->ring,        &a->dx,         &a->dy,
+        &a->dxp,         &a->dyp,         &a->zero,        &a->cgx,        &a->cgy,
+        &a->cg2,         &a->origin_pos,  &a->msd,         &a->vor_mean,   &a->vor_global,
+        &a->vor_hist,    &a->px,          &a->py,          &a->dx2_s15,    &a->dx2_s50,
+        &a->m_s15,       &a->m_s50,       &a->m_fig2d,     &a->win_level,  &a->msd_stationary,
+        &a->p_cycle_min, &a->p_cycle_p05, &a->p_cycle_p95, &a->p_cycle_max};
     for (size_t k = 0; k < sizeof d / sizeof d[0]; k++) {
         free(*d[k]);
         *d[k] = NULL;
@@ -180,8 +182,9 @@ static int check_opts(const struct dem_analysis_opts *o)
 static int alloc_series(struct dem_analysis *a)
 {
     const size_t T = (size_t)a->n_frames, n = a->n;
-    double **s[] = {&a->phi,      &a->dx2,    &a->m,       &a->m_xy, &a->alpha2,
-                    &a->p_dx_gt3, &a->dr2_cg, &a->cluster, &a->z,    &a->pressure};
+    double **s[] = {&a->phi,         &a->dx2,         &a->m,           &a->m_xy,       &a->alpha2,
+                    &a->p_dx_gt3,    &a->dr2_cg,      &a->cluster,     &a->z,          &a->pressure,
+                    &a->p_cycle_min, &a->p_cycle_p05, &a->p_cycle_p95, &a->p_cycle_max};
     for (size_t k = 0; k < sizeof s / sizeof s[0]; k++) {
         *s[k] = zalloc(T, sizeof(double));
         if (!*s[k])
@@ -436,6 +439,10 @@ int dem_analysis_frame(struct dem_analysis *a, uint64_t t, const double *pos,
     a->phi[t] = f->phi;
     a->z[t] = f->z;
     a->pressure[t] = f->pressure;
+    a->p_cycle_min[t] = f->pressure_min;
+    a->p_cycle_p05[t] = f->pressure_p05;
+    a->p_cycle_p95[t] = f->pressure_p95;
+    a->p_cycle_max[t] = f->pressure_max;
     int rc = DEM_OK;
     if (t >= 1)
         rc = one_cycle(a, t);
@@ -648,6 +655,10 @@ static const struct column columns[] = {
     COL("cluster", cluster),
     COL("z", z),
     COL("pressure", pressure),
+    COL("pressure_cycle_min", p_cycle_min),
+    COL("pressure_cycle_p05", p_cycle_p05),
+    COL("pressure_cycle_p95", p_cycle_p95),
+    COL("pressure_cycle_max", p_cycle_max),
 };
 
 static const double *column(const struct dem_analysis *a, size_t k)
@@ -668,6 +679,41 @@ static void write_cycles(const struct dem_analysis *a, struct dem_h5 *h, int64_t
         snprintf(name, sizeof name, "/cycles/%s", columns[k].name);
         dem_h5_write(h, name, H5T_NATIVE_DOUBLE, T, 0, column(a, k));
     }
+}
+
+/* The pressure band of the run (attributes of /cycles): the extremes over every cycle's
+ * steps and over the frames, relative to the target p_target, and how many cycles and frames
+ * hold the model's bands (MODEL.md 5: 10% in the cycle, 3% at the frames). */
+static void write_pressure_band(const struct dem_analysis *a, struct dem_h5 *h, double p_target)
+{
+    double lo = INFINITY, hi = -INFINITY, flo = INFINITY, fhi = -INFINITY;
+    uint64_t n_cycles = 0, n_within = 0, n_frames = 0, n_frames_within = 0;
+    for (uint64_t t = 1; t < a->n_seen; t++) {
+        const double mn = a->p_cycle_min[t] / p_target - 1.0;
+        const double mx = a->p_cycle_max[t] / p_target - 1.0;
+        const double f = a->pressure[t] / p_target - 1.0;
+        if (isfinite(mn) && isfinite(mx)) {
+            lo = mn < lo ? mn : lo;
+            hi = mx > hi ? mx : hi;
+            n_cycles++;
+            n_within += mn >= -0.10 && mx <= 0.10;
+        }
+        if (isfinite(f)) {
+            flo = f < flo ? f : flo;
+            fhi = f > fhi ? f : fhi;
+            n_frames++;
+            n_frames_within += fabs(f) <= 0.03;
+        }
+    }
+    dem_h5_attr_double(h, "/cycles", "pressure_target", p_target);
+    dem_h5_attr_double(h, "/cycles", "pressure_band_lo", n_cycles ? lo : NAN);
+    dem_h5_attr_double(h, "/cycles", "pressure_band_hi", n_cycles ? hi : NAN);
+    dem_h5_attr_u64(h, "/cycles", "pressure_band_n_cycles", n_cycles);
+    dem_h5_attr_u64(h, "/cycles", "pressure_band_n_cycles_within", n_within);
+    dem_h5_attr_double(h, "/cycles", "pressure_frames_lo", n_frames ? flo : NAN);
+    dem_h5_attr_double(h, "/cycles", "pressure_frames_hi", n_frames ? fhi : NAN);
+    dem_h5_attr_u64(h, "/cycles", "pressure_frames_n", n_frames);
+    dem_h5_attr_u64(h, "/cycles", "pressure_frames_n_within", n_frames_within);
 }
 
 static int write_vanhove(const struct dem_analysis *a, struct dem_h5 *h)
@@ -808,6 +854,7 @@ int dem_analysis_write(struct dem_analysis *a, const char *path, const double *p
             dem_h5_attr_double(&h, "/parameters", dem_traj_param_names[q], param[q]);
         write_settings(a, &h);
         write_cycles(a, &h, tw);
+        write_pressure_band(a, &h, param[DEM_TRAJ_PRESSURE]);
         rc = write_vanhove(a, &h);
     }
     if (!rc) {

@@ -215,6 +215,8 @@ struct dem_analysis {
     uint8_t *is_mobile;
     /* per cycle t_w */
     double *phi, *dx2, *m, *m_xy, *alpha2, *p_dx_gt3, *dr2_cg, *cluster, *z, *pressure;
+    /* the pressure band of the cycle that ends at frame t_w (the trajectory's, NaN at 0) */
+    double *p_cycle_min, *p_cycle_p05, *p_cycle_p95, *p_cycle_max;
     double *dx2_s15, *dx2_s50, *m_s15, *m_s50, *m_fig2d; /* after finish */
     double *map;                                         /* n_frames x map_bins */
     /* G_s of cycles after the transient, and its tail fit */

@@ -18,6 +18,10 @@ from .table import Table
 # (gamma is left out: it is 0 in every stroboscopic frame)
 TRAJ_OBSERVABLES = ("H", "phi", "pressure", "pressure_cycle_mean", "sigma_xy", "z",
                     "rattler_fraction")
+# since engine 0.3.0: the pressure band of the cycle that ends at the frame (NaN at frame 0;
+# a trajectory of an older engine has none: read as NaN)
+TRAJ_BAND = ("pressure_cycle_min", "pressure_cycle_p05", "pressure_cycle_p95",
+             "pressure_cycle_max")
 # the per-cycle columns of analysis.h5 that the trajectory does not have
 ANALYSIS_ONLY = ("dx2_s15", "dx2_s50", "M", "M_s15", "M_s50", "M_fig2d", "M_xy", "p_dx_gt3",
                  "alpha2", "dr2_cg", "cluster")
@@ -75,7 +79,7 @@ class Trajectory:
         self.segments = strobe_segments(job_dir)
         if not self.segments:
             raise DemqError("no trajectory segment in '%s'" % os.path.join(job_dir, "traj"))
-        obs = {k: [] for k in ("cycle", "step", "time", "dx2") + TRAJ_OBSERVABLES}
+        obs = {k: [] for k in ("cycle", "step", "time", "dx2") + TRAJ_OBSERVABLES + TRAJ_BAND}
         self._first = []
         for path in self.segments:
             with h5py.File(path, "r") as f:
@@ -91,6 +95,9 @@ class Trajectory:
                 obs["time"].append(o["phi/time"][()])
                 for k in ("dx2",) + TRAJ_OBSERVABLES:
                     obs[k].append(o[k + "/value"][()])
+                for k in TRAJ_BAND:
+                    obs[k].append(o[k + "/value"][()] if k in o
+                                  else np.full(len(obs["cycle"][-1]), np.nan))
                 if path == self.segments[0]:
                     self.parameters = _attrs(f["parameters"])
                     p = f["particles/all"]
@@ -102,12 +109,14 @@ class Trajectory:
 
     def observables(self):
         """A Table, one row per frame: t_w, step, time, H, phi, pressure,
-        pressure_cycle_mean, sigma_xy, z, rattler_fraction, and dx2 = Dx2(1)(t_w) of the cycle
+        pressure_cycle_mean, sigma_xy, z, rattler_fraction, the pressure band of the cycle
+        that ends at the frame (pressure_cycle_min, _p05, _p95, _max: NaN at frame 0 and in
+        trajectories of engines before 0.3.0), and dx2 = Dx2(1)(t_w) of the cycle
         t_w -> t_w + 1 (the analysis' convention: the trajectory stores it at frame t_w + 1;
         NaN in the last frame)."""
         o = self._obs
         t = Table({"t_w": o["cycle"], "step": o["step"], "time": o["time"]})
-        for k in TRAJ_OBSERVABLES:
+        for k in TRAJ_OBSERVABLES + TRAJ_BAND:
             t[k] = o[k]
         t["dx2"] = np.append(o["dx2"][1:], np.nan)
         return t

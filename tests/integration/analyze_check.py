@@ -35,6 +35,21 @@ check(a["demq"].attrs["n_frames"] == T and len(c["t_w"]) == T, "one row per fram
 check(np.array_equal(c["phi"][()], phi), "phi equals /observables/phi")
 dx2 = c["dx2"][()]
 check(np.array_equal(dx2[:-1], tdx2[1:]) and np.isnan(dx2[-1]), "dx2 equals /observables/dx2")
+
+# the pressure band (engine 0.3.0): the trajectory's per cycle, and its summary against P
+for k in ("pressure_cycle_min", "pressure_cycle_p05", "pressure_cycle_p95", "pressure_cycle_max"):
+    tv = np.concatenate([h5py.File(s, "r")["observables/%s/value" % k][()] for s in segs])
+    check(np.array_equal(c[k][()], tv, equal_nan=True) and np.isnan(tv[0]),
+          "%s equals the trajectory's" % k)
+P = c.attrs["pressure_target"]
+lo, hi = c["pressure_cycle_min"][1:], c["pressure_cycle_max"][1:]
+print("  pressure band of the run: %+.2f%% .. %+.2f%% (%d of %d cycles within 10%%)"
+      % (100 * c.attrs["pressure_band_lo"], 100 * c.attrs["pressure_band_hi"],
+         c.attrs["pressure_band_n_cycles_within"], c.attrs["pressure_band_n_cycles"]))
+check(c.attrs["pressure_band_lo"] == lo.min() / P - 1
+      and c.attrs["pressure_band_hi"] == hi.max() / P - 1 and c.attrs["pressure_band_n_cycles"] == len(lo)
+      and c.attrs["pressure_band_n_cycles_within"] == np.sum((lo >= 0.9 * P) & (hi <= 1.1 * P)),
+      "/cycles@pressure_band_* summarise the per-cycle band")
 print("  phi, dx2: equal to the trajectory's bit for bit over %d frames" % T)
 
 # CSV: the same numbers (%.17g round-trips)
