@@ -69,6 +69,10 @@ void dem_analysis_release(struct dem_analysis *a)
         *d[k] = NULL;
     }
     free(a->is_mobile);
+    free(a->is_rattler);
+    free(a->nr_mask);
+    free(a->rat_x);
+    dem_vanhove_release(&a->gs_nr);
     free(a->label);
     free(a->origin);
     free(a->lag);
@@ -242,6 +246,16 @@ int dem_analysis_init(struct dem_analysis *a, const struct dem_analysis_opts *o,
         rc = voronoi_plan(a);
     if (!rc)
         rc = dem_vanhove_init(&a->gs, o->gs_bins, o->gs_width);
+    if (!rc)
+        rc = dem_vanhove_init(&a->gs_nr, o->gs_bins, o->gs_width);
+    a->mu = NAN;
+    a->ml.xi = a->ml.xi_err = a->ml_nr.xi = a->ml_nr.xi_err = NAN;
+    if (!rc) {
+        a->is_rattler = zalloc(n, 1);
+        a->nr_mask = zalloc(n, 1);
+        a->rat_x = zalloc(2 * n, sizeof *a->rat_x);
+        rc = a->is_rattler && a->nr_mask && a->rat_x ? DEM_OK : DEM_ENOMEM;
+    }
     if (rc) {
         if (rc == DEM_ENOMEM)
             an_fail(a, rc, "out of memory for the analysis");
@@ -253,6 +267,75 @@ int dem_analysis_init(struct dem_analysis *a, const struct dem_analysis_opts *o,
 static const double *frame_at(const struct dem_analysis *a, uint64_t t)
 {
     return a->ring + (size_t)(t % a->ring_len) * 2 * a->n;
+}
+
+/* The rattlers of frame pos (MODEL.md 4, as the run's Z: mobile disks with fewer than 2
+ * contacts, 3 at mu = 0 or mu unknown, removed until none is left; contacts with boundary disks
+ * count; a contact is an overlap r_ij < R_i + R_j), into a->is_rattler. */
+static int rattlers(struct dem_analysis *a, const double *pos)
+{
+    const size_t n = a->n;
+    double *x = a->rat_x, *y = a->rat_x + n;
+    for (size_t i = 0; i < n; i++) {
+        x[i] = pos[2 * i];
+        y[i] = pos[2 * i + 1];
+    }
+    struct dem_pairs c;
+    int rc = dem_cluster_contacts(n, x, y, a->radius, &c);
+    if (rc == DEM_EINVAL) { /* a set too sparse to bin: no contacts, every mobile disk rattles */
+        memcpy(a->is_rattler, a->is_mobile, n);
+        return DEM_OK;
+    }
+    uint32_t *count = rc ? NULL : calloc(n, sizeof *count);
+    if (!rc && !count)
+        rc = DEM_ENOMEM;
+    if (!rc) {
+        const uint32_t need = a->mu > 0.0 ? 2 : 3;
+        memset(a->is_rattler, 0, n);
+        /* count the contacts among the disks kept, mark those with too few, until none goes */
+        for (int changed = 1; changed;) {
+            changed = 0;
+            memset(count, 0, n * sizeof *count);
+            for (size_t k = 0; k < c.n; k++)
+                if (!a->is_rattler[c.i[k]] && !a->is_rattler[c.j[k]]) {
+                    count[c.i[k]]++;
+                    count[c.j[k]]++;
+                }
+            for (size_t i = 0; i < n; i++)
+                if (a->is_mobile[i] && !a->is_rattler[i] && count[i] < need) {
+                    a->is_rattler[i] = 1;
+                    changed = 1;
+                }
+        }
+    }
+    free(count);
+    dem_cluster_pairs_release(&c);
+    return rc;
+}
+
+/* G_s without the rattlers of the cycle's first frame (a->is_rattler), each cycle scaled by
+ * the rms of the disks kept; and how many of the d_x > 3 values are rattlers'. */
+static int vanhove_no_rattlers(struct dem_analysis *a, double dx2)
+{
+    double sum = 0.0;
+    size_t kept = 0, n_rat = 0;
+    const double cut = 3.0 * sqrt(dx2);
+    for (size_t i = 0; i < a->n; i++) {
+        a->nr_mask[i] = a->is_mobile[i] && !a->is_rattler[i];
+        if (a->nr_mask[i]) {
+            sum += a->dx[i] * a->dx[i];
+            kept++;
+        }
+        if (a->is_mobile[i] && fabs(a->dx[i]) > cut) {
+            a->tail_n += 1.0;
+            a->tail_n_rattler += a->is_rattler[i];
+        }
+        n_rat += a->is_mobile[i] && a->is_rattler[i];
+    }
+    a->rattler_sum += (double)n_rat / (double)a->n_mobile;
+    if (!kept || !(sum > 0.0))
+        return DEM_OK;
+    return dem_vanhove_add(&a->gs_nr, a->n, a->dx, sqrt(sum / (double)kept), a->nr_mask);
 }
 
 /* One-cycle displacements of cycle t_w = t - 1: dx2 (summed in index order, as the run does,
@@ -287,6 +370,8 @@ static int one_cycle(struct dem_analysis *a, uint64_t t)
         a->p_dx_gt3[tw] = (double)over / (double)count;
         if ((double)tw * a->gamma_amp >= a->o.transient) {
             int rc = dem_vanhove_add(&a->gs, a->n, a->dx, sqrt(dx2), a->is_mobile);
+            if (!rc)
+                rc = vanhove_no_rattlers(a, dx2);
             if (rc)
                 return rc;
             if (a->gs_cycles++ == 0)
@@ -430,6 +515,14 @@ static int voronoi_frame(struct dem_analysis *a, size_t k, const double *pos)
     return rc;
 }
 
+/* The tail fit and the tail estimator of G_s, with and without rattlers. */
+static void tail_estimates(struct dem_analysis *a)
+{
+    a->has_fit = dem_vanhove_tail_fit(&a->gs, 1.0, 10.0, &a->fit) == DEM_OK;
+    dem_vanhove_tail_ml(&a->gs, DEM_ANALYSIS_ML_D_MIN, &a->ml);
+    dem_vanhove_tail_ml(&a->gs_nr, DEM_ANALYSIS_ML_D_MIN, &a->ml_nr);
+}
+
 int dem_analysis_frame(struct dem_analysis *a, uint64_t t, const double *pos,
                        const struct dem_frame *f)
 {
@@ -446,6 +539,9 @@ int dem_analysis_frame(struct dem_analysis *a, uint64_t t, const double *pos,
     int rc = DEM_OK;
     if (t >= 1)
         rc = one_cycle(a, t);
+    /* the rattlers of this frame, for the cycle it starts if that one is in G_s */
+    if (!rc && (double)t * a->gamma_amp >= a->o.transient)
+        rc = rattlers(a, pos);
     if (!rc && t + 1 >= 2 * a->o.t_f)
         rc = coarse_grained(a, t);
     if (!rc)
@@ -624,7 +720,7 @@ int dem_analysis_finish(struct dem_analysis *a)
         rc = msd_mean(a);
     if (rc)
         return an_fail(a, rc, "out of memory");
-    a->has_fit = dem_vanhove_tail_fit(&a->gs, 1.0, 10.0, &a->fit) == DEM_OK;
+    tail_estimates(a);
     return DEM_OK;
 }
 
@@ -744,6 +840,21 @@ static int write_vanhove(const struct dem_analysis *a, struct dem_h5 *h)
     dem_h5_attr_double(h, "/vanhove", "fit_d_lo", a->fit.d_lo);
     dem_h5_attr_double(h, "/vanhove", "fit_d_hi", a->fit.d_hi);
     dem_h5_attr_u64(h, "/vanhove", "fit_n_bins", a->fit.n_bins_used);
+    dem_h5_attr_double(h, "/vanhove", "xi_ml", a->ml.xi);
+    dem_h5_attr_double(h, "/vanhove", "xi_ml_err", a->ml.xi_err);
+    dem_h5_attr_double(h, "/vanhove", "ml_d_lo", a->ml.d_lo);
+    dem_h5_attr_double(h, "/vanhove", "ml_n_tail", a->ml.n_tail);
+    const struct dem_vanhove *r = &a->gs_nr;
+    dem_h5_write(h, "/vanhove/count_no_rattlers", H5T_NATIVE_DOUBLE, r->n_bins, 0, r->count);
+    dem_h5_attr_double(h, "/vanhove", "n_total_no_rattlers", r->n_total);
+    dem_h5_attr_double(h, "/vanhove", "n_over_no_rattlers", r->n_over);
+    dem_h5_attr_double(h, "/vanhove", "xi_ml_no_rattlers", a->ml_nr.xi);
+    dem_h5_attr_double(h, "/vanhove", "xi_ml_err_no_rattlers", a->ml_nr.xi_err);
+    dem_h5_attr_double(h, "/vanhove", "ml_n_tail_no_rattlers", a->ml_nr.n_tail);
+    dem_h5_attr_double(h, "/vanhove", "rattler_fraction",
+                       a->gs_cycles ? a->rattler_sum / (double)a->gs_cycles : NAN);
+    dem_h5_attr_double(h, "/vanhove", "tail_rattler_share",
+                       a->tail_n > 0.0 ? a->tail_n_rattler / a->tail_n : NAN);
     free(d);
     return DEM_OK;
 }

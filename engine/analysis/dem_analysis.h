@@ -150,6 +150,22 @@ struct dem_vanhove_fit {
 };
 int dem_vanhove_tail_fit(const struct dem_vanhove *g, double d_min, double min_count,
                          struct dem_vanhove_fit *fit);
+/* The tail estimator (maximum likelihood): the values d >= d_lo, d_lo the first bin edge at or
+ * above d_min, taken as an exponential G_s ~ exp(-d / xi) sampled in the histogram's bins (a
+ * geometric law of the bin index j = 0, 1, ... above d_lo, P(j) = (1 - q) q^j, q = exp(-w / xi)),
+ * with the values beyond the last bin as censored there (P(j >= K) = q^K). Its maximum is
+ * closed-form: q = (S + K n_over) / (n_in + S + K n_over), S = sum_j j n_j over the n_in values
+ * in the bins. xi_err is the asymptotic standard error (Fisher information); n_tail the values
+ * used. Unlike the fit above it weighs every tail value once, whatever the bins' counts, and its
+ * range does not depend on the statistics: it does not drift into the core as counts grow.
+ * For an exponential tail it returns its xi at any d_min (normalised by the rms, a Laplace law
+ * gives 1 / sqrt 2); for a Gaussian the mean excess above d_min (0.373 at d_min = 2).
+ * DEM_EINVAL (xi NaN) with fewer than 10 tail values or all of them in the first bin. */
+struct dem_vanhove_ml {
+    double xi, xi_err, d_lo;
+    double n_tail;
+};
+int dem_vanhove_tail_ml(const struct dem_vanhove *g, double d_min, struct dem_vanhove_ml *ml);
 
 /* ---- contacts and clusters (cluster.c) ----------------------------------------------- */
 
@@ -177,6 +193,9 @@ int dem_cluster_level(size_t n, const double *x, const double *y, const double *
                       size_t *largest);
 
 /* ---- the analysis of one job's trajectory (analysis.c; schema/analysis.md) ------------- */
+
+/* The lower end of the tail estimator's range (d_x in units of each cycle's rms). */
+#define DEM_ANALYSIS_ML_D_MIN 2.0
 
 /* Settings; dem_analysis_defaults() gives the documented ones (docs/analysis.md). */
 struct dem_analysis_opts {
@@ -224,6 +243,17 @@ struct dem_analysis {
     uint64_t gs_cycles, gs_first, gs_last;
     struct dem_vanhove_fit fit;
     int has_fit;
+    /* its tail estimator (dem_vanhove_tail_ml, d_x >= DEM_ANALYSIS_ML_D_MIN), and the same G_s
+     * without the rattlers of each cycle's first frame (each cycle scaled by the rms of the
+     * disks kept) */
+    struct dem_vanhove_ml ml, ml_nr;
+    struct dem_vanhove gs_nr;
+    double mu;                     /* for the rattler rule: set by the caller (NaN: 3 contacts) */
+    uint8_t *is_rattler;           /* of the frame before the current one */
+    uint8_t *nr_mask;              /* scratch: mobile and not a rattler */
+    double *rat_x;                 /* scratch: 2 n coordinates */
+    double rattler_sum;            /* rattler fraction summed over the G_s cycles */
+    double tail_n, tail_n_rattler; /* d_x > 3 values of the G_s cycles, and those of rattlers */
     /* MSD */
     size_t n_origins, n_lags;
     uint64_t *origin, *lag;
@@ -293,6 +323,7 @@ struct dem_sweep_job {
     double phi_0, phi_f, phi_drift, cluster_late, dx2_late;
     size_t gs_bins;
     double gs_width, gs_total, gs_over, *gs_count;
+    double gs_total_nr, gs_over_nr, *gs_count_nr; /* without rattlers; NULL if not analysed */
     size_t n_lags;
     uint64_t *lag;
     double *msd; /* time-averaged MSD after the transient, per lag */
@@ -301,8 +332,11 @@ int dem_sweep_read_job(const char *path, struct dem_sweep_job *j, char *errmsg, 
 void dem_sweep_job_release(struct dem_sweep_job *j);
 
 /* One (mu, Gamma) point, its seeds pooled: means of phi_0, phi_f, drift, clustering level,
- * dx2; stationary if every seed is; G_s counts summed and the tail refitted (xi); the MSD at
- * the two lags averaged over seeds, msd_ratio = long / short. */
+ * dx2; stationary if every seed is; G_s counts summed and the tail estimated again: xi and
+ * xi_err from the maximum-likelihood estimator (dem_vanhove_tail_ml, d_x >= 2), xi_lsq from
+ * the least-squares fit of 0.1.0 (for comparison), xi_no_rattlers from G_s without rattlers
+ * (NaN if a job has none); the MSD at the two lags averaged over seeds, msd_ratio = long /
+ * short. */
 struct dem_sweep_point {
     double mu, gamma;
     size_t n_jobs;
@@ -310,6 +344,7 @@ struct dem_sweep_point {
     int is_stationary;
     double xi, xi_err, gs_total;
     double msd_short, msd_long, msd_ratio;
+    double xi_lsq, xi_no_rattlers, xi_no_rattlers_err;
 };
 int dem_sweep_pool(size_t n, const struct dem_sweep_job *const *jobs,
                    const struct dem_sweep_rules *r, struct dem_sweep_point *p);
@@ -320,10 +355,14 @@ int dem_sweep_pool(size_t n, const struct dem_sweep_job *const *jobs,
  * gamma_nc   the first Gamma above gamma_opt where phi_f - phi_0 falls to <= 0, interpolated
  *            (phi_0: mean over the points);
  * gamma_c    the first Gamma where xi falls from above xi_crossover to at most it, interpolated;
+ *            gamma_c_lo, gamma_c_hi the same for xi - xi_err and xi + xi_err (one standard
+ *            error each way; NaN where that curve does not cross); gamma_c_no_rattlers from
+ *            xi_no_rattlers;
  * gamma_ela  the largest Gamma such that it and every smaller one are caged (msd_ratio below
  *            caged_ratio); NaN when the smallest is not. */
 struct dem_sweep_state {
     double mu, phi_0, gamma_opt, gamma_nc, gamma_c, gamma_ela;
+    double gamma_c_lo, gamma_c_hi, gamma_c_no_rattlers;
     int is_opt_at_edge;
 };
 int dem_sweep_state(size_t n, const struct dem_sweep_point *p, const struct dem_sweep_rules *r,

@@ -60,8 +60,14 @@ int dem_sweep_crossing(size_t n, const double *x, const double *y, double level,
 int dem_sweep_state(size_t n, const struct dem_sweep_point *p, const struct dem_sweep_rules *r,
                     struct dem_sweep_state *s)
 {
-    *s = (struct dem_sweep_state){
-        .gamma_opt = NAN, .gamma_nc = NAN, .gamma_c = NAN, .gamma_ela = NAN, .phi_0 = NAN};
+    *s = (struct dem_sweep_state){.gamma_opt = NAN,
+                                  .gamma_nc = NAN,
+                                  .gamma_c = NAN,
+                                  .gamma_ela = NAN,
+                                  .phi_0 = NAN,
+                                  .gamma_c_lo = NAN,
+                                  .gamma_c_hi = NAN,
+                                  .gamma_c_no_rattlers = NAN};
     if (n == 0)
         return DEM_EINVAL;
     double *g = malloc(n * sizeof *g), *y = malloc(n * sizeof *y), *xi = malloc(n * sizeof *xi);
@@ -88,6 +94,17 @@ int dem_sweep_state(size_t n, const struct dem_sweep_point *p, const struct dem_
         y[k] = p[k].phi_f - phi0;
     dem_sweep_crossing(n, g, y, 0.0, best, &s->gamma_nc);
     dem_sweep_crossing(n, g, xi, r->xi_crossover, 0, &s->gamma_c);
+    /* its uncertainty: where xi -+ one standard error crosses (xi falls with Gamma: the lower
+     * curve crosses first) */
+    for (size_t k = 0; k < n; k++)
+        xi[k] = p[k].xi - p[k].xi_err;
+    dem_sweep_crossing(n, g, xi, r->xi_crossover, 0, &s->gamma_c_lo);
+    for (size_t k = 0; k < n; k++)
+        xi[k] = p[k].xi + p[k].xi_err;
+    dem_sweep_crossing(n, g, xi, r->xi_crossover, 0, &s->gamma_c_hi);
+    for (size_t k = 0; k < n; k++)
+        xi[k] = p[k].xi_no_rattlers;
+    dem_sweep_crossing(n, g, xi, r->xi_crossover, 0, &s->gamma_c_no_rattlers);
     for (size_t k = 0; k < n && p[k].msd_ratio < r->caged_ratio; k++)
         s->gamma_ela = g[k];
     free(g);
@@ -110,6 +127,8 @@ void dem_sweep_rules_defaults(struct dem_sweep_rules *r)
 void dem_sweep_job_release(struct dem_sweep_job *j)
 {
     free(j->gs_count);
+    free(j->gs_count_nr);
+    j->gs_count_nr = NULL;
     free(j->msd);
     free(j->lag);
     j->gs_count = j->msd = NULL;
@@ -145,6 +164,18 @@ static int read_vanhove(struct dem_h5 *h, struct dem_sweep_job *j)
         rc = dem_h5_get_double(h, "/vanhove", "n_total", &j->gs_total);
     if (!rc)
         rc = dem_h5_get_double(h, "/vanhove", "n_over", &j->gs_over);
+    /* without rattlers: since engine 0.3.0 */
+    if (!rc && H5Lexists(h->file, "/vanhove/count_no_rattlers", H5P_DEFAULT) > 0) {
+        size_t nb;
+        j->gs_count_nr = read_column(h, "/vanhove/count_no_rattlers", H5T_NATIVE_DOUBLE,
+                                     sizeof(double), &nb, &rc);
+        if (!rc && nb != j->gs_bins)
+            rc = DEM_EFORMAT;
+        if (!rc)
+            rc = dem_h5_get_double(h, "/vanhove", "n_total_no_rattlers", &j->gs_total_nr);
+        if (!rc)
+            rc = dem_h5_get_double(h, "/vanhove", "n_over_no_rattlers", &j->gs_over_nr);
+    }
     return rc;
 }
 
@@ -262,10 +293,13 @@ int dem_sweep_pool(size_t n, const struct dem_sweep_job *const *jobs,
     p->n_jobs = n;
     p->is_stationary = 1;
     double ms = 0.0, ml = 0.0;
-    struct dem_vanhove g;
+    struct dem_vanhove g, gr;
     int rc = dem_vanhove_init(&g, jobs[0]->gs_bins, jobs[0]->gs_width);
+    if (!rc && (rc = dem_vanhove_init(&gr, jobs[0]->gs_bins, jobs[0]->gs_width)) != 0)
+        dem_vanhove_release(&g);
     if (rc)
         return rc;
+    int has_nr = 1;
     for (size_t k = 0; k < n; k++) {
         const struct dem_sweep_job *j = jobs[k];
         p->phi_0 += j->phi_0 / (double)n;
@@ -278,22 +312,35 @@ int dem_sweep_pool(size_t n, const struct dem_sweep_job *const *jobs,
         ml += msd_at(j, r->lag_long) / (double)n;
         if (j->gs_bins != g.n_bins || j->gs_width != g.width) {
             dem_vanhove_release(&g);
+            dem_vanhove_release(&gr);
             return DEM_EINVAL;
         }
         for (size_t b = 0; b < g.n_bins; b++)
             g.count[b] += j->gs_count[b];
         g.n_total += j->gs_total;
         g.n_over += j->gs_over;
+        has_nr &= j->gs_count_nr != NULL;
+        for (size_t b = 0; j->gs_count_nr && b < g.n_bins; b++)
+            gr.count[b] += j->gs_count_nr[b];
+        gr.n_total += j->gs_total_nr;
+        gr.n_over += j->gs_over_nr;
     }
     p->msd_short = ms;
     p->msd_long = ml;
     p->msd_ratio = ml / ms;
     struct dem_vanhove_fit fit;
     dem_vanhove_tail_fit(&g, 1.0, 10.0, &fit);
-    p->xi = fit.xi;
-    p->xi_err = fit.xi_err;
+    p->xi_lsq = fit.xi;
+    struct dem_vanhove_ml tail;
+    dem_vanhove_tail_ml(&g, DEM_ANALYSIS_ML_D_MIN, &tail);
+    p->xi = tail.xi;
+    p->xi_err = tail.xi_err;
+    dem_vanhove_tail_ml(&gr, DEM_ANALYSIS_ML_D_MIN, &tail);
+    p->xi_no_rattlers = has_nr ? tail.xi : NAN;
+    p->xi_no_rattlers_err = has_nr ? tail.xi_err : NAN;
     p->gs_total = g.n_total;
     dem_vanhove_release(&g);
+    dem_vanhove_release(&gr);
     return DEM_OK;
 }
 
@@ -308,16 +355,19 @@ struct point_col {
 #f, offsetof(struct dem_sweep_point, f)                                                    \
     }
 static const struct point_col point_cols[] = {
-    PCOL(mu),           PCOL(gamma),    PCOL(phi_0),     PCOL(phi_f),    PCOL(phi_drift),
-    PCOL(xi),           PCOL(xi_err),   PCOL(msd_short), PCOL(msd_long), PCOL(msd_ratio),
-    PCOL(cluster_late), PCOL(dx2_late), PCOL(gs_total),
+    PCOL(mu),        PCOL(gamma),     PCOL(phi_0),          PCOL(phi_f),
+    PCOL(phi_drift), PCOL(xi),        PCOL(xi_err),         PCOL(msd_short),
+    PCOL(msd_long),  PCOL(msd_ratio), PCOL(cluster_late),   PCOL(dx2_late),
+    PCOL(gs_total),  PCOL(xi_lsq),    PCOL(xi_no_rattlers), PCOL(xi_no_rattlers_err),
 };
 #define SCOL(f)                                                                                    \
     {                                                                                              \
 #f, offsetof(struct dem_sweep_state, f)                                                    \
     }
 static const struct point_col state_cols[] = {
-    SCOL(mu), SCOL(phi_0), SCOL(gamma_opt), SCOL(gamma_nc), SCOL(gamma_c), SCOL(gamma_ela),
+    SCOL(mu),         SCOL(phi_0),      SCOL(gamma_opt),
+    SCOL(gamma_nc),   SCOL(gamma_c),    SCOL(gamma_ela),
+    SCOL(gamma_c_lo), SCOL(gamma_c_hi), SCOL(gamma_c_no_rattlers),
 };
 
 static double field(const void *base, size_t offset)
@@ -425,7 +475,9 @@ int dem_sweep_write_csv(const char *path, const struct dem_sweep_point *p, size_
      * both (pandas: df.groupby("mu").first() for the state diagram) */
     for (size_t c = 0; c < sizeof point_cols / sizeof point_cols[0]; c++)
         fprintf(fp, "%s%s", c ? "," : "", point_cols[c].name);
-    fputs(",n_jobs,is_stationary,gamma_opt,gamma_nc,gamma_c,gamma_ela,is_opt_at_edge\n", fp);
+    fputs(",n_jobs,is_stationary,gamma_opt,gamma_nc,gamma_c,gamma_ela,is_opt_at_edge,gamma_c_lo,"
+          "gamma_c_hi,gamma_c_no_rattlers\n",
+          fp);
     for (size_t k = 0; k < n_points; k++) {
         for (size_t c = 0; c < sizeof point_cols / sizeof point_cols[0]; c++)
             csv_num(fp, field(&p[k], point_cols[c].offset), c == 0);
@@ -438,7 +490,11 @@ int dem_sweep_write_csv(const char *path, const struct dem_sweep_point *p, size_
         csv_num(fp, st ? st->gamma_nc : NAN, 0);
         csv_num(fp, st ? st->gamma_c : NAN, 0);
         csv_num(fp, st ? st->gamma_ela : NAN, 0);
-        fprintf(fp, ",%d\n", st ? st->is_opt_at_edge : 0);
+        fprintf(fp, ",%d", st ? st->is_opt_at_edge : 0);
+        csv_num(fp, st ? st->gamma_c_lo : NAN, 0);
+        csv_num(fp, st ? st->gamma_c_hi : NAN, 0);
+        csv_num(fp, st ? st->gamma_c_no_rattlers : NAN, 0);
+        fputc('\n', fp);
     }
     if (ferror(fp)) {
         fclose(fp);

@@ -94,3 +94,32 @@ int dem_vanhove_tail_fit(const struct dem_vanhove *g, double d_min, double min_c
     fit->xi_err = sqrt(s / det) / (slope * slope);
     return DEM_OK;
 }
+
+int dem_vanhove_tail_ml(const struct dem_vanhove *g, double d_min, struct dem_vanhove_ml *ml)
+{
+    memset(ml, 0, sizeof *ml);
+    ml->xi = ml->xi_err = NAN;
+    if (!g->count || !(g->n_total > 0.0) || !(d_min >= 0.0))
+        return DEM_EINVAL;
+    size_t k0 = (size_t)ceil(d_min / g->width - 1e-9);
+    if (k0 > g->n_bins)
+        k0 = g->n_bins;
+    ml->d_lo = (double)k0 * g->width;
+    const double big_k = (double)(g->n_bins - k0);
+    double n_in = 0.0, s = 0.0;
+    for (size_t k = k0; k < g->n_bins; k++) {
+        n_in += g->count[k];
+        s += (double)(k - k0) * g->count[k];
+    }
+    const double s_all = s + big_k * g->n_over;
+    ml->n_tail = n_in + g->n_over;
+    if (ml->n_tail < 10.0 || !(n_in > 0.0) || !(s_all > 0.0))
+        return DEM_EINVAL;
+    const double q = s_all / (n_in + s_all), lq = log(q);
+    /* Fisher information of q: n_in / (1 - q)^2 + s_all / q^2 (expected values at the
+     * maximum); xi = -w / ln q, dxi/dq = w / (q ln^2 q) */
+    const double info = n_in / ((1.0 - q) * (1.0 - q)) + s_all / (q * q);
+    ml->xi = -g->width / lq;
+    ml->xi_err = g->width / (q * lq * lq) / sqrt(info);
+    return DEM_OK;
+}

@@ -24,8 +24,9 @@ static const char analyze_usage[] =
     "unfinished writes of a running job and are ignored), and each DIR/traj/hires-c*.h5, and\n"
     "writes DIR/analysis.h5 (schema/analysis.md) and DIR/analysis-cycles.csv (one row per\n"
     "cycle t_w: phi, dx2, dx2_s15, dx2_s50, M, M_s15, M_s50, p_dx_gt3, alpha2, M_fig2d, M_xy,\n"
-    "dr2_cg, cluster, z, pressure). Mobile disks only. Values a definition cannot give with\n"
-    "the frames present are NaN ('nan' in the CSV). Prints one JSON object.\n"
+    "dr2_cg, cluster, z, pressure and the pressure band of the cycle ending at the frame:\n"
+    "pressure_cycle_min, _p05, _p95, _max). Mobile disks only. Values a definition cannot\n"
+    "give with the frames present are NaN ('nan' in the CSV). Prints one JSON object.\n"
     "\n"
     "  --job-dir DIR          the job directory (made by 'demq-engine run')\n"
     "  --cluster-window DT    window of the clustering level and of the map's normalisation,\n"
@@ -187,7 +188,7 @@ static json_t *summary(const struct dem_analysis *a, const char *dir, int is_com
         json_array_append_new(notes, json_string("G_s tail too short for the exponential fit"));
     if (!is_complete)
         json_array_append_new(notes, json_string("job not finished: complete segments only"));
-    return json_pack(
+    json_t *o = json_pack(
         "{s:s, s:s, s:I, s:I, s:b, s:I, s:o, s:o, s:o, s:I, s:I, s:f, s:o}", "command", "analyze",
         "job_dir", dir, "n_frames", (json_int_t)a->n_seen, "n_mobile", (json_int_t)a->n_mobile,
         "is_complete", is_complete, "gs_cycles", (json_int_t)a->gs_cycles, "xi",
@@ -196,6 +197,11 @@ static json_t *summary(const struct dem_analysis *a, const char *dir, int is_com
         isfinite(a->phi[a->n_seen - 1]) ? json_real(a->phi[a->n_seen - 1]) : json_null(), "n_hires",
         (json_int_t)a->n_hires, "n_voronoi_frames", (json_int_t)a->n_vor, "wall_s", wall, "notes",
         notes);
+    /* the tail estimator of G_s (vanhove.c), with and without rattlers */
+    json_object_set_new(o, "xi_ml", isfinite(a->ml.xi) ? json_real(a->ml.xi) : json_null());
+    json_object_set_new(o, "xi_ml_no_rattlers",
+                        isfinite(a->ml_nr.xi) ? json_real(a->ml_nr.xi) : json_null());
+    return o;
 }
 
 /* The files of the job directory analyze reads and writes (schema/job.md). */
@@ -227,6 +233,7 @@ static int run(const struct analyze_opts *o, const struct analyze_paths *paths,
         fprintf(stderr, "demq-engine analyze: '%s': %s\n", traj, a.errmsg);
         return err == DEM_ENOMEM ? DEMQ_EXIT_INTERNAL : DEMQ_EXIT_DATAERR;
     }
+    a.mu = r->param[DEM_TRAJ_MU]; /* the rattler rule of G_s without rattlers */
     int rc = analyze_strobe(&a, r);
     if (!rc)
         rc = analyze_hires(&a, traj);

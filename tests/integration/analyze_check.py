@@ -157,6 +157,23 @@ check(abs((g["density"][()] * w).sum() - 1) < 1e-12, "G_s integrates to 1")
 print("  G_s: %d cycles (t_w %d..%d), %d values, xi = %s" %
       (g.attrs["n_cycles"], sel[0], sel[-1], len(d), g.attrs["xi"]))
 
+# the tail estimator (engine 0.3.0) and G_s without rattlers: the rattlers the analysis finds
+# from positions are the run's (its /observables/rattler_fraction of the same frames)
+rf = np.concatenate([h5py.File(s, "r")["observables/rattler_fraction/value"][()] for s in segs])
+nr = g["count_no_rattlers"][()]
+print("  tail estimator xi %.4f +- %.4f (%d values), without rattlers %.4f +- %.4f; rattlers "
+      "%.4f of the mobile disks (run: %.4f), %.3f of d_x > 3"
+      % (g.attrs["xi_ml"], g.attrs["xi_ml_err"], g.attrs["ml_n_tail"],
+         g.attrs["xi_ml_no_rattlers"], g.attrs["xi_ml_err_no_rattlers"],
+         g.attrs["rattler_fraction"], rf[sel].mean(), g.attrs["tail_rattler_share"]))
+check(np.isfinite(g.attrs["xi_ml"]) and g.attrs["xi_ml_err"] > 0, "tail estimator finite")
+check(abs(g.attrs["rattler_fraction"] - rf[sel].mean()) < 1e-12,
+      "the analysis' rattlers are the run's (fraction %r, run %r)"
+      % (g.attrs["rattler_fraction"], rf[sel].mean()))
+check(nr.sum() + g.attrs["n_over_no_rattlers"] == g.attrs["n_total_no_rattlers"]
+      and g.attrs["n_total_no_rattlers"] == round(len(d) * (1 - rf[sel].mean())),
+      "G_s without rattlers counts the non-rattlers")
+
 # D2min: the reference frame is the first, so D2min(0) = 0
 for k in a["d2min"]:
     dm = a["d2min"][k]["d2min"][()]

@@ -53,6 +53,15 @@ static void test_state(void)
     CHECK(!s.is_opt_at_edge);
     CHECK_NEAR(s.gamma_nc, 0.1 + 0.1 * 0.005 / 0.015, 1e-14);
     CHECK_NEAR(s.gamma_c, 0.05 + 0.05 * (2.0 - 1.58) / 0.8, 1e-14);
+    CHECK(s.gamma_c_lo == s.gamma_c && s.gamma_c_hi == s.gamma_c); /* xi_err 0: no band */
+    for (int k = 0; k < 5; k++)
+        p[k].xi_err = 0.1;
+    dem_sweep_state(5, p, &r, &s);
+    NOTE("Gamma_C %.5f, one standard error of xi (0.1): [%.5f, %.5f]", s.gamma_c, s.gamma_c_lo,
+         s.gamma_c_hi);
+    CHECK_NEAR(s.gamma_c_lo, 0.05 + 0.05 * (1.9 - 1.58) / 0.8, 1e-14);
+    CHECK_NEAR(s.gamma_c_hi, 0.05 + 0.05 * (2.1 - 1.58) / 0.8, 1e-14);
+    CHECK(isnan(s.gamma_c_no_rattlers));
     CHECK_NEAR(s.gamma_ela, 0.02, 0);
     CHECK_NEAR(s.phi_0, 0.84, 1e-15);
     /* no caged amplitude, no return to phi_0, xi never above the crossover */
@@ -115,9 +124,23 @@ static void test_pool(void)
     g.n_total = j[0].gs_total + j[1].gs_total;
     struct dem_vanhove_fit fit;
     dem_vanhove_tail_fit(&g, 1.0, 10.0, &fit);
-    NOTE("pooled xi %.4f (seeds' own 0.8 and 1.2)", p.xi);
-    CHECK_NEAR(p.xi, fit.xi, 0);
+    struct dem_vanhove_ml ml;
+    dem_vanhove_tail_ml(&g, DEM_ANALYSIS_ML_D_MIN, &ml);
+    NOTE("pooled xi %.4f +- %.4f (seeds' own 0.8 and 1.2; least squares %.4f)", p.xi, p.xi_err,
+         p.xi_lsq);
+    CHECK_NEAR(p.xi, ml.xi, 0); /* the estimator of the summed counts */
+    CHECK_NEAR(p.xi_err, ml.xi_err, 0);
+    CHECK_NEAR(p.xi_lsq, fit.xi, 0);
     CHECK(p.xi > 0.8 && p.xi < 1.2);
+    CHECK(isnan(p.xi_no_rattlers)); /* the jobs have no G_s without rattlers */
+    /* with one: pooled likewise */
+    j[0].gs_count_nr = cnt[1];
+    j[1].gs_count_nr = cnt[1];
+    j[0].gs_total_nr = j[1].gs_total_nr = j[1].gs_total;
+    CHECK_EQ_INT(dem_sweep_pool(2, jp, &r, &p), 0);
+    NOTE("pooled xi without rattlers %.4f (both 1.2)", p.xi_no_rattlers);
+    CHECK_NEAR(p.xi_no_rattlers, 1.2, 0.05);
+    j[0].gs_count_nr = j[1].gs_count_nr = NULL;
     j[1].gs_width = 0.2; /* seeds binned differently cannot be pooled */
     CHECK_EQ_INT(dem_sweep_pool(2, jp, &r, &p), DEM_EINVAL);
     dem_vanhove_release(&g);

@@ -132,6 +132,158 @@ static void test_tail_fit(void)
     free(dx);
 }
 
+/* The tail estimator's large-sample limit for a density known through its survival function
+ * Sbar(d) = P(D >= d): the bins' expected shares from d_lo on, in the closed form of
+ * dem_vanhove_tail_ml (the values beyond the last bin censored there). */
+static double ml_limit(double (*sbar)(double), double d_lo, double w, size_t n_bins)
+{
+    const size_t k0 = (size_t)ceil(d_lo / w - 1e-9), K = n_bins - k0;
+    double n_in = 0.0, s = 0.0;
+    for (size_t j = 0; j < K; j++) {
+        const double p = sbar((double)(k0 + j) * w) - sbar((double)(k0 + j + 1) * w);
+        n_in += p;
+        s += (double)j * p;
+    }
+    s += (double)K * sbar((double)n_bins * w);
+    return -w / log(s / (n_in + s));
+}
+
+static double sbar_gauss(double d)
+{
+    return erfc(d / sqrt(2.0));
+}
+
+/* n values: a fraction f_heavy of Laplace(b_heavy), the rest Gaussian(sigma); is_heavy marks
+ * the first kind. */
+static void mixture(struct dem_rng *rng, size_t n, double f_heavy, double b_heavy, double sigma,
+                    double *dx, uint8_t *is_heavy)
+{
+    for (size_t i = 0; i < n; i++) {
+        const int heavy = dem_rng_uniform(rng) < f_heavy;
+        if (heavy) {
+            const double u = 1.0 - dem_rng_uniform(rng);
+            dx[i] = (dem_rng_uniform(rng) < 0.5 ? -b_heavy : b_heavy) * log(u);
+        } else {
+            dx[i] = sigma * gauss(rng);
+        }
+        if (is_heavy)
+            is_heavy[i] = (uint8_t)heavy;
+    }
+}
+
+static double rms(size_t n, const double *dx, const uint8_t *is_included)
+{
+    double s = 0.0;
+    size_t m = 0;
+    for (size_t i = 0; i < n; i++)
+        if (!is_included || is_included[i]) {
+            s += dx[i] * dx[i];
+            m++;
+        }
+    return sqrt(s / (double)m);
+}
+
+/* G_s of n values scaled by their own rms (the analysis' normalisation), into g (200 bins of
+ * 0.1, as the analysis), and both estimators on it. */
+static void estimate(struct dem_vanhove *g, size_t n, const double *dx, const uint8_t *mask,
+                     double d_min, struct dem_vanhove_ml *ml, struct dem_vanhove_fit *fit,
+                     double *scale)
+{
+    *scale = rms(n, dx, mask);
+    dem_vanhove_init(g, 200, 0.1);
+    dem_vanhove_add(g, n, dx, *scale, mask);
+    CHECK_EQ_INT(dem_vanhove_tail_ml(g, d_min, ml), 0);
+    dem_vanhove_tail_fit(g, 1.0, 10.0, fit);
+}
+
+/* The tail estimator on synthetic data with a known tail, each value scaled by the sample's
+ * rms as the analysis does: Laplace (an exponential: xi = 1/sqrt 2 at every d_min), Gaussian
+ * (the estimator's limit computed from erfc), a mixture of a narrow Gaussian core and a Laplace
+ * tail (xi = b / rms: the tail of the heavy part), and the same mixture with its heavy disks
+ * marked as rattlers: without them, the Gaussian value. Tolerance: 4 standard errors. The
+ * least-squares fit of 0.1.0 (d_x >= 1, bins with >= 10 counts) is shown beside it: on the
+ * mixture it reads the core, not the tail. */
+static void test_tail_ml(void)
+{
+    enum { N = 1000000 };
+    double *dx = malloc(N * sizeof *dx);
+    uint8_t *heavy = malloc(N), *light = malloc(N);
+    struct dem_rng rng;
+    dem_rng_seed(&rng, 21);
+    struct dem_vanhove g;
+    struct dem_vanhove_ml ml;
+    struct dem_vanhove_fit fit;
+    double scale;
+
+    /* Laplace, unit-variance after scaling: xi = 1/sqrt 2 at d_min 2 and 3 */
+    mixture(&rng, N, 1.0, 0.3, 0.0, dx, NULL);
+    for (int k = 0; k < 2; k++) {
+        const double d_min = 2.0 + k;
+        estimate(&g, N, dx, NULL, d_min, &ml, &fit, &scale);
+        const double want = 0.3 / scale; /* the exponential's scale in units of the rms */
+        NOTE("ML tail, Laplace, d_x >= %.1f: xi = %.4f +- %.4f (exact %.4f; %.0f values); "
+             "LSQ fit %.4f",
+             ml.d_lo, ml.xi, ml.xi_err, want, ml.n_tail, fit.xi);
+        CHECK_NEAR(ml.xi, want, 4.0 * ml.xi_err);
+        CHECK_NEAR(ml.xi_err, want / sqrt(ml.n_tail), 0.1 * want / sqrt(ml.n_tail));
+        CHECK_NEAR(want, 1.0 / sqrt(2.0), 0.005);
+        dem_vanhove_release(&g);
+    }
+
+    /* Gaussian: the mean excess above d_lo, far below the exponential's 0.707 */
+    mixture(&rng, N, 0.0, 1.0, 0.7, dx, NULL);
+    estimate(&g, N, dx, NULL, 2.0, &ml, &fit, &scale);
+    const double want_g = ml_limit(sbar_gauss, 2.0, 0.1, 200);
+    NOTE("ML tail, Gaussian, d_x >= 2: xi = %.4f +- %.4f (limit %.4f; %.0f values); LSQ fit %.4f",
+         ml.xi, ml.xi_err, want_g, ml.n_tail, fit.xi);
+    CHECK_NEAR(ml.xi, want_g, 4.0 * ml.xi_err);
+    CHECK(want_g > 0.36 && want_g < 0.39);
+    dem_vanhove_release(&g);
+
+    /* mixture: 90% Gaussian of sigma 0.5, 10% Laplace of b 2 (the kurtosis of the paper's small
+     * Gamma): the tail is the Laplace part's, xi = 2 / rms = 1.975 */
+    mixture(&rng, N, 0.1, 2.0, 0.5, dx, heavy);
+    estimate(&g, N, dx, NULL, 2.0, &ml, &fit, &scale);
+    const double want_m = 2.0 / scale;
+    NOTE("ML tail, mixture (0.9 Gaussian 0.5, 0.1 Laplace 2), d_x >= 2: xi = %.4f +- %.4f (exact "
+         "%.4f; %.0f values); LSQ fit %.4f over [%.1f, %.1f)",
+         ml.xi, ml.xi_err, want_m, ml.n_tail, fit.xi, fit.d_lo, fit.d_hi);
+    CHECK_NEAR(ml.xi, want_m, 4.0 * ml.xi_err);
+    CHECK(fit.xi < 0.8 * want_m); /* the fit of 0.1.0 misses the tail */
+    dem_vanhove_release(&g);
+
+    /* the same mixture, its heavy disks as rattlers: without them, the Gaussian value */
+    size_t n_heavy = 0;
+    for (size_t i = 0; i < N; i++) {
+        light[i] = !heavy[i];
+        n_heavy += heavy[i];
+    }
+    estimate(&g, N, dx, light, 2.0, &ml, &fit, &scale);
+    NOTE("ML tail, the mixture without its rattlers (%.4f of the disks): xi = %.4f +- %.4f "
+         "(Gaussian limit %.4f; scale %.4f, sigma 0.5)",
+         (double)n_heavy / N, ml.xi, ml.xi_err, want_g, scale);
+    CHECK_NEAR(ml.xi, want_g, 4.0 * ml.xi_err);
+    dem_vanhove_release(&g);
+
+    /* too few tail values: no estimate; an exact exponential in the bins: exact xi */
+    struct dem_vanhove ge;
+    dem_vanhove_init(&ge, 200, 0.1);
+    dem_vanhove_add(&ge, 5, dx, 1.0, NULL);
+    CHECK_EQ_INT(dem_vanhove_tail_ml(&ge, 2.0, &ml), DEM_EINVAL);
+    CHECK(isnan(ml.xi));
+    for (size_t k = 0; k < ge.n_bins; k++)
+        ge.count[k] = 1e6 * exp(-(double)k * 0.1 / 0.9);
+    ge.n_over = 1e6 * exp(-20.0 / 0.9) / (1.0 - exp(-0.1 / 0.9));
+    ge.n_total = 1e9;
+    CHECK_EQ_INT(dem_vanhove_tail_ml(&ge, 2.0, &ml), 0);
+    CHECK_NEAR(ml.xi, 0.9, 1e-12);
+    CHECK_NEAR(ml.d_lo, 2.0, 1e-12);
+    dem_vanhove_release(&ge);
+    free(dx);
+    free(heavy);
+    free(light);
+}
+
 /* A synthetic trajectory (n disks, random walks with Gaussian steps, a boundary ring that does
  * not move) through the streaming analysis: G_s of the cycles after the transient integrates to
  * 1 with second moment 1 (each cycle normalised by its own <dx^2>); Dx2(1) equals the mean of
@@ -260,6 +412,7 @@ int main(void)
 {
     test_histogram();
     test_tail_fit();
+    test_tail_ml();
     test_stream();
     test_running_mean();
     return CHECK_SUMMARY();
