@@ -120,6 +120,20 @@ add_test(NAME client
                  $<TARGET_FILE:demqd> $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
 set_tests_properties(client PROPERTIES LABELS integration FIXTURES_REQUIRED daemon_packing
                      TIMEOUT 300 PROCESSORS 2)
+# where demq finds the daemon: options, environment, config file, per-user default
+add_test(NAME client_where
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/client_where.sh $<TARGET_FILE:demq>
+                 $<TARGET_FILE:demqd>)
+set_tests_properties(client_where PROPERTIES LABELS integration TIMEOUT 120)
+# cmake --install into a prefix: the programs, scripts, man pages and completions users get
+add_test(NAME client_install
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/client_install.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(client_install PROPERTIES LABELS integration TIMEOUT 120)
+# the README's command lines as written: the demq tour, the daemon stop of "Two commands"
+add_test(NAME client_readme
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/client_readme.sh
+                 ${PROJECT_SOURCE_DIR}/README.md ${CMAKE_BINARY_DIR})
+set_tests_properties(client_readme PROPERTIES LABELS integration TIMEOUT 900 PROCESSORS 2)
 
 # the Python reader (python/demq) through a real daemon and workers, with Debian's python3
 add_test(NAME python_reader
