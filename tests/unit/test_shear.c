@@ -290,8 +290,8 @@ static struct band band_of(const char *packing, double gamma, double barostat_ti
 }
 
 /* The model's bands (MODEL.md 5: +-10% in the cycle, +-3% at the frames), asserted at N = 256,
- * which the default barostat reaches (docs/shear.md: -3% / +2% measured at N = 256); the law
- * of 0.1.0 (tau_p = sqrt(t_ac t_cycle), 155 here) fails both, which shows the test can. */
+ * which the default barostat reaches (docs/shear.md: -3.8% / +1.7% measured here); the law
+ * of 0.1.0 (tau_p = sqrt(t_ac t_cycle), 244-247 here) fails both, which shows the test can. */
 static void test_pressure_band(void)
 {
     const char *packing[2] = {"jam256-mu0-s1.h5", "jam256-mu0.5-s1.h5"};
