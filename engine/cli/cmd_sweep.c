@@ -141,10 +141,13 @@ static json_t *summary(const struct sweep_opts *o, const struct dem_sweep_state 
     json_t *states = json_array();
     for (size_t k = 0; k < n_sts; k++)
         json_array_append_new(
-            states, json_pack("{s:o, s:o, s:o, s:b, s:o, s:o, s:o}", "mu", num(s[k].mu), "phi_0",
-                              num(s[k].phi_0), "gamma_opt", num(s[k].gamma_opt), "is_opt_at_edge",
-                              s[k].is_opt_at_edge, "gamma_nc", num(s[k].gamma_nc), "gamma_c",
-                              num(s[k].gamma_c), "gamma_ela", num(s[k].gamma_ela)));
+            states,
+            json_pack("{s:o, s:o, s:o, s:b, s:o, s:o, s:o, s:o, s:o, s:o}", "mu", num(s[k].mu),
+                      "phi_0", num(s[k].phi_0), "gamma_opt", num(s[k].gamma_opt), "is_opt_at_edge",
+                      s[k].is_opt_at_edge, "gamma_nc", num(s[k].gamma_nc), "gamma_c",
+                      num(s[k].gamma_c), "gamma_c_lo", num(s[k].gamma_c_lo), "gamma_c_hi",
+                      num(s[k].gamma_c_hi), "gamma_c_no_rattlers", num(s[k].gamma_c_no_rattlers),
+                      "gamma_ela", num(s[k].gamma_ela)));
     return json_pack("{s:s, s:s, s:i, s:I, s:o}", "command", "analyze-sweep", "output", o->output,
                      "n_jobs", o->n_jobs, "n_points", (json_int_t)n_pts, "state", states);
 }

@@ -49,8 +49,9 @@
  * (t_ac = L / sqrt(k_n / rho)). Faster than t_ac is stable because P_m includes the
  * mobile-boundary contacts, which feel a wall at once: the loop has no acoustic delay at high
  * frequency. At the paper's scale (N = 5000, I = 2e-4) tau_p = 39.5 (t_ac = 166); at I = 2e-3,
- * t_col. (Until 0.3.0 the default was sqrt(t_ac t_cycle), 150-1600: the pressure swung by
- * -40% / +50% inside a cycle at I = 2e-3.)
+ * t_col. (Until 0.3.0 the default was sqrt(t_ac t_cycle), 150-1600: at N = 1000, I = 2e-3 the
+ * pressure swung by -22% / +33% inside a cycle at Gamma = 0.05 and -55% / +60% at Gamma = 0.2;
+ * now within -2.1% / +2.0%, docs/shear.md.)
  */
 #include <math.h>
 #include <stdlib.h>
