@@ -35,6 +35,21 @@ check(a["demq"].attrs["n_frames"] == T and len(c["t_w"]) == T, "one row per fram
 check(np.array_equal(c["phi"][()], phi), "phi equals /observables/phi")
 dx2 = c["dx2"][()]
 check(np.array_equal(dx2[:-1], tdx2[1:]) and np.isnan(dx2[-1]), "dx2 equals /observables/dx2")
+
+# the pressure band (engine 0.3.0): the trajectory's per cycle, and its summary against P
+for k in ("pressure_cycle_min", "pressure_cycle_p05", "pressure_cycle_p95", "pressure_cycle_max"):
+    tv = np.concatenate([h5py.File(s, "r")["observables/%s/value" % k][()] for s in segs])
+    check(np.array_equal(c[k][()], tv, equal_nan=True) and np.isnan(tv[0]),
+          "%s equals the trajectory's" % k)
+P = c.attrs["pressure_target"]
+lo, hi = c["pressure_cycle_min"][1:], c["pressure_cycle_max"][1:]
+print("  pressure band of the run: %+.2f%% .. %+.2f%% (%d of %d cycles within 10%%)"
+      % (100 * c.attrs["pressure_band_lo"], 100 * c.attrs["pressure_band_hi"],
+         c.attrs["pressure_band_n_cycles_within"], c.attrs["pressure_band_n_cycles"]))
+check(c.attrs["pressure_band_lo"] == lo.min() / P - 1
+      and c.attrs["pressure_band_hi"] == hi.max() / P - 1 and c.attrs["pressure_band_n_cycles"] == len(lo)
+      and c.attrs["pressure_band_n_cycles_within"] == np.sum((lo >= 0.9 * P) & (hi <= 1.1 * P)),
+      "/cycles@pressure_band_* summarise the per-cycle band")
 print("  phi, dx2: equal to the trajectory's bit for bit over %d frames" % T)
 
 # CSV: the same numbers (%.17g round-trips)
@@ -141,6 +156,23 @@ check(np.array_equal(h, g["count"][()].astype(int)), "G_s counts")
 check(abs((g["density"][()] * w).sum() - 1) < 1e-12, "G_s integrates to 1")
 print("  G_s: %d cycles (t_w %d..%d), %d values, xi = %s" %
       (g.attrs["n_cycles"], sel[0], sel[-1], len(d), g.attrs["xi"]))
+
+# the tail estimator (engine 0.3.0) and G_s without rattlers: the rattlers the analysis finds
+# from positions are the run's (its /observables/rattler_fraction of the same frames)
+rf = np.concatenate([h5py.File(s, "r")["observables/rattler_fraction/value"][()] for s in segs])
+nr = g["count_no_rattlers"][()]
+print("  tail estimator xi %.4f +- %.4f (%d values), without rattlers %.4f +- %.4f; rattlers "
+      "%.4f of the mobile disks (run: %.4f), %.3f of d_x > 3"
+      % (g.attrs["xi_ml"], g.attrs["xi_ml_err"], g.attrs["ml_n_tail"],
+         g.attrs["xi_ml_no_rattlers"], g.attrs["xi_ml_err_no_rattlers"],
+         g.attrs["rattler_fraction"], rf[sel].mean(), g.attrs["tail_rattler_share"]))
+check(np.isfinite(g.attrs["xi_ml"]) and g.attrs["xi_ml_err"] > 0, "tail estimator finite")
+check(abs(g.attrs["rattler_fraction"] - rf[sel].mean()) < 1e-12,
+      "the analysis' rattlers are the run's (fraction %r, run %r)"
+      % (g.attrs["rattler_fraction"], rf[sel].mean()))
+check(nr.sum() + g.attrs["n_over_no_rattlers"] == g.attrs["n_total_no_rattlers"]
+      and g.attrs["n_total_no_rattlers"] == round(len(d) * (1 - rf[sel].mean())),
+      "G_s without rattlers counts the non-rattlers")
 
 # D2min: the reference frame is the first, so D2min(0) = 0
 for k in a["d2min"]:
