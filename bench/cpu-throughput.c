@@ -17,26 +17,26 @@ static double now(void)
 }
 
 /* twelve independent instances of OP on zmm0-11 with zmm20 as the other operand */
-#define Z12(op)                                                                                \
-    op " %%zmm20,%%zmm0,%%zmm0\n" op " %%zmm20,%%zmm1,%%zmm1\n" op " %%zmm20,%%zmm2,%%zmm2\n" \
-    op " %%zmm20,%%zmm3,%%zmm3\n" op " %%zmm20,%%zmm4,%%zmm4\n" op " %%zmm20,%%zmm5,%%zmm5\n" \
-    op " %%zmm20,%%zmm6,%%zmm6\n" op " %%zmm20,%%zmm7,%%zmm7\n" op " %%zmm20,%%zmm8,%%zmm8\n" \
-    op " %%zmm20,%%zmm9,%%zmm9\n" op " %%zmm20,%%zmm10,%%zmm10\n" op " %%zmm20,%%zmm11,%%zmm11\n"
+#define Z12(op)                                                                                    \
+    op " %%zmm20,%%zmm0,%%zmm0\n" op " %%zmm20,%%zmm1,%%zmm1\n" op " %%zmm20,%%zmm2,%%zmm2\n" op   \
+       " %%zmm20,%%zmm3,%%zmm3\n" op " %%zmm20,%%zmm4,%%zmm4\n" op " %%zmm20,%%zmm5,%%zmm5\n" op   \
+       " %%zmm20,%%zmm6,%%zmm6\n" op " %%zmm20,%%zmm7,%%zmm7\n" op " %%zmm20,%%zmm8,%%zmm8\n" op   \
+       " %%zmm20,%%zmm9,%%zmm9\n" op " %%zmm20,%%zmm10,%%zmm10\n" op " %%zmm20,%%zmm11,%%zmm11\n"
 /* the same, unary (source zmm20) */
-#define U12(op)                                                                                 \
-    op " %%zmm20,%%zmm0\n" op " %%zmm20,%%zmm1\n" op " %%zmm20,%%zmm2\n" op " %%zmm20,%%zmm3\n" \
-    op " %%zmm20,%%zmm4\n" op " %%zmm20,%%zmm5\n" op " %%zmm20,%%zmm6\n" op " %%zmm20,%%zmm7\n" \
-    op " %%zmm20,%%zmm8\n" op " %%zmm20,%%zmm9\n" op " %%zmm20,%%zmm10\n" op " %%zmm20,%%zmm11\n"
-#define MIX12                                                                                   \
-    "vaddpd %%zmm20,%%zmm0,%%zmm0\n vmulpd %%zmm20,%%zmm1,%%zmm1\n"                             \
-    "vaddpd %%zmm20,%%zmm2,%%zmm2\n vmulpd %%zmm20,%%zmm3,%%zmm3\n"                             \
-    "vaddpd %%zmm20,%%zmm4,%%zmm4\n vmulpd %%zmm20,%%zmm5,%%zmm5\n"                             \
-    "vaddpd %%zmm20,%%zmm6,%%zmm6\n vmulpd %%zmm20,%%zmm7,%%zmm7\n"                             \
-    "vaddpd %%zmm20,%%zmm8,%%zmm8\n vmulpd %%zmm20,%%zmm9,%%zmm9\n"                             \
+#define U12(op)                                                                                    \
+    op " %%zmm20,%%zmm0\n" op " %%zmm20,%%zmm1\n" op " %%zmm20,%%zmm2\n" op " %%zmm20,%%zmm3\n" op \
+       " %%zmm20,%%zmm4\n" op " %%zmm20,%%zmm5\n" op " %%zmm20,%%zmm6\n" op " %%zmm20,%%zmm7\n" op \
+       " %%zmm20,%%zmm8\n" op " %%zmm20,%%zmm9\n" op " %%zmm20,%%zmm10\n" op " %%zmm20,%%zmm11\n"
+#define MIX12                                                                                      \
+    "vaddpd %%zmm20,%%zmm0,%%zmm0\n vmulpd %%zmm20,%%zmm1,%%zmm1\n"                                \
+    "vaddpd %%zmm20,%%zmm2,%%zmm2\n vmulpd %%zmm20,%%zmm3,%%zmm3\n"                                \
+    "vaddpd %%zmm20,%%zmm4,%%zmm4\n vmulpd %%zmm20,%%zmm5,%%zmm5\n"                                \
+    "vaddpd %%zmm20,%%zmm6,%%zmm6\n vmulpd %%zmm20,%%zmm7,%%zmm7\n"                                \
+    "vaddpd %%zmm20,%%zmm8,%%zmm8\n vmulpd %%zmm20,%%zmm9,%%zmm9\n"                                \
     "vaddpd %%zmm20,%%zmm10,%%zmm10\n vmulpd %%zmm20,%%zmm11,%%zmm11\n"
 
-#define CLOBBER                                                                                 \
-    "xmm0", "xmm1", "xmm2", "xmm3", "xmm4", "xmm5", "xmm6", "xmm7", "xmm8", "xmm9", "xmm10",     \
+#define CLOBBER                                                                                    \
+    "xmm0", "xmm1", "xmm2", "xmm3", "xmm4", "xmm5", "xmm6", "xmm7", "xmm8", "xmm9", "xmm10",       \
         "xmm11", "xmm20", "cc"
 
 static double ghz;
@@ -48,34 +48,34 @@ static void report(const char *what, double seconds, long count)
 }
 
 /* one: 1.0 in every lane, so that no value leaves the normal range */
-#define THROUGHPUT(what, body)                                                                  \
-    do {                                                                                        \
-        long n = N;                                                                             \
-        const double t0 = now();                                                                \
-        __asm__ volatile("vbroadcastsd %1,%%zmm20\n"                                            \
-                         "vmovapd %%zmm20,%%zmm0\n vmovapd %%zmm20,%%zmm1\n"                    \
-                         "vmovapd %%zmm20,%%zmm2\n vmovapd %%zmm20,%%zmm3\n"                    \
-                         "vmovapd %%zmm20,%%zmm4\n vmovapd %%zmm20,%%zmm5\n"                    \
-                         "vmovapd %%zmm20,%%zmm6\n vmovapd %%zmm20,%%zmm7\n"                    \
-                         "vmovapd %%zmm20,%%zmm8\n vmovapd %%zmm20,%%zmm9\n"                    \
-                         "vmovapd %%zmm20,%%zmm10\n vmovapd %%zmm20,%%zmm11\n"                  \
-                         "1:\n" body "dec %0\n jnz 1b\n"                                        \
-                         : "+r"(n)                                                              \
-                         : "m"(one)                                                             \
-                         : CLOBBER);                                                            \
-        report(what, now() - t0, 12 * N);                                                       \
+#define THROUGHPUT(what, body)                                                                     \
+    do {                                                                                           \
+        long n_it = N;                                                                             \
+        const double t_it = now();                                                                 \
+        __asm__ volatile("vbroadcastsd %1,%%zmm20\n"                                               \
+                         "vmovapd %%zmm20,%%zmm0\n vmovapd %%zmm20,%%zmm1\n"                       \
+                         "vmovapd %%zmm20,%%zmm2\n vmovapd %%zmm20,%%zmm3\n"                       \
+                         "vmovapd %%zmm20,%%zmm4\n vmovapd %%zmm20,%%zmm5\n"                       \
+                         "vmovapd %%zmm20,%%zmm6\n vmovapd %%zmm20,%%zmm7\n"                       \
+                         "vmovapd %%zmm20,%%zmm8\n vmovapd %%zmm20,%%zmm9\n"                       \
+                         "vmovapd %%zmm20,%%zmm10\n vmovapd %%zmm20,%%zmm11\n"                     \
+                         "1:\n" body "dec %0\n jnz 1b\n"                                           \
+                         : "+r"(n_it)                                                              \
+                         : "m"(one)                                                                \
+                         : CLOBBER);                                                               \
+        report(what, now() - t_it, 12 * N);                                                        \
     } while (0)
 
-#define LATENCY(what, insn)                                                                     \
-    do {                                                                                        \
-        long n = N;                                                                             \
-        const double t0 = now();                                                                \
-        __asm__ volatile("vbroadcastsd %1,%%zmm20\n vmovapd %%zmm20,%%zmm0\n"                   \
-                         "1:\n" insn "\n" insn "\n dec %0\n jnz 1b\n"                           \
-                         : "+r"(n)                                                              \
-                         : "m"(one)                                                             \
-                         : CLOBBER);                                                            \
-        report(what, now() - t0, 2 * N);                                                        \
+#define LATENCY(what, insn)                                                                        \
+    do {                                                                                           \
+        long n_it = N;                                                                             \
+        const double t_it = now();                                                                 \
+        __asm__ volatile("vbroadcastsd %1,%%zmm20\n vmovapd %%zmm20,%%zmm0\n"                      \
+                         "1:\n" insn "\n" insn "\n dec %0\n jnz 1b\n"                              \
+                         : "+r"(n_it)                                                              \
+                         : "m"(one)                                                                \
+                         : CLOBBER);                                                               \
+        report(what, now() - t_it, 2 * N);                                                         \
     } while (0)
 
 int main(void)
@@ -102,28 +102,30 @@ int main(void)
         static double buf[512] __attribute__((aligned(64)));
         long m = N;
         double t1 = now();
-        __asm__ volatile("1:\n"
-                         "vmovapd 0(%1),%%zmm0\n vmovapd 64(%1),%%zmm1\n vmovapd 128(%1),%%zmm2\n"
-                         "vmovapd 192(%1),%%zmm3\n vmovapd 256(%1),%%zmm4\n vmovapd 320(%1),%%zmm5\n"
-                         "vmovapd 384(%1),%%zmm6\n vmovapd 448(%1),%%zmm7\n vmovapd 512(%1),%%zmm8\n"
-                         "vmovapd 576(%1),%%zmm9\n vmovapd 640(%1),%%zmm10\n vmovapd 704(%1),%%zmm11\n"
-                         "dec %0\n jnz 1b\n"
-                         : "+r"(m)
-                         : "r"(buf)
-                         : CLOBBER, "memory");
+        __asm__ volatile(
+            "1:\n"
+            "vmovapd 0(%1),%%zmm0\n vmovapd 64(%1),%%zmm1\n vmovapd 128(%1),%%zmm2\n"
+            "vmovapd 192(%1),%%zmm3\n vmovapd 256(%1),%%zmm4\n vmovapd 320(%1),%%zmm5\n"
+            "vmovapd 384(%1),%%zmm6\n vmovapd 448(%1),%%zmm7\n vmovapd 512(%1),%%zmm8\n"
+            "vmovapd 576(%1),%%zmm9\n vmovapd 640(%1),%%zmm10\n vmovapd 704(%1),%%zmm11\n"
+            "dec %0\n jnz 1b\n"
+            : "+r"(m)
+            : "r"(buf)
+            : CLOBBER, "memory");
         report("64-byte load (L1), throughput", now() - t1, 12 * N);
         m = N;
         t1 = now();
-        __asm__ volatile("vbroadcastsd %2,%%zmm20\n"
-                         "1:\n"
-                         "vmovapd %%zmm20,0(%1)\n vmovapd %%zmm20,64(%1)\n vmovapd %%zmm20,128(%1)\n"
-                         "vmovapd %%zmm20,192(%1)\n vmovapd %%zmm20,256(%1)\n vmovapd %%zmm20,320(%1)\n"
-                         "vmovapd %%zmm20,384(%1)\n vmovapd %%zmm20,448(%1)\n vmovapd %%zmm20,512(%1)\n"
-                         "vmovapd %%zmm20,576(%1)\n vmovapd %%zmm20,640(%1)\n vmovapd %%zmm20,704(%1)\n"
-                         "dec %0\n jnz 1b\n"
-                         : "+r"(m)
-                         : "r"(buf), "m"(one)
-                         : CLOBBER, "memory");
+        __asm__ volatile(
+            "vbroadcastsd %2,%%zmm20\n"
+            "1:\n"
+            "vmovapd %%zmm20,0(%1)\n vmovapd %%zmm20,64(%1)\n vmovapd %%zmm20,128(%1)\n"
+            "vmovapd %%zmm20,192(%1)\n vmovapd %%zmm20,256(%1)\n vmovapd %%zmm20,320(%1)\n"
+            "vmovapd %%zmm20,384(%1)\n vmovapd %%zmm20,448(%1)\n vmovapd %%zmm20,512(%1)\n"
+            "vmovapd %%zmm20,576(%1)\n vmovapd %%zmm20,640(%1)\n vmovapd %%zmm20,704(%1)\n"
+            "dec %0\n jnz 1b\n"
+            : "+r"(m)
+            : "r"(buf), "m"(one)
+            : CLOBBER, "memory");
         report("64-byte store (L1), throughput", now() - t1, 12 * N);
     }
     LATENCY("vaddpd, latency", "vaddpd %%zmm20,%%zmm0,%%zmm0");

@@ -205,7 +205,8 @@ static void print_slurm(json_t *sl)
     if (json_is_false(r) && json_is_string(json_object_get(sl, "message")))
         printf(" (%s)", demq_str(sl, "message"));
     printf(", %lld demq jobs in it, partition %s, time limit %s\n", demq_int(sl, "in_slurm"),
-           json_is_string(json_object_get(sl, "partition")) ? demq_str(sl, "partition") : "(default)",
+           json_is_string(json_object_get(sl, "partition")) ? demq_str(sl, "partition")
+                                                            : "(default)",
            json_is_string(json_object_get(sl, "time")) ? demq_str(sl, "time") : "(default)");
     if (json_is_string(json_object_get(sl, "sbatch_error")))
         printf("  sbatch failed: %s\n", demq_str(sl, "sbatch_error"));
@@ -222,8 +223,8 @@ static void print_status(const struct demq_ctx *ctx, json_t *s, json_t *sum)
            demq_str(s, "engine_version"));
     const char *ex = json_string_value(json_object_get(s, "executor"));
     printf("  executor %s, %s %lld, running %lld\n", ex ? ex : "local",
-           ex && !strcmp(ex, "slurm") ? "jobs in Slurm at most" : "workers",
-           demq_int(s, "workers"), demq_int(s, "running"));
+           ex && !strcmp(ex, "slurm") ? "jobs in Slurm at most" : "workers", demq_int(s, "workers"),
+           demq_int(s, "running"));
     if (json_is_string(json_object_get(s, "jobs_root")))
         printf("  jobs root %s\n", demq_str(s, "jobs_root"));
     print_slurm(json_object_get(s, "slurm"));

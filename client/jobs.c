@@ -270,11 +270,13 @@ int demq_cmd_ls(struct demq_ctx *ctx, int argc, char **argv)
 {
     struct demq_filter f = {NULL, NULL, NULL, NULL, NULL};
     const char *format = NULL, *shown;
-    const struct demq_opt opts[] = {
-        {"state", DEMQ_OPT_STR, &f.state}, {"format", DEMQ_OPT_STR, &format},
-        {"sweep", DEMQ_OPT_STR, &f.sweep}, {"mu", DEMQ_OPT_STR, &f.mu},
-        {"gamma", DEMQ_OPT_STR, &f.gamma}, {"executor", DEMQ_OPT_STR, &f.executor},
-        DEMQ_OPT_END};
+    const struct demq_opt opts[] = {{"state", DEMQ_OPT_STR, &f.state},
+                                    {"format", DEMQ_OPT_STR, &format},
+                                    {"sweep", DEMQ_OPT_STR, &f.sweep},
+                                    {"mu", DEMQ_OPT_STR, &f.mu},
+                                    {"gamma", DEMQ_OPT_STR, &f.gamma},
+                                    {"executor", DEMQ_OPT_STR, &f.executor},
+                                    DEMQ_OPT_END};
     char **pos;
     struct demq_table t;
     json_t *jobs;

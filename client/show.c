@@ -125,7 +125,8 @@ static void show_slurm_attempt(json_t *a, json_t *sl, const char *outcome, const
         reason = NULL;
     json_t *id = json_object_get(sl, "job_id");
     printf("  attempt %lld: %s (Slurm job %s%lld on %s, %s%s%s%s)%s\n", demq_int(a, "n"), outcome,
-           json_is_integer(id) ? "" : "?", json_is_integer(id) ? (long long)json_integer_value(id) : 0,
+           json_is_integer(id) ? "" : "?",
+           json_is_integer(id) ? (long long)json_integer_value(id) : 0,
            node && node[0] ? node : "-", state ? state : "not yet seen", reason ? ", " : "",
            reason ? reason : "", how, from);
 }

@@ -43,8 +43,7 @@ static int prepare_fault(struct demqd *d)
 {
     int err = DEMQ_FAULT_POINT("db.prepare");
     if (err)
-        snprintf(d->errmsg, sizeof d->errmsg, "database: prepare: %s (fault point)",
-                 strerror(err));
+        snprintf(d->errmsg, sizeof d->errmsg, "database: prepare: %s (fault point)", strerror(err));
     return err;
 }
 

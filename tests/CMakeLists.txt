@@ -192,3 +192,17 @@ if(DEMQ_FUZZ)
     target_link_options(${t} PRIVATE -fsanitize=fuzzer)
   endforeach()
 endif()
+
+# The house habits, checked on this build (scripts/lint: clang-format 14, clang-tidy's function
+# size and bug-prone checks, the exported-name prefixes, no call cycle between files or layers,
+# cppcheck), and the fuzzers: the HTTP server and the LAMMPS reader for 30 s each, then every
+# seed input of all three replayed (in a clang build of their own, build-fuzz; the packing
+# reader's longer runs find HDF5's own bugs, tests/fuzz/known/, so they are not run here).
+if(NOT DEMQ_SANITIZE AND NOT DEMQ_FUZZ)
+  add_test(NAME lint COMMAND python3 ${PROJECT_SOURCE_DIR}/scripts/lint --build ${CMAKE_BINARY_DIR})
+  set_tests_properties(lint PROPERTIES LABELS lint TIMEOUT 1200 PROCESSORS 2)
+  add_test(NAME fuzz
+           COMMAND bash -c "scripts/fuzz --seconds 30 fuzz_http fuzz_lammps && scripts/fuzz --replay"
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(fuzz PROPERTIES LABELS fuzz TIMEOUT 1200 PROCESSORS 2)
+endif()

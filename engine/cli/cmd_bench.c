@@ -187,8 +187,8 @@ static int replicate(struct dem_system *s, uint64_t kx, uint64_t ky)
     if (rc)
         return rc;
     t.law = s->law;
-    t.box = (struct dem_box){s->box.xlo, s->box.ylo, s->box.lx * (double)kx,
-                             s->box.ly * (double)ky};
+    t.box =
+        (struct dem_box){s->box.xlo, s->box.ylo, s->box.lx * (double)kx, s->box.ly * (double)ky};
     size_t c = 0;
     for (uint64_t a = 0; a < kx; a++)
         for (uint64_t b = 0; b < ky; b++)

@@ -260,13 +260,13 @@ static void columns(struct dem_system *s, size_t p0, size_t p1)
     }
 }
 
-static void rows(struct dem_system *s, enum dem_kernel k, int update_history, size_t b0,
-                 size_t b1, double (*blk)[8][DEM_NL_W])
+static void rows(struct dem_system *s, enum dem_kernel k, int update_history, size_t b0, size_t b1,
+                 double (*blk)[8][DEM_NL_W])
 {
     if (k == DEM_KERNEL_AVX512)
-        dem_contact_rows_avx512(s, update_history, b0, b1, blk);
+        dem_contact_avx512_rows(s, update_history, b0, b1, blk);
     else if (k == DEM_KERNEL_AVX2)
-        dem_contact_rows_avx2(s, update_history, b0, b1, blk);
+        dem_contact_avx2_rows(s, update_history, b0, b1, blk);
     else
         rows_scalar(s, update_history, b0, b1, blk);
 }
@@ -286,9 +286,9 @@ static void passes(struct dem_system *s, int update_history, double (*blk)[8][DE
     if (k != DEM_KERNEL_SCALAR) {
         dem_par_range(s->n, DEM_NL_W, &lo, &hi);
         if (k == DEM_KERNEL_AVX512)
-            dem_contact_pack_avx512(s, lo, hi);
+            dem_contact_avx512_pack(s, lo, hi);
         else
-            dem_contact_pack_avx2(s, lo, hi);
+            dem_contact_avx2_pack(s, lo, hi);
         DEM_BARRIER;
     }
 #ifdef _OPENMP

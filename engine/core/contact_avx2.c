@@ -19,7 +19,7 @@
 #include <immintrin.h>
 #include <string.h>
 
-/* stage A's results per slot (see dem_contact_rows_avx2) */
+/* stage A's results per slot (see dem_contact_avx2_rows) */
 enum { G_DELX, G_DELY, G_R, G_RINV, G_RSQINV, G_VNR, G_VTR1, G_VTR2, G_MEFF, G_KNOV, G_RJ, G_N };
 #define CHUNK 8 /* slots per stage: a slice has 3 to 5 */
 #define H 4     /* lanes */
@@ -30,10 +30,8 @@ int dem_contact_avx2_available(void)
 {
     __builtin_cpu_init();
 #if defined(__clang__)
-    return __builtin_cpu_supports("avx2") &&
-           __builtin_cpu_supports("fma") &&
-           __builtin_cpu_supports("bmi") &&
-           __builtin_cpu_supports("bmi2");
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
+           __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2");
 #else
     return __builtin_cpu_supports("x86-64-v3");
 #endif
@@ -66,8 +64,8 @@ static inline __m256d and_pd(__m256d mask, __m256d v)
 }
 
 /* Packs x y vx vy w r m driven of particles lo..hi-1 into nl->rec, eight doubles each (the
- * layout of dem_contact_pack_avx512). */
-void dem_contact_pack_avx2(const struct dem_system *s, size_t lo, size_t hi)
+ * layout of dem_contact_avx512_pack). */
+void dem_contact_avx2_pack(const struct dem_system *s, size_t lo, size_t hi)
 {
     double *rec = s->nl.rec;
     const size_t n = s->n;
@@ -162,7 +160,10 @@ static const uint32_t touch_bytes[16] = {
     0x00000000, 0x00000001, 0x00000100, 0x00000101, 0x00010000, 0x00010001, 0x00010100, 0x00010101,
     0x01000000, 0x01000001, 0x01000100, 0x01000101, 0x01010000, 0x01010001, 0x01010100, 0x01010101};
 
-void dem_contact_rows_avx2(struct dem_system *s, int update_history, size_t b0, size_t b1,
+/* One loop over the slices with the whole contact law inside, in registers: split into
+ * functions it would spill them: the kernel is long because that is what makes it fast.
+ * NOLINTNEXTLINE(readability-function-size) */
+void dem_contact_avx2_rows(struct dem_system *s, int update_history, size_t b0, size_t b1,
                            double (*blk)[8][DEM_NL_W])
 {
     struct dem_neigh *nl = &s->nl;
@@ -396,14 +397,14 @@ int dem_contact_avx2_available(void)
     return 0;
 }
 
-void dem_contact_pack_avx2(const struct dem_system *s, size_t lo, size_t hi)
+void dem_contact_avx2_pack(const struct dem_system *s, size_t lo, size_t hi)
 {
     (void)s;
     (void)lo;
     (void)hi;
 }
 
-void dem_contact_rows_avx2(struct dem_system *s, int update_history, size_t b0, size_t b1,
+void dem_contact_avx2_rows(struct dem_system *s, int update_history, size_t b0, size_t b1,
                            double (*blk)[8][DEM_NL_W])
 {
     (void)s;

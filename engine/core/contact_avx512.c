@@ -14,7 +14,7 @@
 #include <immintrin.h>
 #include <string.h>
 
-/* stage A's results per slot (see dem_contact_rows_avx512) */
+/* stage A's results per slot (see dem_contact_avx512_rows) */
 enum { G_DELX, G_DELY, G_R, G_RINV, G_RSQINV, G_VNR, G_VTR1, G_VTR2, G_MEFF, G_KNOV, G_RJ, G_N };
 #define CHUNK 16 /* slots per stage: a slice has 3 to 5, a chunk's results stay in L1 */
 
@@ -24,10 +24,8 @@ int dem_contact_avx512_available(void)
 {
     __builtin_cpu_init();
 #if defined(__clang__)
-    return __builtin_cpu_supports("avx512f") &&
-           __builtin_cpu_supports("avx512cd") &&
-           __builtin_cpu_supports("avx512dq") &&
-           __builtin_cpu_supports("avx512bw") &&
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512cd") &&
+           __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512bw") &&
            __builtin_cpu_supports("avx512vl");
 #else
     return __builtin_cpu_supports("x86-64-v4");
@@ -70,7 +68,7 @@ static inline __mmask8 driven_mask(const uint8_t *d, size_t i0, size_t n)
 
 /* Packs x y vx vy w r m driven of particles lo..hi-1 (lo a multiple of 8) into nl->rec, eight
  * doubles each. */
-void dem_contact_pack_avx512(const struct dem_system *s, size_t lo, size_t hi)
+void dem_contact_avx512_pack(const struct dem_system *s, size_t lo, size_t hi)
 {
     double *rec = s->nl.rec;
     const size_t n = s->n;
@@ -91,7 +89,10 @@ void dem_contact_pack_avx512(const struct dem_system *s, size_t lo, size_t hi)
     }
 }
 
-void dem_contact_rows_avx512(struct dem_system *s, int update_history, size_t b0, size_t b1,
+/* One loop over the slices with the whole contact law inside, in registers: split into
+ * functions it would spill them: the kernel is long because that is what makes it fast.
+ * NOLINTNEXTLINE(readability-function-size) */
+void dem_contact_avx512_rows(struct dem_system *s, int update_history, size_t b0, size_t b1,
                              double (*blk)[8][DEM_NL_W])
 {
     struct dem_neigh *nl = &s->nl;
@@ -307,14 +308,14 @@ int dem_contact_avx512_available(void)
     return 0;
 }
 
-void dem_contact_pack_avx512(const struct dem_system *s, size_t lo, size_t hi)
+void dem_contact_avx512_pack(const struct dem_system *s, size_t lo, size_t hi)
 {
     (void)s;
     (void)lo;
     (void)hi;
 }
 
-void dem_contact_rows_avx512(struct dem_system *s, int update_history, size_t b0, size_t b1,
+void dem_contact_avx512_rows(struct dem_system *s, int update_history, size_t b0, size_t b1,
                              double (*blk)[8][DEM_NL_W])
 {
     (void)s;

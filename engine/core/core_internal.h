@@ -10,14 +10,18 @@
  * AVX-512 (x86-64-v4), and the loader picks the version this CPU runs. All do the same IEEE
  * operations (the engine is built without FMA contraction), so the results are the same bits. */
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__AVX512F__)
-#define DEM_HOT_LOOP                                                                               \
-    __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#define DEM_HOT_LOOP __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define DEM_HOT_LOOP
 #endif
 /* The arrays of a loop do not overlap (GCC 12 does not vectorise some loops over several
  * restrict pointers without being told). */
+/* the engine is built with GCC; clang reads it for the fuzzers and clang-tidy */
+#ifdef __clang__
+#define DEM_IVDEP
+#else
 #define DEM_IVDEP _Pragma("GCC ivdep")
+#endif
 
 /* The list's slices (dem_core.h, struct dem_neigh): slot s of row i is entry
  * k = DEM_NL_W (slice_first[i / DEM_NL_W] + s) + (i mod DEM_NL_W); DEM_NL_ROW(nl, i, k) runs k

@@ -63,7 +63,8 @@ DEM_HOT_LOOP static int second_first(struct dem_system *s, double limit, size_t 
     int32_t *restrict ix = s->ix, *restrict iy = s->iy;
     const double lx = b.lx, ly = b.ly;
     long beyond = 0;
-    DEM_IVDEP for (size_t i = lo; i < n; i++) {
+    DEM_IVDEP for (size_t i = lo; i < n; i++)
+    {
         double u = vx[i] + dtfm[i] * fx[i], v = vy[i] + dtfm[i] * fy[i];
         const double spin = w[i] + dtir[i] * tq[i];
         u += dtfm[i] * fx[i];

@@ -13,6 +13,9 @@
 #include "dem_io.h"
 
 static int dem_h5_fail(struct dem_h5 *h, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+
+static int dem_h5_fail(struct dem_h5 *h, const char *fmt, ...)
 {
     if (h->failed)
         return DEM_EIO;

@@ -34,6 +34,8 @@ struct reader {
     size_t errmsg_size;
 };
 
+static int fail(struct reader *rd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
 static int fail(struct reader *rd, const char *fmt, ...)
 {
     int len = snprintf(rd->errmsg, rd->errmsg_size, "%s:%ld: ", rd->path, rd->lineno);

@@ -46,14 +46,14 @@ struct dem_job {
     struct demq_job_params p; /* the job's parameters (params.json) */
     uint64_t cycles;          /* the run's length in cycles (p.cycles, or from the strain) */
     struct dem_job_opts o;
-    json_t *params_json; /* params.json as written: every checkpoint records it */
-    int is_existing;     /* params.json was there: the job existed before this process */
-    int is_finished;     /* result.json is there: the job is done, nothing is rewritten */
+    json_t *params_json;     /* params.json as written: every checkpoint records it */
+    int is_existing;         /* params.json was there: the job existed before this process */
+    int is_finished;         /* result.json is there: the job is done, nothing is rewritten */
     struct dem_joblock lock; /* DIR/lock, held from open to release (joblock.c) */
-    int is_suspended;    /* dem_job_start was stopped while jamming: the jam is checkpointed
-                          * (DIR/jam-checkpoint.h5), the progress record says 'checkpointed';
-                          * release the job, resume it with dem_job_open + dem_job_start */
-    uint64_t jam_steps;  /* the jam's DEM steps when it was suspended */
+    int is_suspended;        /* dem_job_start was stopped while jamming: the jam is checkpointed
+                              * (DIR/jam-checkpoint.h5), the progress record says 'checkpointed';
+                              * release the job, resume it with dem_job_open + dem_job_start */
+    uint64_t jam_steps;      /* the jam's DEM steps when it was suspended */
 
     /* the state: with the system's and the cell's, what a checkpoint holds (ckpt.c) */
     struct dem_system s;

@@ -18,7 +18,8 @@ static size_t n_sliding(const struct dem_system *s)
 {
     size_t c = 0;
     for (size_t i = 0; i < s->n; i++)
-        DEM_NL_ROW(&s->nl, i, k) {
+        DEM_NL_ROW(&s->nl, i, k)
+        {
             if (!s->nl.is_touching[k])
                 continue;
             uint32_t j = s->nl.j[k];
