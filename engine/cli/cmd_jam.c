@@ -27,7 +27,7 @@ static const char jam_usage[] =
     "  --write-data FILE also write the packing as a LAMMPS data file\n"
     "  --relax R         how each relaxation runs: fire (default: FIRE velocity control on the\n"
     "                    model's dynamics) or viscous (the model's dynamics plus a background\n"
-    "                    damping, the protocol of engine 0.1-0.3)\n"
+    "                    damping, the protocol of engine 0.1-0.2)\n"
     "  --damping G       viscous: background damping rate (default 0.01)\n"
     "  --fire-dt-max F   fire: largest time step, in model time steps (default 10)\n"
     "  --skin S          neighbour-list skin (default 0.3; results do not depend on it)\n"

@@ -190,7 +190,7 @@ static void read_info(struct dem_h5 *h, struct dem_packing_info *info)
     dem_h5_get_double(h, "/", "dphi_coarse", &p->dphi_coarse);
     dem_h5_get_double(h, "/", "pressure_zero", &p->pressure_zero);
     dem_h5_get_double(h, "/", "phi_start", &p->phi_start);
-    char relaxation[16] = "viscous"; /* files of engine 0.1-0.3 have no such attribute */
+    char relaxation[16] = "viscous"; /* files of engine 0.1-0.2 have no such attribute */
     if (dem_h5_has_attr(h, "/", "relaxation"))
         dem_h5_get_string(h, "/", "relaxation", relaxation, sizeof relaxation);
     p->relaxation = strcmp(relaxation, "fire") ? DEM_JAM_VISCOUS : DEM_JAM_FIRE;

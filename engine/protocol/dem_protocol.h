@@ -11,7 +11,7 @@
 
 /* How each relaxation runs (docs/jamming.md): FIRE, the model's dynamics with its velocities
  * steered along the forces and its time step adapted (Bitzek et al. 2006), or the model's
- * dynamics plus a background viscous damping (the protocol of engine 0.1-0.3). */
+ * dynamics plus a background viscous damping (the protocol of engine 0.1-0.2). */
 enum dem_jam_relaxation { DEM_JAM_FIRE = 0, DEM_JAM_VISCOUS = 1 };
 
 struct dem_jam_params {
