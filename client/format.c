@@ -75,10 +75,10 @@ void demq_job_cycles(json_t *j, long long *done, long long *total)
 const char *demq_shown_state(json_t *j)
 {
     const char *p = demq_str(json_object_get(j, "progress"), "state");
-    if (!strcmp(demq_str(j, "state"), "running") && !strcmp(p, DEMQ_PROGRESS_STARTING))
+    /* jamming is part of starting: ls --state starting lists it; show says how far it is */
+    if (!strcmp(demq_str(j, "state"), "running") &&
+        (!strcmp(p, DEMQ_PROGRESS_STARTING) || !strcmp(p, DEMQ_PROGRESS_JAMMING)))
         return "starting";
-    if (!strcmp(demq_str(j, "state"), "running") && !strcmp(p, DEMQ_PROGRESS_JAMMING))
-        return "jamming";
     return demq_str(j, "state");
 }
 

@@ -314,7 +314,8 @@ check grep -q "^  attempt 1: checkpointed (pid [0-9]* on .*, exit 75), from the 
 check grep -q "^  attempt 2: succeeded (pid [0-9]* on .*, exit 0), resumed from step [1-9][0-9]* (cycle [0-9]*)$" out.txt
 
 echo "== ls --state starting: a running job still jamming its packing =="
-expect 0 "" -- "$demq" submit --mu 0.2 --gamma 0.05 --seed 5 --n 256 --cycles 1 --inertial-number 0.01 --json
+# N = 2000: FIRE jams 256 disks in well under a second, faster than the state is polled
+expect 0 "" -- "$demq" submit --mu 0.2 --gamma 0.05 --seed 5 --n 2000 --cycles 1 --inertial-number 0.01 --json
 jid=$(jget 'j["job"]["id"]')
 check until_state "$jid" starting state
 expect 0 "" -- "$demq" ls --state starting --format id,state
