@@ -317,7 +317,7 @@ echo "== ls --state starting: a running job still jamming its packing =="
 # N = 2000: FIRE jams 256 disks in well under a second, faster than the state is polled
 expect 0 "" -- "$demq" submit --mu 0.2 --gamma 0.05 --seed 5 --n 2000 --cycles 1 --inertial-number 0.01 --json
 jid=$(jget 'j["job"]["id"]')
-check until_state "$jid" starting state
+check until_state "$jid" jamming state # the progress record while jamming (schema/job.md)
 expect 0 "" -- "$demq" ls --state starting --format id,state
 check grep -q "^ *$jid  starting$" out.txt
 expect 0 "" -- "$demq" ls --state running --format id,state
