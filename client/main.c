@@ -61,6 +61,8 @@ static const struct demq_cmd cmds[] = {
      "Progress bars per job and overall, redrawn in place on a terminal; one line per change\n"
      "otherwise. Exits when no watched job is queued or running. A daemon that stops\n"
      "answering (a restart, a crash) is waited for: watch says so, and goes on when it is back.\n"
+     "A job still jamming its packing shows the jam: its pressure against the target, how far\n"
+     "it is and the jam's ETA; the total's ETA is then a lower bound, and says so.\n"
      "example: demq watch --sweep fig2\n" COMMON_HELP_NO_JSON,
      "it draws for people; 'demq ls --json' has the data"},
     {"cancel", demq_cmd_cancel, "cancel jobs",

@@ -18,7 +18,7 @@ struct watch {
 struct totals {
     long long done, total, n_finished, n_active;
     double eta_max;
-    int n_hidden;
+    int n_hidden, n_jamming; /* jobs jamming: their ETA is the jam's, the shear comes after */
 };
 
 static void bar(char *out, size_t width, double frac)
@@ -31,17 +31,38 @@ static void bar(char *out, size_t width, double frac)
     out[width] = 0;
 }
 
-/* a line for one job when it changed (not a terminal) */
+/* the jam's progress record of a running job, or NULL (schema/job.md: state "jamming") */
+static json_t *jam_progress(json_t *j)
+{
+    json_t *p = json_object_get(j, "progress");
+    return !strcmp(demq_str(j, "state"), "running") &&
+                   !strcmp(demq_str(p, "state"), DEMQ_PROGRESS_JAMMING)
+               ? p
+               : NULL;
+}
+
+/* "jamming, pressure 0.0031 of 0.004, 40% of the jam" */
+static void jam_text(json_t *p, char *out, size_t cap)
+{
+    snprintf(out, cap, "jamming, pressure %.2g of %.2g, %.0f%% of the jam", demq_num(p, "pressure"),
+             demq_num(p, "target_pressure"), 100.0 * demq_num(p, "fraction"));
+}
+
+/* a line for one job when it changed (not a terminal); a jam at each tenth of its way */
 static void print_change(struct watch *w, json_t *j, long long done, long long total,
                          const char *eta)
 {
-    char now[64];
-    snprintf(now, sizeof now, "%s %lld", demq_shown_state(j), done);
+    char now[64], jam[128] = "";
+    json_t *p = jam_progress(j);
+    snprintf(now, sizeof now, "%s %lld %d", demq_shown_state(j), done,
+             p ? (int)(10.0 * demq_num(p, "fraction")) : -1);
     if (!strcmp(now, demq_str(w->last, demq_str(j, "key"))))
         return;
-    printf("job %lld mu %g Gamma %g seed %lld: %s, cycle %lld/%lld, ETA %s\n", demq_int(j, "id"),
-           demq_num(j, "mu"), demq_num(j, "gamma"), demq_int(j, "seed"), demq_shown_state(j), done,
-           total, eta);
+    if (p)
+        jam_text(p, jam, sizeof jam);
+    printf("job %lld mu %g Gamma %g seed %lld: %s%s%s, cycle %lld/%lld, ETA %s%s\n",
+           demq_int(j, "id"), demq_num(j, "mu"), demq_num(j, "gamma"), demq_int(j, "seed"),
+           demq_shown_state(j), p ? ", " : "", jam, done, total, eta, p ? " (of the jam)" : "");
     json_object_set_new(w->last, demq_str(j, "key"), json_string(now));
 }
 
@@ -57,13 +78,23 @@ static void watch_job(struct watch *w, json_t *j, struct totals *t, int is_crowd
     double eta = !strcmp(st, "running") ? demq_num(json_object_get(j, "progress"), "eta_s") : -1;
     if (eta > t->eta_max)
         t->eta_max = eta;
+    json_t *jp = jam_progress(j);
+    t->n_jamming += jp != NULL;
     char b[32], e[32];
-    bar(b, 20, total ? (double)done / (double)total : 0);
+    /* a jamming job's bar is its jam's (the cycles have not started) */
+    bar(b, 20, jp ? demq_num(jp, "fraction") : total ? (double)done / (double)total : 0);
     demq_fmt_eta(e, sizeof e, eta);
     if (!w->is_tty) {
         print_change(w, j, done, total, e);
     } else if (is_crowded && (demq_is_done_state(st) || w->n_lines >= w->max_rows)) {
         t->n_hidden++;
+    } else if (jp) {
+        char jam[128];
+        jam_text(jp, jam, sizeof jam);
+        printf("%5lld mu %-6.3g Gamma %-6.3g seed %-4lld %-10s [%s] %s, ETA %s\n",
+               demq_int(j, "id"), demq_num(j, "mu"), demq_num(j, "gamma"), demq_int(j, "seed"),
+               demq_shown_state(j), b, jam, e);
+        w->n_lines++;
     } else {
         printf("%5lld mu %-6.3g Gamma %-6.3g seed %-4lld %-10s [%s] %lld/%lld ETA %s\n",
                demq_int(j, "id"), demq_num(j, "mu"), demq_num(j, "gamma"), demq_int(j, "seed"),
@@ -82,9 +113,9 @@ static void print_total(struct watch *w, const struct totals *t, size_t n, int i
         w->n_lines++;
     }
     if (w->is_tty || is_over) {
-        printf("%s%s: %lld/%zu jobs finished [%s] %lld/%lld cycles, ETA %s\n",
+        printf("%s%s: %lld/%zu jobs finished [%s] %lld/%lld cycles, ETA %s%s\n",
                w->sweep ? "sweep " : "all jobs", w->sweep ? w->sweep : "", t->n_finished, n, b,
-               t->done, t->total, e);
+               t->done, t->total, e, t->n_jamming ? " or more (jobs still jamming)" : "");
         w->n_lines++;
     }
     if (is_over && t->n_finished < (long long)n)

@@ -318,6 +318,11 @@ echo "== ls --state starting: a running job still jamming its packing =="
 expect 0 "" -- "$demq" submit --mu 0.2 --gamma 0.05 --seed 5 --n 2000 --cycles 1 --inertial-number 0.01 --json
 jid=$(jget 'j["job"]["id"]')
 check until_state "$jid" jamming state # the progress record while jamming (schema/job.md)
+# watch shows the jam: its pressure against the target, how far it is, the jam's ETA
+timeout 3 "$demq" watch >watch.txt 2>&1 # every job: this one is the one running
+check grep -Eq "^job $jid mu 0.2 Gamma 0.05 seed 5: starting, jamming, pressure [0-9.e-]+ of 0.004, [0-9]+% of the jam, cycle 0/1, ETA .* \(of the jam\)$" watch.txt
+expect 0 "" -- "$demq" show "$jid"
+check grep -Eq "^  progress: jamming the packing, phi 0\.[0-9]+, pressure [0-9.e-]+ \(target 0\.004\), about [0-9]+% done" out.txt
 expect 0 "" -- "$demq" ls --state starting --format id,state
 check grep -q "^ *$jid  starting$" out.txt
 expect 0 "" -- "$demq" ls --state running --format id,state

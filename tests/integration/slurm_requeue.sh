@@ -20,7 +20,9 @@ start_cluster
 start_daemon --engine "$work/engine-alt"
 
 phase "a job requeued three times by scontrol requeue"
-k=$(submit '{"mu":0.1,"gamma":0.05,"seed":2,"cycles":40,'"$common"'}')
+# 150 cycles: each run must still be shearing when its requeue comes, however loaded the machine
+# (with 40, a loaded one saw the second run reach cycle 35 before the test did, and finish)
+k=$(submit '{"mu":0.1,"gamma":0.05,"seed":2,"cycles":150,'"$common"'}')
 dir=$state/jobs/$k
 cycle() { "$py" -c 'import json,sys; print(json.load(open(sys.argv[1])).get("cycle", 0))' "$dir/progress" 2>/dev/null || echo 0; }
 # run_beyond RUNS CYCLE: the job's RUNS-th run is shearing beyond CYCLE
@@ -45,7 +47,7 @@ eq "runs and kernels" "$(cut -d' ' -f1-4 "$dir/kernels.log" | tr '\n' ';')" \
 cat "$dir/kernels.log"
 check grep -q '"restart_count": 3,.*"status": 0' "$dir/slurm/attempt-1.json"
 eq "runs in the attempt's log" "$(grep -c ': starting' "$dir/attempts/1.log")" 4
-check same_as_alone "$k" 40
+check same_as_alone "$k" 150
 
 phase "slurmd SIGKILLed while a job runs"
 k=$(submit '{"mu":0.1,"gamma":0.05,"seed":3,"cycles":200,'"$common"'}')

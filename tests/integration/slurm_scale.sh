@@ -84,6 +84,7 @@ ok = max(names) <= 50 and median >= 0.9 and len(calls) <= (t1 - t0) / 1.0 + 2
 sys.exit(0 if ok else 1)
 PY
 check [ $? -eq 0 ]
-check dq get /v1/status 'j["slurm"]["in_slurm"] == 0 and j["slurm"]["squeue_calls"] == j["slurm"]["polls"] or exit(1)'
+# (a poll counts its squeue call when it starts and itself when it ends: one may be under way)
+check dq wait /v1/status 'j["slurm"]["in_slurm"] == 0 and j["slurm"]["squeue_calls"] == j["slurm"]["polls"]' 15
 stop_daemon
 summary
