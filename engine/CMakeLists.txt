@@ -1,7 +1,7 @@
 # The engine in layers, each a static library that links only the layers below it:
 #
 #   core      libdemq-core: physics, neighbour list, contact kernels, observables (no HDF5)
-#   protocol  libdemq-protocol: jamming, cyclic shear                          -> core
+#   protocol  libdemq-protocol: jamming, cyclic shear          -> core, demq-contract (n_q)
 #   io        libdemq-io: packings, trajectories, LAMMPS data, durable files   -> protocol, HDF5
 #   analysis  libdemq-analysis: observables of a trajectory, the sweep level   -> io
 #   job       libdemq-job: one resumable job in its job directory     -> io, demq-contract, zlib
@@ -31,7 +31,7 @@ if(DEMQ_CC_AVX512)
 endif()
 
 demq_engine_layer(protocol protocol/jam.c protocol/shear.c)
-target_link_libraries(demq-protocol PUBLIC demq-core)
+target_link_libraries(demq-protocol PUBLIC demq-core demq-contract)
 
 demq_engine_layer(io io/h5.c io/file.c io/packing.c io/traj.c io/trajread.c io/lammps.c)
 target_include_directories(demq-io PUBLIC ${HDF5_INCLUDE_DIRS})

@@ -16,8 +16,9 @@ static const char bench_usage[] =
     "\n"
     "Times K steps (after W untimed warm-up steps) of the force + integrate loop and prints\n"
     "one JSON object: n, steps, wall_s, ns_per_particle_step, contacts_per_particle,\n"
-    "neighbors_per_particle, neighbor_builds, build (compiler and flags), the cost split of a\n"
-    "further steps/4 timed phase by phase, engine_bytes_per_particle and max_rss_kb.\n"
+    "neighbors_per_particle, neighbor_builds, kernel, dt (the time step), build (compiler and\n"
+    "flags), the cost split of a further steps/4 timed phase by phase, engine_bytes_per_particle\n"
+    "and max_rss_kb.\n"
     "\n"
     "  --input FILE       a packing (.h5, e.g. from 'jam') or a LAMMPS data file\n"
     "  --n N              else: a generated dense packing of N disks (default 5000)\n"
@@ -164,8 +165,8 @@ static int replicate(struct dem_system *s, uint64_t kx, uint64_t ky)
     if (rc)
         return rc;
     t.law = s->law;
-    t.box = (struct dem_box){s->box.xlo, s->box.ylo, s->box.lx * (double)kx,
-                             s->box.ly * (double)ky};
+    t.box =
+        (struct dem_box){s->box.xlo, s->box.ylo, s->box.lx * (double)kx, s->box.ly * (double)ky};
     size_t c = 0;
     for (uint64_t a = 0; a < kx; a++)
         for (uint64_t b = 0; b < ky; b++)
@@ -231,8 +232,7 @@ static double engine_bytes(const struct dem_system *s)
                                 3 * sizeof(size_t) + 3 * sizeof(uint32_t) + 8 * sizeof(double);
     const double per_slot = sizeof(uint32_t) + 1 + 5 * sizeof(double);
     return per_particle * (double)s->n + per_slot * (double)nl->cap_slots +
-           sizeof(uint32_t) * (double)nl->n_pairs +
-           sizeof(uint32_t) * (double)nl->cap_cells;
+           sizeof(uint32_t) * (double)nl->n_pairs + sizeof(uint32_t) * (double)nl->cap_cells;
 }
 
 /* A shorter run timed phase by phase (the clock calls add a little to each step, so the
@@ -302,18 +302,19 @@ int dem_cmd_bench(int argc, char **argv)
         (json_int_t)o.steps, "warmup", (json_int_t)o.warmup, "mu", o.mu, "skin", o.skin, "wall_s",
         wall, "ns_per_particle_step", wall * 1e9 / ((double)o.steps * (double)s.n),
         "contacts_per_particle", (double)dem_observe_n_contacts(&s) / (double)s.n,
-        "neighbor_builds", (json_int_t)(s.nl.n_builds - builds0), "build", DEMQ_BUILD_FLAGS, "kernel", dem_contact_kernel_name(),
-        "version", DEM_VERSION);
+        "neighbor_builds", (json_int_t)(s.nl.n_builds - builds0), "build", DEMQ_BUILD_FLAGS,
+        "kernel", dem_contact_kernel_name(), "version", DEM_VERSION);
     if (out) {
         json_object_set_new(out, "neighbors_per_particle",
                             json_real((double)s.nl.n_pairs / (double)s.n));
         json_object_set_new(out, "threads", json_integer(dem_system_threads(&s)));
+        json_object_set_new(out, "dt", json_real(s.law.dt)); /* demq sweep --dry-run's step */
         json_object_set_new(out, "list_slots_per_particle",
                             json_real((double)s.nl.n_slots / (double)s.n));
         json_object_set_new(out, "split_ns_per_particle_step",
                             json_pack("{s:f, s:f, s:f, s:f}", "first_half_kick_drift", split[0],
-                                      "neighbor_check_and_rebuild", split[1], "forces",
-                                      split[2], "second_half_kick", split[3]));
+                                      "neighbor_check_and_rebuild", split[1], "forces", split[2],
+                                      "second_half_kick", split[3]));
         json_object_set_new(out, "engine_bytes_per_particle",
                             json_real(engine_bytes(&s) / (double)s.n));
         json_object_set_new(out, "max_rss_kb", json_integer((json_int_t)ru.ru_maxrss));

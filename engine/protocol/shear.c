@@ -49,6 +49,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "contract.h"
 #include "dem_protocol.h"
 
 #define BAROSTAT_B_REF 0.5    /* x k_n, see above */
@@ -169,16 +170,16 @@ int dem_shear_prepare(struct dem_shear *sh, struct dem_system *s, const struct d
     s->box = (struct dem_box){sh->xc - 0.5 * side, sh->yc - 0.5 * side, side, side};
 
     const double dt = s->law.dt;
-    const double rate = p->inertial * sqrt(p->pressure);
-    double nq = round(p->gamma_amp / (rate * dt));
-    if (nq < 1.0)
-        nq = 1.0;
-    if (nq > 1e15) {
-        snprintf(s->errmsg, sizeof s->errmsg, "a quarter cycle of %.3g steps is too long", nq);
+    /* the contract's formula, so that demq sweep --dry-run counts the steps the engine runs */
+    const uint64_t n_quarter = demq_shear_quarter_steps(p->gamma_amp, p->inertial, p->pressure, dt);
+    if (!n_quarter) {
+        snprintf(s->errmsg, sizeof s->errmsg,
+                 "a quarter cycle of more than 1e15 steps is too long");
         dem_shear_release(sh);
         return DEM_EINVAL;
     }
-    sh->n_quarter = (uint64_t)nq;
+    const double nq = (double)n_quarter;
+    sh->n_quarter = n_quarter;
     sh->dgamma = p->gamma_amp / nq;
     sh->t_acoustic = sh->L / sqrt(s->law.kn);
     sh->t_cycle = 4.0 * nq * dt;

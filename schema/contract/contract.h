@@ -119,6 +119,12 @@ int demq_job_params_check(const struct demq_job_params *p, int is_cli, char *err
 /* The number of cycles the job runs: cycles, or ceil(strain / (4 Gamma)) capped at
  * DEMQ_CYCLES_MAX (*is_capped then says so) and at least 1. */
 uint64_t demq_job_params_cycles(const struct demq_job_params *p, int *is_capped);
+/* The engine's steps in a quarter shear cycle of amplitude gamma (engine/protocol/shear.c):
+ * n_q = round(gamma / (I sqrt(P) dt)), at least 1, dt the engine's time step; 0 if it exceeds
+ * 1e15 (the engine refuses such a job). A cycle is 4 n_q steps. */
+uint64_t demq_shear_quarter_steps(double gamma, double inertial, double pressure, double dt);
+/* The DEM steps of the job's shear: cycles x 4 n_q; 0 if n_q is 0. Jamming is not counted. */
+double demq_job_params_steps(const struct demq_job_params *p, double dt);
 
 /* The identity of a job: compact JSON with sorted keys and reals printed exactly, of the API
  * fields and the engine version; two submissions with the same canonical text are one job.

@@ -345,6 +345,20 @@ uint64_t demq_job_params_cycles(const struct demq_job_params *p, int *is_capped)
     return c < 1.0 ? 1 : (uint64_t)c;
 }
 
+uint64_t demq_shear_quarter_steps(double gamma, double inertial, double pressure, double dt)
+{
+    double nq = round(gamma / (inertial * sqrt(pressure) * dt));
+    if (nq < 1.0)
+        nq = 1.0;
+    return nq > 1e15 ? 0 : (uint64_t)nq;
+}
+
+double demq_job_params_steps(const struct demq_job_params *p, double dt)
+{
+    const uint64_t nq = demq_shear_quarter_steps(p->gamma, p->inertial_number, p->pressure, dt);
+    return 4.0 * (double)nq * (double)demq_job_params_cycles(p, NULL);
+}
+
 int demq_job_params_check(const struct demq_job_params *p, int is_cli, char *err, size_t n_err)
 {
     for (size_t i = 0; i < DEMQ_P_COUNT; i++) {
