@@ -15,6 +15,7 @@ static const struct hint {
     {NULL, "packing", "f"},
     {NULL, "sweep", "s"},
     {"analyze", "output", "d"},
+    {"sweep", "file", "f"},
     {"ls", "state", "queued starting running succeeded failed cancelled held"},
     {"ls", "format",
      "id key mu gamma seed state cycles phi rate eta priority sweep n pressure inertial "

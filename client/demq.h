@@ -74,6 +74,7 @@ struct demq_opt {
 /* The text of each job option given, by contract parameter (demq_param_table's order). */
 struct demq_job_opts {
     const char *text[DEMQ_P_COUNT];
+    const char *label[DEMQ_P_COUNT]; /* how messages name a value; NULL: its option (--n) */
     const char *priority;
 };
 
@@ -183,6 +184,26 @@ void demq_print_row(const struct demq_table *t, json_t *job);
  * may put on a shared filesystem), else <state_dir>/jobs/<key> (a daemon before schema 2): 0,
  * or a message and DEMQ_RC_FAILED if it does not fit. */
 int demq_job_dir(char *out, size_t cap, const char *state_dir, json_t *job);
+
+/* ---- sweepfile.c, dryrun.c: demq sweep --file, --dry-run -------------------------------- */
+
+/* A sweep as text, from the command line and then from --file for what the line left out; the
+ * contract checks both alike (jobs.c). */
+struct demq_sweep_spec {
+    const char *name, *lists[3]; /* mu, gamma, seeds */
+    const char *name_label;      /* NULL: "--name" */
+    const char *list_label[3];   /* NULL: "--mu", "--gamma", "--seeds" */
+    struct demq_job_opts jo;
+    char *owned[64]; /* what the file's reading allocated */
+    int n_owned;
+};
+/* Fills what spec lacks from the JSON file at path: 0, or DEMQ_RC_USAGE with a message naming
+ * the file and the key. */
+int demq_sweep_file_load(struct demq_ctx *ctx, const char *path, struct demq_sweep_spec *spec);
+void demq_sweep_spec_release(struct demq_sweep_spec *spec);
+/* The sweep's cost (req: the request demq sweep would send, p: its checked parameters): jobs,
+ * DEM steps and core-hours at the speed `demq-engine bench` measures here. */
+int demq_sweep_dry_run(struct demq_ctx *ctx, json_t *req, struct demq_job_params *p);
 
 /* ---- proc.c: other programs and files ---------------------------------------------------- */
 

@@ -150,8 +150,8 @@ static void print_sweep(json_t *r)
            n - c);
 }
 
-static int sweep_request(struct demq_ctx *ctx, const char *const lists[3],
-                         const struct demq_job_opts *jo, struct demq_job_params *p, json_t *req)
+static int sweep_request(struct demq_ctx *ctx, const struct demq_sweep_spec *s,
+                         struct demq_job_params *p, json_t *req)
 {
     static const enum demq_param_id ids[3] = {DEMQ_P_MU, DEMQ_P_GAMMA, DEMQ_P_SEED};
     static const char *const fields[3] = {"mu", "gamma", "seeds"};
@@ -159,43 +159,65 @@ static int sweep_request(struct demq_ctx *ctx, const char *const lists[3],
         char label[16];
         json_t *values;
         snprintf(label, sizeof label, "--%s", fields[k]);
-        int rc = parse_list(ctx, p, ids[k], label, lists[k], &values);
+        int rc = parse_list(ctx, p, ids[k], s->list_label[k] ? s->list_label[k] : label,
+                            s->lists[k], &values);
         if (rc)
             return rc;
         json_object_set_new(req, fields[k], values);
     }
-    int rc = demq_job_opts_apply(ctx, jo, p, req);
+    int rc = demq_job_opts_apply(ctx, &s->jo, p, req);
     return rc ? rc : grid_usable(ctx, p, json_object_get(req, "gamma"));
+}
+
+/* the sweep's text, from the command line and then from --file */
+static int sweep_spec(struct demq_ctx *ctx, const char *file, struct demq_sweep_spec *s)
+{
+    int rc = file ? demq_sweep_file_load(ctx, file, s) : 0;
+    if (rc)
+        return rc;
+    if (!s->name || !s->lists[0] || !s->lists[1] || !s->lists[2])
+        return demq_usage_error(ctx, "%s%s, %s, %s and %s are required", file ? file : "",
+                                file ? ": name" : "--name", file ? "mu" : "--mu",
+                                file ? "gamma" : "--gamma", file ? "seeds" : "--seeds");
+    if (demq_opt_name(ctx, s->name_label ? s->name_label : "--name", s->name))
+        return DEMQ_RC_USAGE;
+    return 0;
 }
 
 int demq_cmd_sweep(struct demq_ctx *ctx, int argc, char **argv)
 {
-    struct demq_job_opts jo = {.priority = NULL};
-    const char *name = NULL, *lists[3] = {NULL, NULL, NULL}; /* mu, gamma, seeds */
-    const struct demq_opt opts[] = {{"name", DEMQ_OPT_STR, &name},
-                                    {"mu", DEMQ_OPT_STR, &lists[0]},
-                                    {"gamma", DEMQ_OPT_STR, &lists[1]},
-                                    {"seeds", DEMQ_OPT_STR, &lists[2]},
-                                    JOB_OPTS(jo),
+    struct demq_sweep_spec s = {.name = NULL};
+    const char *file = NULL;
+    int is_dry_run = 0;
+    const struct demq_opt opts[] = {{"name", DEMQ_OPT_STR, &s.name},
+                                    {"mu", DEMQ_OPT_STR, &s.lists[0]},
+                                    {"gamma", DEMQ_OPT_STR, &s.lists[1]},
+                                    {"seeds", DEMQ_OPT_STR, &s.lists[2]},
+                                    {"file", DEMQ_OPT_STR, &file},
+                                    {"dry-run", DEMQ_OPT_FLAG, &is_dry_run},
+                                    JOB_OPTS(s.jo),
                                     DEMQ_OPT_END};
     char **pos;
     int n_pos, rc = demq_parse_opts(ctx, argc, argv, opts, 0, &pos, &n_pos);
     if (rc)
         return demq_parsed(rc);
-    if (!name || !lists[0] || !lists[1] || !lists[2])
-        return demq_usage_error(ctx, "--name, --mu, --gamma and --seeds are required");
-    if (demq_opt_name(ctx, "--name", name))
-        return DEMQ_RC_USAGE;
     struct demq_job_params p;
     demq_job_params_init(&p);
-    json_t *req = json_pack("{s:s}", "name", name);
-    rc = sweep_request(ctx, lists, &jo, &p, req);
-    demq_job_params_release(&p);
-    if (rc) {
-        json_decref(req);
-        return rc;
+    json_t *req = NULL;
+    if (!(rc = sweep_spec(ctx, file, &s))) {
+        req = json_pack("{s:s}", "name", s.name);
+        rc = sweep_request(ctx, &s, &p, req);
     }
-    return post(ctx, "/v1/sweeps", req, print_sweep);
+    if (!rc && !is_dry_run) {
+        rc = post(ctx, "/v1/sweeps", req, print_sweep); /* takes req */
+        req = NULL;
+    } else if (!rc) {
+        rc = demq_sweep_dry_run(ctx, req, &p);
+    }
+    demq_job_params_release(&p);
+    demq_sweep_spec_release(&s);
+    json_decref(req);
+    return rc;
 }
 
 /* The states ls shows: demqd's, and "starting" for a running job still jamming or loading its
@@ -270,11 +292,13 @@ int demq_cmd_ls(struct demq_ctx *ctx, int argc, char **argv)
 {
     struct demq_filter f = {NULL, NULL, NULL, NULL, NULL};
     const char *format = NULL, *shown;
-    const struct demq_opt opts[] = {
-        {"state", DEMQ_OPT_STR, &f.state}, {"format", DEMQ_OPT_STR, &format},
-        {"sweep", DEMQ_OPT_STR, &f.sweep}, {"mu", DEMQ_OPT_STR, &f.mu},
-        {"gamma", DEMQ_OPT_STR, &f.gamma}, {"executor", DEMQ_OPT_STR, &f.executor},
-        DEMQ_OPT_END};
+    const struct demq_opt opts[] = {{"state", DEMQ_OPT_STR, &f.state},
+                                    {"format", DEMQ_OPT_STR, &format},
+                                    {"sweep", DEMQ_OPT_STR, &f.sweep},
+                                    {"mu", DEMQ_OPT_STR, &f.mu},
+                                    {"gamma", DEMQ_OPT_STR, &f.gamma},
+                                    {"executor", DEMQ_OPT_STR, &f.executor},
+                                    DEMQ_OPT_END};
     char **pos;
     struct demq_table t;
     json_t *jobs;

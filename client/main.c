@@ -24,9 +24,18 @@ static const struct demq_cmd cmds[] = {
      NULL},
     {"sweep", demq_cmd_sweep, "submit a grid mu x Gamma x seeds",
      "usage: demq sweep --name NAME --mu LIST --gamma LIST --seeds LIST [job options of submit]\n"
+     "       demq sweep --file F [the options above, which override the file's] [--dry-run]\n"
      "LIST: values separated by commas; --seeds also takes ranges (1-5,8). Prints how many\n"
      "jobs are new and how many existed.\n"
-     "example: demq sweep --name fig2 --mu 0,0.1,1 --gamma 0.01,0.02 --seeds 1-5\n" COMMON_HELP,
+     "--file F: the sweep as a JSON object: \"name\", \"mu\", \"gamma\", \"seeds\" (arrays of\n"
+     "numbers, or a LIST as a string: \"1-4\"), any job option by its API name (\"n\",\n"
+     "\"strain\", \"cycles\", \"inertial_number\", \"pressure\", ...), \"priority\" and a\n"
+     "\"comment\" (campaigns/README.md). Checked as the options are; a bad file is a usage error.\n"
+     "--dry-run: submits nothing and needs no daemon: prints the jobs, the DEM steps of shear and\n"
+     "the core-hours at the speed a short 'demq-engine bench' measures on this CPU (one thread;\n"
+     "jamming not counted).\n"
+     "example: demq sweep --name fig2 --mu 0,0.1,1 --gamma 0.01,0.02 --seeds 1-5\n"
+     "example: demq sweep --file campaigns/reduced.json --dry-run\n" COMMON_HELP,
      NULL},
     {"ls", demq_cmd_ls, "list jobs",
      "usage: demq ls [--state S] [--sweep NAME] [--mu X] [--gamma X] [--executor E]\n"

@@ -320,7 +320,8 @@ int demq_job_opts_apply(const struct demq_ctx *ctx, const struct demq_job_opts *
                 return demq_usage_error(ctx, "--packing: the path '%s' is too long", text);
             text = abs;
         }
-        int rc = demq_job_param_text(ctx, p, (enum demq_param_id)id, def->option, text);
+        const char *label = o->label[id] ? o->label[id] : def->option;
+        int rc = demq_job_param_text(ctx, p, (enum demq_param_id)id, label, text);
         if (rc)
             return rc;
         json_object_set_new(req, def->name, demq_job_param_json(p, (enum demq_param_id)id));
