@@ -127,6 +127,11 @@ add_test(NAME client
                  $<TARGET_FILE:demqd> $<TARGET_FILE:demq-engine> ${DEMQD_PACKING})
 set_tests_properties(client PROPERTIES LABELS integration FIXTURES_REQUIRED daemon_packing
                      TIMEOUT 300 PROCESSORS 2)
+# demq sweep --file and --dry-run: the campaigns' costs, bad files, a file's sweep = the options'
+add_test(NAME client_sweepfile
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/client_sweepfile.sh $<TARGET_FILE:demq>
+                 $<TARGET_FILE:demqd> $<TARGET_FILE:demq-engine> ${PROJECT_SOURCE_DIR}/campaigns)
+set_tests_properties(client_sweepfile PROPERTIES LABELS integration TIMEOUT 300 PROCESSORS 2)
 # where demq finds the daemon: options, environment, config file, per-user default
 add_test(NAME client_where
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/client_where.sh $<TARGET_FILE:demq>

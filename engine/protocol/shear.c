@@ -17,7 +17,7 @@
  * quarter cycle is n_q = round(Gamma / (I sqrt(P) dt)) steps and the strain after k steps of a
  * cycle is an integer multiple of dgamma = Gamma / n_q, so gamma is exactly 0 at the start,
  * middle and end of every cycle and the strain path is a pure function of the step counter.
- * The rate differs from I sqrt(P) by less than 1/(2 n_q) relative (n_q = 81,696 at the paper's
+ * The rate differs from I sqrt(P) by less than 1/(2 n_q) relative (n_q = 81,695 at the paper's
  * Gamma = 0.05).
  *
  * Pressure of the mobile disks: the Love-Weber contact stress of the disks that are
