@@ -149,6 +149,25 @@ static void test_cycles(void)
     free(list);
 }
 
+/* the engine's quarter cycle (engine/protocol/shear.c calls this): round(81695.37) at the paper's
+ * Gamma 0.05, I 2e-4, P 4e-3 and the engine's dt; at least 1; 0 past 1e15 */
+static void test_steps(void)
+{
+    const double dt = 0.048385202618402484; /* demq-engine bench's "dt" */
+    CHECK_EQ_INT((long long)demq_shear_quarter_steps(0.05, 2e-4, 4e-3, dt), 81695);
+    CHECK_EQ_INT((long long)demq_shear_quarter_steps(0.05, 1e-2, 4e-3, dt), 1634);
+    CHECK_EQ_INT((long long)demq_shear_quarter_steps(1e-9, 1.0, 1.0, dt), 1);
+    CHECK_EQ_INT((long long)demq_shear_quarter_steps(1.0, 1e-12, 1e-12, 1e-3), 0);
+    struct demq_job_params p;
+    demq_job_params_init(&p);
+    p.gamma = 0.01; /* strain 600: 15000 cycles, capped at 10000 */
+    CHECK_EQ_INT((long long)demq_job_params_steps(&p, dt), 4LL * 16339 * 10000);
+    p.cycles = 3;
+    p.gamma = 0.05;
+    CHECK_EQ_INT((long long)demq_job_params_steps(&p, dt), 4LL * 81695 * 3);
+    demq_job_params_release(&p);
+}
+
 static void test_numbers(void)
 {
     double x;
@@ -318,6 +337,7 @@ int main(void)
     test_text();
     test_cycles();
     test_numbers();
+    test_steps();
     test_canonical();
     test_file();
     test_job_files();
