@@ -17,9 +17,10 @@ static const char bench_usage[] =
     "\n"
     "Times K steps (after W untimed warm-up steps) of the force + integrate loop and prints\n"
     "one JSON object: n, steps, wall_s, ns_per_particle_step, contacts_per_particle,\n"
-    "neighbors_per_particle, neighbor_builds, build (compiler and flags), kernel, the CPU time\n"
-    "of the timed steps (cpu_s; below wall_s when the core was shared), the cost split of a\n"
-    "further steps/4 timed phase by phase, engine_bytes_per_particle and max_rss_kb.\n"
+    "neighbors_per_particle, neighbor_builds, build (compiler and flags), kernel, dt (the time\n"
+    "step), the CPU time of the timed steps (cpu_s; below wall_s when the core was shared), the\n"
+    "cost split of a further steps/4 timed phase by phase, engine_bytes_per_particle and\n"
+    "max_rss_kb.\n"
     "\n"
     "  --input FILE       a packing (.h5, e.g. from 'jam') or a LAMMPS data file\n"
     "  --n N              else: a generated dense packing of N disks (default 5000)\n"
@@ -343,6 +344,7 @@ int dem_cmd_bench(int argc, char **argv)
         json_object_set_new(out, "cpu_s", json_real(cpu));
         json_object_set_new(out, "ns_per_particle_step_cpu",
                             json_real(cpu * 1e9 / ((double)o.steps * (double)s.n)));
+        json_object_set_new(out, "dt", json_real(s.law.dt)); /* demq sweep --dry-run's step */
         json_object_set_new(out, "list_slots_per_particle",
                             json_real((double)s.nl.n_slots / (double)s.n));
         json_object_set_new(out, "split_ns_per_particle_step",
