@@ -268,6 +268,7 @@ int dem_shear_prepare(struct dem_shear *sh, struct dem_system *s, const struct d
     sh->dgamma = p->gamma_amp / nq;
     sh->t_acoustic = sh->L / sqrt(s->law.kn);
     sh->t_cycle = 4.0 * nq * dt;
+    const double rate = p->inertial * sqrt(p->pressure); /* the shear rate gammadot */
     sh->tau_p = p->barostat_time > 0.0
                     ? p->barostat_time
                     : dem_shear_barostat_time(rate, dt / DEM_DT_FRACTION, sh->t_acoustic);
