@@ -36,15 +36,18 @@ start_daemon --slurm-max-jobs 4
 check grep -q "recovery: 4 attempt(s) in Slurm from a previous daemon: adopted" "$work/demqd.err"
 # the lock: while an adopted engine runs, a second one on its directory is refused
 adopted=$(db "SELECT j.key FROM jobs j JOIN attempts a ON a.job_id = j.id AND a.ended_at IS NULL")
+# an engine runs it: the wrapper says so and the engine has opened the job (params.json is
+# written under the lock; before that, a probe would be a new job without parameters)
+running() { grep -q '"state": "running"' "$state/jobs/$1/slurm/attempt-1.json" 2>/dev/null && [ -f "$state/jobs/$1/params.json" ]; }
 one_runs() {
   local k
-  for k in $adopted; do grep -q '"state": "running"' "$state/jobs/$k/slurm/attempt-1.json" 2>/dev/null && return 0; done
+  for k in $adopted; do running "$k" && return 0; done
   return 1
 }
 check wait_for 60 one_runs
 probed=0
 for k in $adopted; do
-  grep -q '"state": "running"' "$state/jobs/$k/slurm/attempt-1.json" 2>/dev/null || continue
+  running "$k" || continue
   # (harmless if the lock is free after all: it resumes and checkpoints at once, exit 75)
   "$engine" run --job-dir "$state/jobs/$k" --exit-after-steps 1 >probe.out 2>probe.err
   st=$?
