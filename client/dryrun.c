@@ -110,7 +110,7 @@ static void count_steps(struct cost *c, json_t *req, struct demq_job_params *p, 
     json_t *gammas = json_object_get(req, "gamma"), *g;
     size_t i;
     c->per_gamma = json_array();
-    c->jobs = (long long)(n_mu * n_seeds * json_array_size(gammas));
+    c->jobs = (long long)n_mu * (long long)n_seeds * (long long)json_array_size(gammas);
     c->steps = 0.0;
     json_array_foreach(gammas, i, g)
     {

@@ -26,17 +26,23 @@ target_link_libraries(demq-core PUBLIC OpenMP::OpenMP_C m)
 # everything else stays x86-64 baseline. Their flags are fixed per file and come after the
 # engine's, so a DEMQ_NATIVE build compiles them the same way; -mno-fma keeps every product and
 # sum rounded apart (as -ffp-contract=off does), so their bits never depend on the build machine.
+# (clang, which builds only the fuzzers, takes -mno-fma as "no AVX-512F" too: there
+# -ffp-contract=off alone keeps the products and sums apart)
 include(CheckCCompilerFlag)
+set(DEMQ_NO_FMA "-mno-fma;")
+if(CMAKE_C_COMPILER_ID MATCHES "Clang")
+  set(DEMQ_NO_FMA "")
+endif()
 check_c_compiler_flag("-march=x86-64-v4" DEMQ_CC_AVX512)
 if(DEMQ_CC_AVX512)
   set_source_files_properties(core/contact_avx512.c PROPERTIES
-    COMPILE_OPTIONS "-march=x86-64-v4;-mtune=generic;-mno-fma;-ffp-contract=off"
+    COMPILE_OPTIONS "-march=x86-64-v4;-mtune=generic;${DEMQ_NO_FMA}-ffp-contract=off"
     COMPILE_DEFINITIONS DEMQ_HAVE_AVX512)
 endif()
 check_c_compiler_flag("-march=x86-64-v3" DEMQ_CC_AVX2)
 if(DEMQ_CC_AVX2)
   set_source_files_properties(core/contact_avx2.c PROPERTIES
-    COMPILE_OPTIONS "-march=x86-64-v3;-mtune=generic;-mno-fma;-ffp-contract=off"
+    COMPILE_OPTIONS "-march=x86-64-v3;-mtune=generic;${DEMQ_NO_FMA}-ffp-contract=off"
     COMPILE_DEFINITIONS DEMQ_HAVE_AVX2)
 endif()
 

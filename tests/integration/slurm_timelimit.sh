@@ -16,7 +16,8 @@ start_cluster
 start_daemon --engine "$work/engine-alt" --slurm-time 1
 
 # about 60 to 120 s of shearing on this machine: two to four Slurm jobs of at most a minute
-cycles=400
+# about 170 s of work on a quiet Zen 5 (400 cycles, 27 s, fit in one 1-minute Slurm job)
+cycles=2500
 phase "a job of $cycles cycles with a 1-minute limit per Slurm job"
 k=$(submit '{"mu":0.1,"gamma":0.05,"seed":7,"cycles":'$cycles','"$common"'}')
 check dq wait "/v1/jobs/$k" 'j["job"]["state"] == "succeeded"' 900
