@@ -81,13 +81,18 @@ static void show_progress(json_t *j)
            demq_num(p, "steps_per_s"), eta);
 }
 
-/* ", from the start" or ", resumed from step S (cycle C)": cycles are steps_total / cycles
- * steps long (schema/job.md's progress record) */
+/* ", from the start", ", resumed the jam from DEM step J" or ", resumed from step S (cycle
+ * C)": cycles are steps_total / cycles steps long (schema/job.md's progress record) */
 static void resume_text(json_t *j, json_t *a, char *out, size_t cap)
 {
-    json_t *from = json_object_get(a, "resumed_from_step");
+    json_t *from = json_object_get(a, "resumed_from_step"),
+           *jam = json_object_get(a, "resumed_from_jam_step");
     if (!json_is_integer(from) || !json_integer_value(from)) {
-        snprintf(out, cap, ", from the start");
+        if (json_is_integer(jam))
+            snprintf(out, cap, ", resumed the jam from DEM step %lld",
+                     (long long)json_integer_value(jam));
+        else
+            snprintf(out, cap, ", from the start");
         return;
     }
     json_t *p = json_object_get(j, "progress");
@@ -143,6 +148,11 @@ static void show_attempt(json_t *j, json_t *a, const char *jdir)
     resume_text(j, a, from, sizeof from);
     const char *outcome =
         json_is_string(json_object_get(a, "outcome")) ? demq_str(a, "outcome") : "running";
+    if (!strcmp(outcome, "stopped")) /* exit 75 with no checkpoint written (schema/queue.md) */
+        outcome = json_is_integer(json_object_get(a, "resumed_from_step")) ||
+                          json_is_integer(json_object_get(a, "resumed_from_jam_step"))
+                      ? "stopped, nothing saved"
+                      : "stopped, started over";
     json_t *sl = json_object_get(a, "slurm");
     if (json_is_object(sl))
         show_slurm_attempt(a, sl, outcome, how, from);

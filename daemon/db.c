@@ -443,22 +443,31 @@ static json_t *job_row(struct demqd *d, sqlite3_stmt *st)
 static json_t *job_attempts(struct demqd *d, long long job_id)
 {
     sqlite3_stmt *st =
-        prep(d, "SELECT n, started_at, ended_at, pid, host, resumed_from_step, exit_status, "
-                "term_signal, outcome, executor, slurm_job_id, slurm_job_name, slurm_node, "
-                "slurm_state, slurm_reason, slurm_restarts FROM attempts WHERE job_id = ? "
-                "ORDER BY n");
+        prep(d, "SELECT n, started_at, ended_at, pid, host, resumed_from_step, "
+                "resumed_from_jam_step, exit_status, term_signal, outcome, executor, slurm_job_id, "
+                "slurm_job_name, slurm_node, slurm_state, slurm_reason, slurm_restarts FROM "
+                "attempts WHERE job_id = ? ORDER BY n");
     if (!st)
         return NULL;
-    static const char *const names[] = {
-        "n",           "started_at",  "ended_at", "pid",     "host", "resumed_from_step",
-        "exit_status", "term_signal", "outcome",  "executor"};
+    static const char *const names[] = {"n",
+                                        "started_at",
+                                        "ended_at",
+                                        "pid",
+                                        "host",
+                                        "resumed_from_step",
+                                        "resumed_from_jam_step",
+                                        "exit_status",
+                                        "term_signal",
+                                        "outcome",
+                                        "executor"};
+    const int n_names = (int)(sizeof names / sizeof names[0]);
     sqlite3_bind_int64(st, 1, job_id);
     json_t *a = json_array();
     while (a && step(st) == SQLITE_ROW) {
         json_t *o = json_object();
-        for (int i = 0; i < 10; i++)
+        for (int i = 0; i < n_names; i++)
             json_object_set_new(o, names[i], col_json(st, i));
-        json_object_set_new(o, "slurm", slurm_of(st, 10));
+        json_object_set_new(o, "slurm", slurm_of(st, n_names));
         json_array_append_new(a, o);
     }
     done(d, st);
@@ -931,8 +940,7 @@ void demqd_claim_release(struct demqd_claim *c)
 
 /* The attempt's row, with its executor and (Slurm) its job name, in the claim's transaction:
  * the name is in the database before sbatch runs (schema/slurm.md). */
-static int insert_attempt(struct demqd *d, struct demqd_claim *c, double now,
-                          long long resumed_from_step)
+static int insert_attempt(struct demqd *d, struct demqd_claim *c, double now)
 {
     c->job_name[0] = 0;
     if (c->name_prefix && snprintf(c->job_name, sizeof c->job_name, "%s%s-%d", c->name_prefix,
@@ -940,28 +948,23 @@ static int insert_attempt(struct demqd *d, struct demqd_claim *c, double now,
         snprintf(d->errmsg, sizeof d->errmsg, "claim: the job name is too long");
         return -ENAMETOOLONG;
     }
-    sqlite3_stmt *st = prep(d, "INSERT INTO attempts (job_id, n, started_at, host, "
-                               "resumed_from_step, executor, slurm_job_name) VALUES "
-                               "(?, ?, ?, ?, ?, ?, ?)");
+    sqlite3_stmt *st = prep(d, "INSERT INTO attempts (job_id, n, started_at, host, executor, "
+                               "slurm_job_name) VALUES (?, ?, ?, ?, ?, ?)");
     if (!st)
         return -EIO;
     sqlite3_bind_int64(st, 1, c->job_id);
     sqlite3_bind_int(st, 2, c->attempt_n);
     sqlite3_bind_double(st, 3, now);
     sqlite3_bind_text(st, 4, d->host, -1, SQLITE_STATIC);
-    if (resumed_from_step >= 0)
-        sqlite3_bind_int64(st, 5, resumed_from_step);
-    else
-        sqlite3_bind_null(st, 5);
-    sqlite3_bind_text(st, 6, c->executor, -1, SQLITE_STATIC);
-    bind_text_or_null(st, 7, c->job_name);
+    sqlite3_bind_text(st, 5, c->executor, -1, SQLITE_STATIC);
+    bind_text_or_null(st, 6, c->job_name);
     int rc = run(d, st);
     if (!rc)
         c->attempt_id = sqlite3_last_insert_rowid(d->db);
     return rc;
 }
 
-static int claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_step)
+static int claim(struct demqd *d, struct demqd_claim *c)
 {
     sqlite3_stmt *st = prep(d, "SELECT id, key, engine_version, mu, gamma, seed, n, pressure, "
                                "inertial_number, cycles, strain, hires_cycles, packing, attempts "
@@ -995,17 +998,17 @@ static int claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_
     sqlite3_bind_int64(st, 4, c->job_id);
     if ((rc = run(d, st)))
         return rc;
-    return insert_attempt(d, c, now, resumed_from_step);
+    return insert_attempt(d, c, now);
 }
 
 /* The next eligible queued job becomes running with a new attempt row; -ENOENT if none. On
  * success the caller owns c->p (demqd_claim_release). */
-int demqd_db_claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_step)
+int demqd_db_claim(struct demqd *d, struct demqd_claim *c)
 {
     demq_job_params_init(&c->p);
     int rc = demqd_db_begin(d);
     if (!rc)
-        rc = claim(d, c, resumed_from_step);
+        rc = claim(d, c);
     if (!rc)
         rc = demqd_db_commit(d);
     if (rc) {
@@ -1015,18 +1018,27 @@ int demqd_db_claim(struct demqd *d, struct demqd_claim *c, long long resumed_fro
     return rc;
 }
 
-int demqd_db_attempt_started(struct demqd *d, long long attempt_id, long long pid,
-                             long long resumed_from_step)
+/* binds a resume point's step and jam step (NULL: not from there) at i and i + 1 */
+static void bind_resume(sqlite3_stmt *st, int i, struct demqd_resume from)
 {
-    sqlite3_stmt *st = prep(d, "UPDATE attempts SET pid = ?, resumed_from_step = ? WHERE id = ?");
+    const long long v[2] = {from.step, from.jam_step};
+    for (int k = 0; k < 2; k++)
+        if (v[k] >= 0)
+            sqlite3_bind_int64(st, i + k, v[k]);
+        else
+            sqlite3_bind_null(st, i + k);
+}
+
+int demqd_db_attempt_started(struct demqd *d, long long attempt_id, long long pid,
+                             struct demqd_resume from)
+{
+    sqlite3_stmt *st = prep(d, "UPDATE attempts SET pid = ?, resumed_from_step = ?, "
+                               "resumed_from_jam_step = ? WHERE id = ?");
     if (!st)
         return -EIO;
     sqlite3_bind_int64(st, 1, pid);
-    if (resumed_from_step >= 0)
-        sqlite3_bind_int64(st, 2, resumed_from_step);
-    else
-        sqlite3_bind_null(st, 2);
-    sqlite3_bind_int64(st, 3, attempt_id);
+    bind_resume(st, 2, from);
+    sqlite3_bind_int64(st, 4, attempt_id);
     return run(d, st);
 }
 
@@ -1088,8 +1100,8 @@ static int not_the_jobs_fault(enum demqd_state stopped, const struct demqd_end *
 /* Where an attempt's end takes the job (the diagram at the top): the contract says what an
  * exit status means (demq_exit_outcome); a stop that was asked for lands where it was asked
  * (succeeded stays succeeded). x->error, if given, replaces the message made here. */
-static void decide(struct demqd *d, const char *stop, int failures, const struct demqd_end *x,
-                   struct ending *e)
+static void decide(struct demqd *d, const char *stop, int failures, int is_saved,
+                   const struct demqd_end *x, struct ending *e)
 {
     const enum demqd_state stopped = !strcmp(stop, "cancel") ? DEMQD_CANCELLED
                                      : !strcmp(stop, "hold") ? DEMQD_HELD
@@ -1103,6 +1115,18 @@ static void decide(struct demqd *d, const char *stop, int failures, const struct
     if (o == DEMQ_OUTCOME_SUCCEEDED) {
         e->state = DEMQD_SUCCEEDED;
         e->outcome = "succeeded";
+    } else if (o == DEMQ_OUTCOME_CHECKPOINTED && !is_saved) {
+        /* exit 75 with nothing written (a signal before the job was opened): no failure, but
+         * not "checkpointed"; unasked, after a backoff (an engine that did it every time
+         * would otherwise be restarted at once, forever) */
+        e->state = stopped;
+        e->outcome = "stopped";
+        if (!stop[0] && !d->is_stopping)
+            e->next_eligible = demqd_now() + (d->cfg.backoff_s > 1 ? d->cfg.backoff_s : 1);
+        snprintf(e->error, sizeof e->error,
+                 "engine exited %d (%s) but wrote no checkpoint: the next attempt starts where "
+                 "this one did",
+                 x->exit_status, demq_exit_reason(x->exit_status));
     } else if (o == DEMQ_OUTCOME_CHECKPOINTED) {
         e->state = stopped;
         e->outcome = "checkpointed";
@@ -1161,6 +1185,27 @@ static int update_job(struct demqd *d, long long job_id, const struct ending *e)
     return run(d, st);
 }
 
+/* 1 if the resume point now differs from the attempt's start and is something (a checkpoint
+ * was written), or is not known; 0 if the attempt left it as it found it */
+static int is_saved(struct demqd *d, long long attempt_id, const struct demqd_resume *now)
+{
+    if (!now)
+        return 1;
+    if (now->step < 0 && now->jam_step < 0)
+        return 0;
+    sqlite3_stmt *st = prep(d, "SELECT coalesce(resumed_from_step, -1), "
+                               "coalesce(resumed_from_jam_step, -1) FROM attempts WHERE id = ?");
+    if (!st)
+        return 1;
+    sqlite3_bind_int64(st, 1, attempt_id);
+    int saved = 1;
+    if (step(st) == SQLITE_ROW)
+        saved = sqlite3_column_int64(st, 0) != now->step ||
+                sqlite3_column_int64(st, 1) != now->jam_step;
+    done(d, st);
+    return saved;
+}
+
 int demqd_db_end_in(struct demqd *d, long long job_id, long long attempt_id,
                     const struct demqd_end *x)
 {
@@ -1180,7 +1225,7 @@ int demqd_db_end_in(struct demqd *d, long long job_id, long long attempt_id,
     if (rc)
         return rc;
     struct ending e;
-    decide(d, stop, failures, x, &e);
+    decide(d, stop, failures, is_saved(d, attempt_id, x->now), x, &e);
     rc = update_attempt(d, attempt_id, x, e.outcome);
     return rc ? rc : update_job(d, job_id, &e);
 }
@@ -1199,10 +1244,10 @@ int demqd_db_end(struct demqd *d, long long job_id, long long attempt_id, const 
 
 /* exit_status -1: no exit status (not started, or lost); hint names such outcomes. */
 int demqd_db_finish(struct demqd *d, long long job_id, long long attempt_id, int exit_status,
-                    int term_signal, const char *hint)
+                    int term_signal, const char *hint, const struct demqd_resume *now)
 {
     const struct demqd_end x = {
-        .exit_status = exit_status, .term_signal = term_signal, .hint = hint};
+        .exit_status = exit_status, .term_signal = term_signal, .hint = hint, .now = now};
     return demqd_db_end(d, job_id, attempt_id, &x);
 }
 
@@ -1259,7 +1304,7 @@ int demqd_db_recover(struct demqd *d,
             if (a[i].pid > 0)
                 stop_old(d, a[i].pid, a[i].host, a[i].key, phase);
     for (int i = 0; !rc && i < n; i++) {
-        rc = demqd_db_finish(d, a[i].job_id, a[i].attempt_id, -1, 0, "lost");
+        rc = demqd_db_finish(d, a[i].job_id, a[i].attempt_id, -1, 0, "lost", NULL);
         if (!rc)
             demqd_log(d, "recovery: job %s was running under a previous daemon: requeued",
                       a[i].key);
@@ -1300,19 +1345,16 @@ int demqd_db_open_attempts(struct demqd *d, const char *executor,
 }
 
 int demqd_db_slurm_submitted(struct demqd *d, long long attempt_id, long long slurm_job_id,
-                             long long resumed_from_step)
+                             struct demqd_resume from)
 {
     sqlite3_stmt *st = prep(d, "UPDATE attempts SET slurm_job_id = ?, slurm_state = "
-                               "coalesce(slurm_state, 'SUBMITTED'), resumed_from_step = ? WHERE "
-                               "id = ?");
+                               "coalesce(slurm_state, 'SUBMITTED'), resumed_from_step = ?, "
+                               "resumed_from_jam_step = ? WHERE id = ?");
     if (!st)
         return -EIO;
     sqlite3_bind_int64(st, 1, slurm_job_id);
-    if (resumed_from_step >= 0)
-        sqlite3_bind_int64(st, 2, resumed_from_step);
-    else
-        sqlite3_bind_null(st, 2);
-    sqlite3_bind_int64(st, 3, attempt_id);
+    bind_resume(st, 2, from);
+    sqlite3_bind_int64(st, 4, attempt_id);
     return run(d, st);
 }
 

@@ -151,13 +151,19 @@ int demqd_db_remove_sweep(struct demqd *d, const char *name, json_t *removed, in
                           int *n_skipped);
 int demqd_db_action(struct demqd *d, const char *key, enum demqd_action a, long long priority,
                     int *is_running);
+/* Where an attempt starting now resumes (-1: not from there): the step of the newest shear
+ * checkpoint on disk, or, if there is none, the DEM step of the jam checkpoint (its user block,
+ * schema/checkpoint.md); both -1: from the start. */
+struct demqd_resume {
+    long long step, jam_step;
+};
 void demqd_claim_release(struct demqd_claim *c);
-int demqd_db_claim(struct demqd *d, struct demqd_claim *c, long long resumed_from_step);
+int demqd_db_claim(struct demqd *d, struct demqd_claim *c);
 int demqd_db_attempt_started(struct demqd *d, long long attempt_id, long long pid,
-                             long long resumed_from_step);
+                             struct demqd_resume from);
 int demqd_db_progress(struct demqd *d, long long job_id, const char *json_line);
 int demqd_db_finish(struct demqd *d, long long job_id, long long attempt_id, int exit_status,
-                    int term_signal, const char *hint);
+                    int term_signal, const char *hint, const struct demqd_resume *now);
 /* How an attempt ended, for demqd_db_end: the engine's exit status (-1: none known) or the
  * signal that killed it; hint names the ends without a status ("lost", "spawn-error",
  * "submit-error": refused by sbatch, retried at retry_at without a failure; "cancelled": ended
@@ -167,6 +173,10 @@ struct demqd_end {
     int exit_status, term_signal;
     const char *hint, *error;
     double retry_at;
+    /* the job directory's resume point at the end (demqd_jobdir_resume_point), NULL: not known.
+     * An exit 75 is "checkpointed" only if it moved since the attempt started; else "stopped":
+     * nothing was saved, the next attempt starts where this one did. */
+    const struct demqd_resume *now;
 };
 int demqd_db_end(struct demqd *d, long long job_id, long long attempt_id,
                  const struct demqd_end *e);
@@ -199,9 +209,10 @@ struct demqd_slurm_seen {
     const char *state, *reason, *node;
     int restarts;
 };
-/* sbatch answered: the Slurm job's id, and the newest checkpoint on disk then (-1: none) */
+/* sbatch answered: the Slurm job's id, and where the job resumes (the checkpoints on disk when
+ * sbatch ran) */
 int demqd_db_slurm_submitted(struct demqd *d, long long attempt_id, long long slurm_job_id,
-                             long long resumed_from_step);
+                             struct demqd_resume from);
 int demqd_db_slurm_seen(struct demqd *d, long long attempt_id, const struct demqd_slurm_seen *s);
 /* settings (name -> text) the state directory keeps: 0, -ENOENT if not set, or -errno */
 int demqd_db_setting(struct demqd *d, const char *name, char *value, size_t n_value);
@@ -244,8 +255,9 @@ int demqd_exec_worker_main(int argc, char **argv); /* demqd --exec-worker PPID -
 int demqd_jobdir_make(struct demqd *d, const char *key, int log_attempt_n, char *dir, size_t n_dir);
 /* JOBS/KEY/NAME (NAME: a file, or DIR/FILE) opened read-only: a descriptor or -errno */
 int demqd_jobdir_open(struct demqd *d, const char *key, const char *name);
-/* The step of the newest checkpoint on disk, -1 if none */
-long long demqd_jobdir_newest_checkpoint(const char *job_dir);
+struct demqd_resume demqd_jobdir_resume_point(const char *job_dir);
+/* the same for JOBS/KEY */
+struct demqd_resume demqd_jobdir_resume_of(struct demqd *d, const char *key);
 /* Deletes JOBS/KEY and everything in it, never following a symlink (renamed to
  * JOBS/.purge-KEY first, so no half-deleted directory keeps the key's name). 0 if there is
  * none, else -errno with d->errmsg. */

@@ -98,7 +98,8 @@ static void complete(struct demqd_worker *w, const char *hint)
 {
     struct demqd *d = w->d;
     int status = w->has_exited ? (int)w->exit_status : -1;
-    int rc = demqd_db_finish(d, w->job_id, w->attempt_id, status, w->term_signal, hint);
+    const struct demqd_resume now = demqd_jobdir_resume_of(d, w->key);
+    int rc = demqd_db_finish(d, w->job_id, w->attempt_id, status, w->term_signal, hint, &now);
     if (rc)
         demqd_log(d, "cannot record the end of job %s attempt %d: %s", w->key, w->attempt_n,
                   d->errmsg);
@@ -238,7 +239,7 @@ static void start_worker(struct demqd *d, const struct demqd_claim *c)
 {
     struct demqd_worker *w = calloc(1, sizeof *w);
     if (!w) {
-        demqd_db_finish(d, c->job_id, c->attempt_id, -1, 0, "spawn-error");
+        demqd_db_finish(d, c->job_id, c->attempt_id, -1, 0, "spawn-error", NULL);
         return;
     }
     w->d = d;
@@ -267,11 +268,13 @@ static void start_worker(struct demqd *d, const struct demqd_claim *c)
         complete(w, "spawn-error");
         return;
     }
-    long long from = demqd_jobdir_newest_checkpoint(dir);
+    struct demqd_resume from = demqd_jobdir_resume_point(dir);
     if (demqd_db_attempt_started(d, c->attempt_id, w->proc.pid, from))
         demqd_log(d, "job %s: cannot record pid: %s", c->key, d->errmsg);
     demqd_log(d, "job %s attempt %d started: pid %d%s", c->key, c->attempt_n, w->proc.pid,
-              from >= 0 ? " (resuming)" : "");
+              from.step >= 0       ? " (resuming)"
+              : from.jam_step >= 0 ? " (resuming the jam)"
+                                   : "");
 }
 
 static void on_sched_timer(uv_timer_t *t)
@@ -285,7 +288,7 @@ static void local_schedule(struct demqd *d)
         return;
     while (d->n_workers < d->cfg.workers) {
         struct demqd_claim c = {.executor = "local"};
-        int rc = demqd_db_claim(d, &c, -1);
+        int rc = demqd_db_claim(d, &c);
         if (rc == -ENOENT)
             break;
         if (rc) {

@@ -109,7 +109,7 @@ int demqd_jobdir_open(struct demqd *d, const char *key, const char *name)
     return fd < 0 ? fd : open_in(fd, name, O_RDONLY);
 }
 
-long long demqd_jobdir_newest_checkpoint(const char *job_dir)
+static long long newest_checkpoint(const char *job_dir)
 {
     char path[PATH_MAX];
     DIR *dir =
@@ -124,6 +124,40 @@ long long demqd_jobdir_newest_checkpoint(const char *job_dir)
     if (dir)
         closedir(dir);
     return best;
+}
+
+/* the jam checkpoint's DEM step, from its user block (not followed if a symlink); -1 if none */
+static long long jam_checkpoint_step(const char *job_dir)
+{
+    char path[PATH_MAX], ub[DEMQ_CKPT_USERBLOCK];
+    int fd = demq_path_join(path, sizeof path, job_dir, DEMQ_JOB_JAM_CHECKPOINT)
+                 ? -1
+                 : open(path, O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0)
+        return -1;
+    struct stat st;
+    ssize_t got = fstat(fd, &st) == 0 && S_ISREG(st.st_mode) ? pread(fd, ub, sizeof ub, 0) : -1;
+    close(fd);
+    uint64_t step;
+    if (got <= 0 || !demq_ckpt_userblock_jam_step(ub, (size_t)got, &step) || step > LLONG_MAX)
+        return -1;
+    return (long long)step;
+}
+
+struct demqd_resume demqd_jobdir_resume_point(const char *job_dir)
+{
+    struct demqd_resume r = {newest_checkpoint(job_dir), -1};
+    if (r.step < 0)
+        r.jam_step = jam_checkpoint_step(job_dir);
+    return r;
+}
+
+struct demqd_resume demqd_jobdir_resume_of(struct demqd *d, const char *key)
+{
+    char dir[PATH_MAX];
+    if (demq_path_join(dir, sizeof dir, d->jobs_dir, key))
+        return (struct demqd_resume){-1, -1};
+    return demqd_jobdir_resume_point(dir);
 }
 
 /* name under dirfd and everything in it; a symlink is removed, never followed */

@@ -54,11 +54,11 @@ struct sl_attempt {
     unsigned poll_gen; /* the poll that asked about it */
     char state[32], reason[64], node[128];
     int restarts, is_listed, raw_exit;
-    double gone_since;      /* first seen ended or not listed without a record (0: not) */
-    uint64_t progress_hash; /* of the last progress record stored (0: none) */
-    char submit_error[512]; /* sbatch failed but may have submitted it: its message */
-    int is_ending;          /* the poll being recorded ends it */
-    long long resumed_from; /* the newest checkpoint's step when sbatch ran, -1: none */
+    double gone_since;                /* first seen ended or not listed without a record (0: not) */
+    uint64_t progress_hash;           /* of the last progress record stored (0: none) */
+    char submit_error[512];           /* sbatch failed but may have submitted it: its message */
+    int is_ending;                    /* the poll being recorded ends it */
+    struct demqd_resume resumed_from; /* the checkpoints on disk when sbatch ran */
 };
 
 struct demqd_slurm {
@@ -417,7 +417,7 @@ static int submit(struct demqd_slurm *S, struct sl_attempt *a, const struct demq
     int rc = demqd_jobdir_make(d, c->key, 0, dir, sizeof dir);
     if (rc < 0)
         return rc;
-    a->resumed_from = demqd_jobdir_newest_checkpoint(dir);
+    a->resumed_from = demqd_jobdir_resume_point(dir);
     struct demqd_args args;
     sbatch_args(d, &args, c, dir);
     struct sl_call *k = malloc(sizeof *k);
@@ -455,7 +455,7 @@ static void not_submitted(struct demqd_slurm *S, struct sl_attempt *a, int rc)
                                     .retry_at = S->backoff_until};
         err = demqd_db_end(d, a->job_id, a->attempt_id, &e);
     } else {
-        err = demqd_db_finish(d, a->job_id, a->attempt_id, -1, 0, "spawn-error");
+        err = demqd_db_finish(d, a->job_id, a->attempt_id, -1, 0, "spawn-error", NULL);
     }
     if (err)
         demqd_log(d, "cannot record the end of job %s attempt %d: %s", a->key, a->n, d->errmsg);
@@ -487,7 +487,7 @@ static void slurm_schedule(struct demqd *d)
     }
     while (!S->sbatch && S->n_a < d->cfg.slurm_max_jobs) {
         struct demqd_claim c = {.executor = "slurm", .name_prefix = "demq-"};
-        int rc = demqd_db_claim(d, &c, -1);
+        int rc = demqd_db_claim(d, &c);
         if (rc == -ENOENT)
             break;
         if (rc) {
@@ -586,6 +586,7 @@ static int is_about_last_run(struct demqd *d, const struct sl_attempt *a, const 
 struct sl_end {
     struct sl_attempt *a;
     struct demqd_end e;
+    struct demqd_resume now; /* the job directory's resume point when the end is recorded */
     char error[600];
 };
 
@@ -823,8 +824,11 @@ static int record_poll(struct demqd_slurm *S, struct sl_end *ends, int n_ends)
         if (!rc && has_progress(a))
             read_progress(d, a);
     }
-    for (int i = 0; !rc && i < n_ends; i++)
+    for (int i = 0; !rc && i < n_ends; i++) {
+        ends[i].now = demqd_jobdir_resume_of(d, ends[i].a->key);
+        ends[i].e.now = &ends[i].now;
         rc = demqd_db_end_in(d, ends[i].a->job_id, ends[i].a->attempt_id, &ends[i].e);
+    }
     if (!rc)
         rc = demqd_db_commit(d);
     if (rc) {

@@ -98,6 +98,12 @@ set(DEMQD_PACKING ${CMAKE_CURRENT_BINARY_DIR}/daemon-p256.h5)
 add_test(NAME daemon_packing
          COMMAND $<TARGET_FILE:demq-engine> jam --mu 0.1 --seed 1 --n 256 --output ${DEMQD_PACKING})
 set_tests_properties(daemon_packing PROPERTIES FIXTURES_SETUP daemon_packing LABELS integration)
+# exit 75 with nothing saved is "stopped", not "checkpointed" (issue 16 item 13)
+add_test(NAME daemon_stopped
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/daemon_stopped.sh $<TARGET_FILE:demqd>
+                 $<TARGET_FILE:demq-engine> ${DEMQD_PACKING} $<TARGET_FILE:demq>)
+set_tests_properties(daemon_stopped PROPERTIES LABELS integration FIXTURES_REQUIRED daemon_packing
+                     TIMEOUT 300)
 foreach(t daemon_cli daemon_clients daemon_sweep daemon_kill_worker daemon_recovery daemon_trust)
   add_test(NAME ${t}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/${t}.sh $<TARGET_FILE:demqd>

@@ -33,8 +33,8 @@
 
 #define CKPT_FORMAT "demq-checkpoint"
 #define CKPT_VERSION 1
-#define CKPT_USERBLOCK 512
-#define CKPT_MAGIC "demq-checkpoint user block\n"
+#define CKPT_USERBLOCK DEMQ_CKPT_USERBLOCK
+#define CKPT_MAGIC DEMQ_CKPT_MAGIC
 #define CKPT_KEEP 2
 
 enum kind { K_F64, K_U64, K_I64, K_I32, K_U32, K_U8 };
@@ -385,17 +385,20 @@ static void prune(const char *dir)
     free(l);
 }
 
-/* The user block of a finished image: magic, size and CRC-32 of the bytes after the block. */
+/* The user block of a finished image: magic, size and CRC-32 of the bytes after the block,
+ * and for a jam (ctx: its DEM step, a const uint64_t *) the jam's step. */
 static void fill_userblock(unsigned char *image, size_t size, void *ctx)
 {
-    (void)ctx;
     uLong crc = crc32(0L, Z_NULL, 0);
     if (size > CKPT_USERBLOCK)
         crc = crc32_z(crc, image + CKPT_USERBLOCK, size - CKPT_USERBLOCK);
     char ub[CKPT_USERBLOCK];
     memset(ub, 0, sizeof ub);
-    snprintf(ub, sizeof ub, "%ssize %llu\ncrc32 %08lx\n", CKPT_MAGIC, (unsigned long long)size,
-             (unsigned long)crc);
+    int len = snprintf(ub, sizeof ub, "%ssize %llu\ncrc32 %08lx\n", CKPT_MAGIC,
+                       (unsigned long long)size, (unsigned long)crc);
+    if (ctx && len > 0 && (size_t)len < sizeof ub)
+        snprintf(ub + len, sizeof ub - (size_t)len, "%s %llu\n", DEMQ_CKPT_JAM_STEP,
+                 (unsigned long long)*(const uint64_t *)ctx);
     memcpy(image, ub, sizeof ub);
 }
 
@@ -426,9 +429,19 @@ static int gather(struct dem_job *r, struct scratch *c, struct sizes *z)
     return DEM_OK;
 }
 
-/* The checkpoint file tmp: root attributes, then the table under /state. */
-static int write_file(struct dem_job *r, const char *tmp, const struct sizes *z,
-                      const struct field *f, size_t nf, char *msg, size_t n_msg)
+/* A root attribute of a checkpoint file: its counts. */
+struct count_attr {
+    const char *name;
+    uint64_t value;
+};
+
+/* A checkpoint file tmp, the shear job's or the jam's: the user block, the root attributes
+ * (format, versions, the job's parameters, the counts), then the table under group, with the
+ * failure points ckpt.write, .fsync and .close (fault builds). */
+static int write_table_file(struct dem_job *j, const char *tmp, const char *format,
+                            uint64_t version, const uint64_t *jam_step, const struct count_attr *a,
+                            size_t na, const char *group, const struct field *f, size_t nf,
+                            char *msg, size_t n_msg)
 {
     struct dem_h5 h;
     size_t bytes = 1u << 18; /* the state plus room for HDF5's metadata */
@@ -438,26 +451,37 @@ static int write_file(struct dem_job *r, const char *tmp, const struct sizes *z,
     if (rc)
         return rc;
     h.fill = fill_userblock; /* the image gets its size and checksum before it is written */
-    h.fault = "ckpt";        /* failure points ckpt.write, .fsync, .close (fault builds) */
-    char *pj = json_dumps(r->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
-    dem_h5_attr_string(&h, "/", "format", CKPT_FORMAT);
-    dem_h5_attr_u64(&h, "/", "format_version", CKPT_VERSION);
+    h.fill_ctx = (void *)jam_step;
+    h.fault = "ckpt";
+    char *pj = json_dumps(j->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
+    dem_h5_attr_string(&h, "/", "format", format);
+    dem_h5_attr_u64(&h, "/", "format_version", version);
     dem_h5_attr_string(&h, "/", "engine_version", DEM_VERSION);
     dem_h5_attr_string(&h, "/", "params", pj ? pj : "{}");
     free(pj);
-    dem_h5_attr_u64(&h, "/", "n", z->n);
-    dem_h5_attr_u64(&h, "/", "n_boundary", z->n_boundary);
-    dem_h5_attr_u64(&h, "/", "n_contacts", z->n_contacts);
-    dem_h5_attr_u64(&h, "/", "strobe_pending", z->strobe_pending);
-    dem_h5_attr_u64(&h, "/", "hires_pending", z->hires_pending);
+    for (size_t k = 0; k < na; k++)
+        dem_h5_attr_u64(&h, "/", a[k].name, a[k].value);
     dem_h5_attr_u64(&h, "/", "state_crc32", (uint64_t)table_crc(f, nf));
-    dem_h5_group(&h, "/state");
+    dem_h5_group(&h, group);
     for (size_t k = 0; k < nf; k++) {
         char name[128];
-        snprintf(name, sizeof name, "/state/%s", f[k].name);
+        snprintf(name, sizeof name, "%s/%s", group, f[k].name);
         dem_h5_write(&h, name, kind_type(f[k].kind), f[k].count, 0, f[k].data);
     }
     return dem_h5_close(&h);
+}
+
+/* The checkpoint file tmp: root attributes, then the table under /state. */
+static int write_file(struct dem_job *r, const char *tmp, const struct sizes *z,
+                      const struct field *f, size_t nf, char *msg, size_t n_msg)
+{
+    const struct count_attr a[] = {{"n", z->n},
+                                   {"n_boundary", z->n_boundary},
+                                   {"n_contacts", z->n_contacts},
+                                   {"strobe_pending", z->strobe_pending},
+                                   {"hires_pending", z->hires_pending}};
+    return write_table_file(r, tmp, CKPT_FORMAT, CKPT_VERSION, NULL, a, sizeof a / sizeof a[0],
+                            "/state", f, nf, msg, n_msg);
 }
 
 int dem_ckpt_write(struct dem_job *r)
@@ -829,35 +853,16 @@ static void jam_scratch_release(struct jam_scratch *c)
     dem_history_release(&c->hb);
 }
 
-static int jam_write_file(struct dem_job *j, const char *tmp, const struct jam_sizes *z,
-                          const struct field *f, size_t nf, char *msg, size_t n_msg)
+static int jam_write_file(struct dem_job *j, const struct dem_jam *jam, const char *tmp,
+                          const struct jam_sizes *z, const struct field *f, size_t nf, char *msg,
+                          size_t n_msg)
 {
-    struct dem_h5 h;
-    size_t bytes = 1u << 18;
-    for (size_t k = 0; k < nf; k++)
-        bytes += f[k].count * kind_size(f[k].kind);
-    int rc = dem_h5_create_userblock(&h, tmp, CKPT_USERBLOCK, bytes, msg, n_msg);
-    if (rc)
-        return rc;
-    h.fill = fill_userblock;
-    char *pj = json_dumps(j->params_json, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
-    dem_h5_attr_string(&h, "/", "format", JAM_FORMAT);
-    dem_h5_attr_u64(&h, "/", "format_version", JAM_VERSION);
-    dem_h5_attr_string(&h, "/", "engine_version", DEM_VERSION);
-    dem_h5_attr_string(&h, "/", "params", pj ? pj : "{}");
-    free(pj);
-    dem_h5_attr_u64(&h, "/", "n", z->n);
-    dem_h5_attr_u64(&h, "/", "has_before", z->has_before);
-    dem_h5_attr_u64(&h, "/", "n_contacts", z->n_contacts);
-    dem_h5_attr_u64(&h, "/", "n_contacts_before", z->n_contacts_before);
-    dem_h5_attr_u64(&h, "/", "state_crc32", (uint64_t)table_crc(f, nf));
-    dem_h5_group(&h, "/jam");
-    for (size_t k = 0; k < nf; k++) {
-        char name[128];
-        snprintf(name, sizeof name, "/jam/%s", f[k].name);
-        dem_h5_write(&h, name, kind_type(f[k].kind), f[k].count, 0, f[k].data);
-    }
-    return dem_h5_close(&h);
+    const struct count_attr a[] = {{"n", z->n},
+                                   {"has_before", z->has_before},
+                                   {"n_contacts", z->n_contacts},
+                                   {"n_contacts_before", z->n_contacts_before}};
+    return write_table_file(j, tmp, JAM_FORMAT, JAM_VERSION, &jam->r.n_dem_steps, a,
+                            sizeof a / sizeof a[0], "/jam", f, nf, msg, n_msg);
 }
 
 int dem_ckpt_jam_write(struct dem_job *j, struct dem_jam *jam)
@@ -884,10 +889,11 @@ int dem_ckpt_jam_write(struct dem_job *j, struct dem_jam *jam)
         snprintf(msg, sizeof msg, "the field table has %zu fields, more than %d", nf, JAM_FIELDS);
         rc = DEM_EINVAL;
     } else {
-        rc = jam_write_file(j, tmp, &z, f, nf, msg, sizeof msg);
+        rc = jam_write_file(j, jam, tmp, &z, f, nf, msg, sizeof msg);
     }
     jam_scratch_release(&c);
-    if (!rc && dem_file_commit_path(tmp, path, msg, sizeof msg) != DEM_OK)
+    /* failure points ckpt.rename, .dirsync */
+    if (!rc && dem_file_commit_named(tmp, path, "ckpt", msg, sizeof msg) != DEM_OK)
         rc = DEM_EIO;
     if (rc) {
         unlink(tmp);

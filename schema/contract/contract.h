@@ -212,6 +212,16 @@ json_t *demq_progress_jam_json(const struct demq_progress_jam *p);
 int demq_checkpoint_name(char *out, size_t size, uint64_t step);
 /* 1 and *step if name is a checkpoint's file name (not a .tmp or .damaged one), else 0. */
 int demq_checkpoint_step(const char *name, uint64_t *step);
+/* The first DEMQ_CKPT_USERBLOCK bytes of a checkpoint (shear or jam): DEMQ_CKPT_MAGIC, then
+ * "size S\ncrc32 C\n" (schema/checkpoint.md), and in a jam checkpoint "jam_step J\n": the
+ * DEM step of the jam it holds, so that the daemon knows where an attempt resumes the jam
+ * without reading HDF5. */
+#define DEMQ_CKPT_USERBLOCK 512
+#define DEMQ_CKPT_MAGIC "demq-checkpoint user block\n"
+#define DEMQ_CKPT_JAM_STEP "jam_step"
+/* 1 and *jam_step if block (n bytes, from the file's start) is a checkpoint's user block with
+ * a jam_step line, else 0. */
+int demq_ckpt_userblock_jam_step(const char *block, size_t n, uint64_t *jam_step);
 /* attempts/N.log */
 int demq_attempt_log_name(char *out, size_t size, long long attempt);
 

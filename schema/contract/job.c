@@ -98,6 +98,32 @@ int demq_checkpoint_step(const char *name, uint64_t *step)
     return 1;
 }
 
+int demq_ckpt_userblock_jam_step(const char *block, size_t n, uint64_t *jam_step)
+{
+    char ub[DEMQ_CKPT_USERBLOCK + 1];
+    if (n > DEMQ_CKPT_USERBLOCK)
+        n = DEMQ_CKPT_USERBLOCK;
+    memcpy(ub, block, n);
+    ub[n] = 0;
+    if (strncmp(ub, DEMQ_CKPT_MAGIC, strlen(DEMQ_CKPT_MAGIC)))
+        return 0;
+    const char *line = strstr(ub, "\n" DEMQ_CKPT_JAM_STEP " ");
+    if (!line)
+        return 0;
+    line += strlen("\n" DEMQ_CKPT_JAM_STEP " ");
+    uint64_t v = 0;
+    const char *c = line;
+    for (; *c >= '0' && *c <= '9'; c++) {
+        if (v > (UINT64_MAX - 9) / 10)
+            return 0;
+        v = 10 * v + (uint64_t)(*c - '0');
+    }
+    if (c == line || *c != '\n')
+        return 0;
+    *jam_step = v;
+    return 1;
+}
+
 int demq_attempt_log_name(char *out, size_t size, long long attempt)
 {
     int len = snprintf(out, size, "%s/%lld.log", DEMQ_JOB_ATTEMPTS, attempt);

@@ -314,8 +314,9 @@ check grep -q "^  attempt 1: checkpointed (pid [0-9]* on .*, exit 75), from the 
 check grep -q "^  attempt 2: succeeded (pid [0-9]* on .*, exit 0), resumed from step [1-9][0-9]* (cycle [0-9]*)$" out.txt
 
 echo "== ls --state starting: a running job still jamming its packing =="
-# N = 2000: FIRE jams 256 disks in well under a second, faster than the state is polled
-expect 0 "" -- "$demq" submit --mu 0.2 --gamma 0.05 --seed 5 --n 2000 --cycles 1 --inertial-number 0.01 --json
+# N = 5000: FIRE jams 256 disks in well under a second, faster than the state is polled, and the
+# hold below must land while it still jams
+expect 0 "" -- "$demq" submit --mu 0.2 --gamma 0.05 --seed 5 --n 5000 --cycles 1 --inertial-number 0.01 --json
 jid=$(jget 'j["job"]["id"]')
 check until_state "$jid" jamming state # the progress record while jamming (schema/job.md)
 # watch shows the jam: its pressure against the target, how far it is, the jam's ETA
@@ -327,6 +328,19 @@ expect 0 "" -- "$demq" ls --state starting --format id,state
 check grep -q "^ *$jid  starting$" out.txt
 expect 0 "" -- "$demq" ls --state running --format id,state
 check [ "$(grep -c "^ *$jid " out.txt)" = 0 ]
+echo "== hold while jamming: the jam is checkpointed, and the next attempt says where it resumed =="
+# (issue 16: the jam checkpoint's user block names its DEM step, schema/checkpoint.md)
+jkey=$("$demq" show "$jid" --json | "$py" -c 'import json,sys; print(json.load(sys.stdin)["job"]["key"])')
+expect 0 "" -- "$demq" hold "$jid"
+check until_state "$jid" held
+jstep=$(head -c 512 "$state/jobs/$jkey/jam-checkpoint.h5" | tr -d '\0' | sed -n 's/^jam_step \([0-9]*\)$/\1/p')
+check [ "${jstep:-0}" -gt 0 ]
+expect 0 "" -- "$demq" show "$jid"
+check grep -q "^  attempt 1: checkpointed (pid [0-9]* on .*, exit 75), from the start$" out.txt
+expect 0 "" -- "$demq" release "$jid"
+check until_state "$jid" jamming state
+expect 0 "" -- "$demq" show "$jid"
+check grep -q "^  attempt 2: .*, resumed the jam from DEM step $jstep$" out.txt
 expect 0 "" -- "$demq" cancel "$jid"
 check until_state "$jid" cancelled
 expect 0 "" -- "$demq" rm "$jid" --purge

@@ -61,6 +61,50 @@ for fault in ckpt.write:crash:1 ckpt.write:crash:3 ckpt.fsync:crash:2 ckpt.renam
   expect 0 "" -- "$engine" run --job-dir "f$n" "${r[@]}"
   check same_as_ref "f$n"
 done
+echo "== the jam checkpoint (jam-checkpoint.h5) through the same points =="
+# a job jammed from its seed (N = 256), stopped while jamming; what is compared is the packing
+jam=(--mu 0.1 --gamma 0.05 --seed 3 --n 256 --exit-after-steps 1)
+jc=jam-checkpoint.h5
+expect 75 "checkpointed at cycle 0" -- "$engine" run --job-dir jref "${jam[@]}"
+expect 0 "" -- "$engine" jam --mu 0.1 --seed 3 --n 256 --output jref.h5
+total=$(sed -n 's/.*"n_dem_steps": *\([0-9]*\).*/\1/p' out.txt)
+s1=$((total / 3)) s2=$((2 * total / 3))
+for fault in ckpt.write:ENOSPC:1:1 ckpt.fsync:EIO:1:1 ckpt.close:EIO:1:1 ckpt.rename:ENOSPC:1:1 \
+             ckpt.dirsync:EIO:1:1; do
+  n=$((n + 1))
+  errno=${fault#*:}
+  errno=${errno%%:*}
+  msg=$([ "$errno" = ENOSPC ] && echo "No space left on device" || echo "Input/output error")
+  echo "== $fault at the first jam checkpoint: exit 1, no checkpoint claimed; started over, the same packing =="
+  DEMQ_FAULT=$fault expect 1 "jamming checkpoint at DEM step [0-9]* not written: .*$msg" -- \
+    "$engine" run --job-dir "f$n" "${jam[@]}" --exit-after-jam-steps $s1
+  check [ -z "$(find "f$n" -name '*.tmp')" ]
+  # (a failed directory fsync leaves the renamed file, whole: the next run may resume from it)
+  check [ "$(grep -c '"state": *"checkpointed"' "f$n/progress" 2>/dev/null)" = 0 ]
+  expect 75 "checkpointed at cycle 0" -- "$engine" run --job-dir "f$n" --exit-after-steps 1
+  check cmp "f$n/packing.h5" jref/packing.h5
+  check test ! -e "f$n/$jc"
+done
+n=$((n + 1))
+echo "== ckpt.write:ENOSPC at the second jam checkpoint: the first is left intact =="
+expect 75 "checkpointed while jamming" -- "$engine" run --job-dir "f$n" "${jam[@]}" \
+  --exit-after-jam-steps $s1
+cp "f$n/$jc" first.h5
+DEMQ_FAULT=ckpt.write:ENOSPC:1:1 expect 1 "No space left on device" -- \
+  "$engine" run --job-dir "f$n" --exit-after-steps 1 --exit-after-jam-steps $s2
+check cmp "f$n/$jc" first.h5
+check [ -z "$(find "f$n" -name '*.tmp')" ]
+expect 75 "resuming the jam" -- "$engine" run --job-dir "f$n" --exit-after-steps 1
+check cmp "f$n/packing.h5" jref/packing.h5
+for fault in ckpt.write:crash:1 ckpt.fsync:crash:1 ckpt.rename:crash:1 ckpt.dirsync:crash:1; do
+  n=$((n + 1))
+  echo "== $fault at a jam checkpoint: killed there; resumed, the same packing =="
+  DEMQ_FAULT=$fault expect 137 "crash at '${fault%%:*}'" -- "$engine" run --job-dir "f$n" "${jam[@]}" \
+    --exit-after-jam-steps $s1
+  expect 75 "checkpointed at cycle 0" -- "$engine" run --job-dir "f$n" --exit-after-steps 1
+  check cmp "f$n/packing.h5" jref/packing.h5
+done
+
 # and the comparison can fail: another seed's files are not the same
 expect 0 "" -- "$engine" run --job-dir other "${r[@]}" --seed 2
 if same_as_ref other >/dev/null; then bad "same_as_ref cannot tell two runs apart"; else ok; fi

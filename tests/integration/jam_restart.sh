@@ -34,6 +34,9 @@ expect 75 "checkpointed while jamming" -- "$engine" run --job-dir b "${job[@]}" 
 check test -f b/$ckpt
 check test ! -e b/packing.h5
 check grep -q '"state": *"checkpointed"' b/progress
+# its user block names the jam's DEM step, for demqd (schema/checkpoint.md)
+at=$(sed -n 's/.*checkpointed while jamming, at DEM step \([0-9]*\);.*/\1/p' err.txt)
+check [ "$(head -c 512 b/$ckpt | tr -d '\0' | sed -n 's/^jam_step //p')" = "${at:-none}" ]
 cp b/$ckpt first.h5
 expect 75 "resuming the jam" -- "$engine" run --job-dir b --exit-after-steps 1 \
   --exit-after-jam-steps $s2

@@ -316,6 +316,21 @@ static void test_job_files(void)
     CHECK_EQ_INT(demq_checkpoint_step("ckpt-00000000004x.h5", &step), 0);
     CHECK_EQ_INT(demq_checkpoint_step("ckpt-1.h5", &step), 0);
     CHECK_EQ_INT(demq_checkpoint_name(name, 10, 42), -ENAMETOOLONG);
+    /* a jam checkpoint's user block names its DEM step (schema/checkpoint.md) */
+    char ub[DEMQ_CKPT_USERBLOCK];
+    memset(ub, 0, sizeof ub);
+    snprintf(ub, sizeof ub, "%ssize 9000\ncrc32 0badf00d\njam_step 123456\n", DEMQ_CKPT_MAGIC);
+    CHECK_EQ_INT(demq_ckpt_userblock_jam_step(ub, sizeof ub, &step), 1);
+    CHECK_EQ_INT(step, 123456);
+    CHECK_EQ_INT(demq_ckpt_userblock_jam_step(ub, strlen(ub) - 1, &step), 0); /* cut */
+    ub[0] = 'x'; /* not a checkpoint's block */
+    CHECK_EQ_INT(demq_ckpt_userblock_jam_step(ub, sizeof ub, &step), 0);
+    snprintf(ub, sizeof ub, "%ssize 9000\ncrc32 0badf00d\n", DEMQ_CKPT_MAGIC); /* a shear one */
+    CHECK_EQ_INT(demq_ckpt_userblock_jam_step(ub, sizeof ub, &step), 0);
+    snprintf(ub, sizeof ub, "%ssize 1\ncrc32 0\njam_step 12x\n", DEMQ_CKPT_MAGIC);
+    CHECK_EQ_INT(demq_ckpt_userblock_jam_step(ub, sizeof ub, &step), 0);
+    snprintf(ub, sizeof ub, "%ssize 1\ncrc32 0\njam_step 99999999999999999999\n", DEMQ_CKPT_MAGIC);
+    CHECK_EQ_INT(demq_ckpt_userblock_jam_step(ub, sizeof ub, &step), 0); /* past 2^64 */
     char small[8];
     CHECK_EQ_INT(demq_path_join(small, sizeof small, "abc", "def"), 0);
     CHECK(!strcmp(small, "abc/def"));
