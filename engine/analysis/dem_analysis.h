@@ -299,10 +299,19 @@ void dem_analysis_release(struct dem_analysis *a);
 
 /* The rules (dem_sweep_rules_defaults gives the documented values). */
 struct dem_sweep_rules {
-    double stationary_drift;      /* |drift of phi over the last half| below this (1e-3) */
-    double xi_crossover;          /* the G_s tail's xi at Gamma_C (1.58, the paper's) */
-    double caged_ratio;           /* caged: MSD(lag_long) / MSD(lag_short) below this (2) ... */
-    uint64_t lag_short, lag_long; /* ... of the time-averaged MSD (lags 10 and 100) */
+    double stationary_drift;    /* stationary: |drift| + stationary_z x its standard error below
+                                 * this (1e-4) ... */
+    double stationary_z;        /* ... (2) */
+    double stationary_fraction; /* Gamma_opt stationary: the deciding points' drift below this
+                                 * fraction of the phi_f difference they decide (0.25) */
+    double transient;           /* the transient ends at t_w Gamma = this (20, the paper's) ... */
+    uint64_t transient_min_cycles; /* ... if at least this many cycles follow it (10) and the last
+                                    * ceil(T / 10) */
+    double xi_crossover;           /* the G_s tail's xi at Gamma_C (1.58, the paper's) */
+    double caged_ratio;            /* caged: MSD(lag_long) / MSD(lag_short) below this (2) ... */
+    uint64_t lag_short, lag_long;  /* ... of the time-averaged MSD (lags 10 and 100) */
+    uint64_t boot_replicates;      /* seed-bootstrap replicates (2000) ... */
+    uint64_t boot_seed;            /* ... drawn from dem_rng seeded with this (20) */
 };
 void dem_sweep_rules_defaults(struct dem_sweep_rules *r);
 
@@ -310,6 +319,13 @@ void dem_sweep_rules_defaults(struct dem_sweep_rules *r);
  * against t_w over the last half (frames n/2 .. n - 1) times the cycles it spans (NaN with
  * fewer than 3 frames there). */
 int dem_sweep_phi_final(size_t n, const double *phi, double *phi_f, double *drift);
+/* Least-squares slope of y[from .. n - 1] against the index and its standard error (from the
+ * residuals, as if they were independent); NaN for both with fewer than 3 values. */
+int dem_sweep_slope(size_t n, const double *y, size_t from, double *slope, double *err);
+/* The first frame after the transient of a run of n frames at amplitude gamma: the first t_w
+ * with t_w gamma >= r->transient if at least max(transient_min_cycles, ceil(n / 10)) frames
+ * follow from it (*is_cut = 1), else n / 2, the last half (*is_cut = 0). */
+size_t dem_sweep_window(size_t n, double gamma, const struct dem_sweep_rules *r, int *is_cut);
 /* The first k >= from where y goes from above level to at most level between x[k] and
  * x[k + 1] (non-finite values skipped), interpolated linearly in x; DEM_EINVAL and NaN if
  * there is none. */
@@ -321,6 +337,10 @@ struct dem_sweep_job {
     double mu, gamma, seed;
     uint64_t n_frames;
     double phi_0, phi_f, phi_drift, cluster_late, dx2_late;
+    double phi_drift_err;  /* the drift's standard error */
+    double rate, rate_err; /* dphi/dt_w over frames fit_start .. T - 1, its standard error */
+    uint64_t fit_start;    /* dem_sweep_window */
+    int is_transient_cut;  /* fit_start is after the paper's transient (else the last half) */
     size_t gs_bins;
     double gs_width, gs_total, gs_over, *gs_count;
     double gs_total_nr, gs_over_nr, *gs_count_nr; /* without rattlers; NULL if not analysed */
@@ -328,45 +348,76 @@ struct dem_sweep_job {
     uint64_t *lag;
     double *msd; /* time-averaged MSD after the transient, per lag */
 };
-int dem_sweep_read_job(const char *path, struct dem_sweep_job *j, char *errmsg, size_t size);
+/* The phi numbers of a job from its series phi[0 .. n - 1] (j->gamma set): phi_0, phi_f (as
+ * dem_sweep_phi_final), fit_start and is_transient_cut (dem_sweep_window), rate and rate_err
+ * (dem_sweep_slope from fit_start), phi_drift and phi_drift_err (the slope from
+ * max(n / 2, fit_start), times the n - n/2 - 1 cycles of the last half). */
+int dem_sweep_job_phi(size_t n, const double *phi, const struct dem_sweep_rules *r,
+                      struct dem_sweep_job *j);
+int dem_sweep_read_job(const char *path, const struct dem_sweep_rules *r, struct dem_sweep_job *j,
+                       char *errmsg, size_t size);
 void dem_sweep_job_release(struct dem_sweep_job *j);
 
 /* One (mu, Gamma) point, its seeds pooled: means of phi_0, phi_f, drift, clustering level,
- * dx2; stationary if every seed is; G_s counts summed and the tail estimated again: xi and
- * xi_err from the maximum-likelihood estimator (dem_vanhove_tail_ml, d_x >= 2), xi_lsq from
- * the least-squares fit of 0.1.0 (for comparison), xi_no_rattlers from G_s without rattlers
- * (NaN if a job has none); the MSD at the two lags averaged over seeds, msd_ratio = long /
- * short. */
+ * dx2; stationary if every seed is (abs(drift) + stationary_z drift_err < stationary_drift);
+ * phi_f_err the seeds' standard error of the mean (NaN with one seed); rate the mean of the
+ * seeds' rates, rate_err their standard error of the mean (one seed: its fit's error);
+ * fit_start the seeds' mean, is_transient_cut if every seed's is; G_s counts summed and the
+ * tail estimated again: xi and xi_err from the maximum-likelihood estimator
+ * (dem_vanhove_tail_ml, d_x >= 2), xi_lsq from the least-squares fit of 0.1.0 (for
+ * comparison), xi_no_rattlers from G_s without rattlers (NaN if a job has none); the MSD at the
+ * two lags averaged over seeds, msd_ratio = long / short. */
 struct dem_sweep_point {
     double mu, gamma;
     size_t n_jobs;
     double phi_0, phi_f, phi_drift, cluster_late, dx2_late;
-    int is_stationary;
+    int is_stationary, is_transient_cut;
     double xi, xi_err, gs_total;
     double msd_short, msd_long, msd_ratio;
     double xi_lsq, xi_no_rattlers, xi_no_rattlers_err;
+    double phi_f_err, rate, rate_err, fit_start;
 };
 int dem_sweep_pool(size_t n, const struct dem_sweep_job *const *jobs,
                    const struct dem_sweep_rules *r, struct dem_sweep_point *p);
 
 /* The state diagram at one mu, from its points in ascending Gamma:
  * gamma_opt  the Gamma of the largest phi_f (is_opt_at_edge: the first or last Gamma, i.e. no
- *            interior maximum was seen);
- * gamma_nc   the first Gamma above gamma_opt where phi_f - phi_0 falls to <= 0, interpolated
- *            (phi_0: mean over the points);
+ *            interior maximum was seen); opt_delta = its phi_f minus the larger of its
+ *            neighbours', opt_drift the largest abs(phi_drift) of it and its neighbours,
+ *            is_opt_stationary if opt_drift < stationary_fraction x opt_delta;
+ * gamma_nc   the first Gamma above gamma_opt where the compaction rate after the transient
+ *            falls from > 0 to <= 0, interpolated;
+ * gamma_nc_phi0  the rule before issue 20: the first Gamma above gamma_opt where
+ *            phi_f - phi_0 falls to <= 0, interpolated (phi_0: mean over the points);
  * gamma_c    the first Gamma where xi falls from above xi_crossover to at most it, interpolated;
  *            gamma_c_lo, gamma_c_hi the same for xi - xi_err and xi + xi_err (one standard
  *            error each way; NaN where that curve does not cross); gamma_c_no_rattlers from
  *            xi_no_rattlers;
  * gamma_ela  the largest Gamma such that it and every smaller one are caged (msd_ratio below
- *            caged_ratio); NaN when the smallest is not. */
+ *            caged_ratio); NaN when the smallest is not.
+ * The bootstrap fields are NaN (is_boot 0) until dem_sweep_bootstrap. */
 struct dem_sweep_state {
     double mu, phi_0, gamma_opt, gamma_nc, gamma_c, gamma_ela;
     double gamma_c_lo, gamma_c_hi, gamma_c_no_rattlers;
-    int is_opt_at_edge;
+    double gamma_nc_phi0, opt_delta, opt_drift;
+    /* seed bootstrap: percentiles 2.5, 16, 84, 97.5 over the replicates where the quantity
+     * is defined, and the fraction of replicates where it is */
+    double gamma_opt_p025, gamma_opt_p16, gamma_opt_p84, gamma_opt_p975, gamma_opt_defined;
+    double gamma_nc_p025, gamma_nc_p16, gamma_nc_p84, gamma_nc_p975, gamma_nc_defined;
+    int is_opt_at_edge, is_opt_stationary;
+    int is_boot;        /* 1 if the bootstrap ran: every point has at least 2 seeds */
+    size_t n_seeds_min; /* the fewest seeds of a point */
 };
 int dem_sweep_state(size_t n, const struct dem_sweep_point *p, const struct dem_sweep_rules *r,
                     struct dem_sweep_state *s);
+/* The seed bootstrap of gamma_opt and gamma_nc at one mu: jobs holds the p[0].n_jobs jobs of
+ * the first point, then those of the second, ...; each of r->boot_replicates replicates draws,
+ * at every point, n_jobs of its jobs with replacement (dem_rng seeded with r->boot_seed, the
+ * same stream at every mu), means their phi_f and rates and takes gamma_opt and gamma_nc as
+ * dem_sweep_state does. With a point of one seed the bootstrap is not run (is_boot 0, NaN):
+ * it could only return the point estimate. */
+int dem_sweep_bootstrap(size_t n, const struct dem_sweep_point *p, const struct dem_sweep_job *jobs,
+                        const struct dem_sweep_rules *r, struct dem_sweep_state *s);
 /* sweep.h5 (points, state per mu, rules, the job directories) and sweep.csv (a row per point
  * with its mu's state), each written as PATH.tmp, fsync'ed and renamed. */
 int dem_sweep_write(const char *path, const struct dem_sweep_point *p, size_t n_points,

@@ -13,6 +13,34 @@
 #include "dem_analysis.h"
 #include "dem_h5.h"
 
+int dem_sweep_slope(size_t n, const double *y, size_t from, double *slope, double *err)
+{
+    *slope = *err = NAN;
+    if (!y || from >= n || n - from < 3)
+        return DEM_EINVAL;
+    const size_t m = n - from;
+    double st = 0.0, sp = 0.0;
+    for (size_t t = from; t < n; t++) {
+        st += (double)t;
+        sp += y[t];
+    }
+    const double mt = st / (double)m, mp = sp / (double)m;
+    double num = 0.0, den = 0.0;
+    for (size_t t = from; t < n; t++) {
+        num += ((double)t - mt) * (y[t] - mp);
+        den += ((double)t - mt) * ((double)t - mt);
+    }
+    const double b = num / den;
+    double rss = 0.0;
+    for (size_t t = from; t < n; t++) {
+        const double e = y[t] - mp - b * ((double)t - mt);
+        rss += e * e;
+    }
+    *slope = b;
+    *err = sqrt(rss / (double)(m - 2) / den);
+    return DEM_OK;
+}
+
 int dem_sweep_phi_final(size_t n, const double *phi, double *phi_f, double *drift)
 {
     *phi_f = *drift = NAN;
@@ -24,21 +52,57 @@ int dem_sweep_phi_final(size_t n, const double *phi, double *phi_f, double *drif
         sum += phi[t];
     *phi_f = sum / (double)last;
     /* least-squares slope over the last half, times its length in cycles */
-    const size_t t0 = n / 2, m = n - t0;
-    if (m < 3)
-        return DEM_OK;
-    double st = 0.0, sp = 0.0;
-    for (size_t t = t0; t < n; t++) {
-        st += (double)t;
-        sp += phi[t];
+    const size_t t0 = n / 2;
+    double b, e;
+    if (dem_sweep_slope(n, phi, t0, &b, &e) == DEM_OK)
+        *drift = b * (double)(n - t0 - 1);
+    return DEM_OK;
+}
+
+size_t dem_sweep_window(size_t n, double gamma, const struct dem_sweep_rules *r, int *is_cut)
+{
+    *is_cut = 0;
+    if (gamma > 0.0 && isfinite(gamma)) {
+        const double c = ceil(r->transient / gamma);
+        const size_t need_last = (n + 9) / 10;
+        const size_t need =
+            r->transient_min_cycles > need_last ? (size_t)r->transient_min_cycles : need_last;
+        if (c >= 0.0 && c < (double)n) {
+            size_t t = (size_t)c;
+            while (t > 0 && (double)(t - 1) * gamma >= r->transient) /* ceil's rounding */
+                t--;
+            while (t < n && (double)t * gamma < r->transient)
+                t++;
+            if (n - t >= need) {
+                *is_cut = 1;
+                return t;
+            }
+        }
     }
-    const double mt = st / (double)m, mp = sp / (double)m;
-    double num = 0.0, den = 0.0;
-    for (size_t t = t0; t < n; t++) {
-        num += ((double)t - mt) * (phi[t] - mp);
-        den += ((double)t - mt) * ((double)t - mt);
+    return n / 2;
+}
+
+int dem_sweep_job_phi(size_t n, const double *phi, const struct dem_sweep_rules *r,
+                      struct dem_sweep_job *j)
+{
+    j->phi_0 = j->phi_f = j->phi_drift = j->phi_drift_err = j->rate = j->rate_err = NAN;
+    j->n_frames = n;
+    j->fit_start = 0;
+    j->is_transient_cut = 0;
+    if (n == 0 || !phi)
+        return DEM_EINVAL;
+    double drift_last_half;
+    dem_sweep_phi_final(n, phi, &j->phi_f, &drift_last_half);
+    j->phi_0 = phi[0];
+    const size_t from = dem_sweep_window(n, j->gamma, r, &j->is_transient_cut);
+    j->fit_start = from;
+    dem_sweep_slope(n, phi, from, &j->rate, &j->rate_err);
+    const size_t half = n / 2, d_from = from > half ? from : half;
+    double b, e;
+    if (dem_sweep_slope(n, phi, d_from, &b, &e) == DEM_OK) {
+        j->phi_drift = b * (double)(n - half - 1);
+        j->phi_drift_err = e * (double)(n - half - 1);
     }
-    *drift = num / den * (double)(m - 1);
     return DEM_OK;
 }
 
@@ -57,17 +121,74 @@ int dem_sweep_crossing(size_t n, const double *x, const double *y, double level,
     return DEM_EINVAL;
 }
 
+/* The index of the largest phi_f (the first of equal ones; non-finite values skipped). */
+static size_t arg_max_phi(size_t n, const struct dem_sweep_point *p)
+{
+    size_t best = 0;
+    for (size_t k = 0; k < n; k++)
+        if (isfinite(p[k].phi_f) && (!isfinite(p[best].phi_f) || p[k].phi_f > p[best].phi_f))
+            best = k;
+    return best;
+}
+
+/* Gamma_nc: the rate crossing zero above the point best (g, y: n values of workspace). */
+static double nc_of_rate(size_t n, const struct dem_sweep_point *p, size_t best, double *g,
+                         double *y)
+{
+    double x;
+    for (size_t k = 0; k < n; k++) {
+        g[k] = p[k].gamma;
+        y[k] = p[k].rate;
+    }
+    dem_sweep_crossing(n, g, y, 0.0, best, &x);
+    return x;
+}
+
+/* opt_delta, opt_drift and is_opt_stationary of s (gamma_opt at index best) */
+static void opt_stationarity(size_t n, const struct dem_sweep_point *p, size_t best,
+                             const struct dem_sweep_rules *r, struct dem_sweep_state *s)
+{
+    double nb = -INFINITY, drift = fabs(p[best].phi_drift);
+    for (size_t k = best > 0 ? best - 1 : 0; k <= best + 1 && k < n; k++) {
+        if (k == best)
+            continue;
+        if (p[k].phi_f > nb)
+            nb = p[k].phi_f;
+        const double d = fabs(p[k].phi_drift);
+        if (!isnan(drift) && (isnan(d) || d > drift)) /* an undefined drift decides nothing */
+            drift = d;
+    }
+    s->opt_delta = n > 1 ? p[best].phi_f - nb : NAN;
+    s->opt_drift = drift;
+    s->is_opt_stationary = s->opt_drift < r->stationary_fraction * s->opt_delta;
+}
+
+static const struct dem_sweep_state state_nan = {.gamma_opt = NAN,
+                                                 .gamma_nc = NAN,
+                                                 .gamma_c = NAN,
+                                                 .gamma_ela = NAN,
+                                                 .phi_0 = NAN,
+                                                 .gamma_c_lo = NAN,
+                                                 .gamma_c_hi = NAN,
+                                                 .gamma_c_no_rattlers = NAN,
+                                                 .gamma_nc_phi0 = NAN,
+                                                 .opt_delta = NAN,
+                                                 .opt_drift = NAN,
+                                                 .gamma_opt_p025 = NAN,
+                                                 .gamma_opt_p16 = NAN,
+                                                 .gamma_opt_p84 = NAN,
+                                                 .gamma_opt_p975 = NAN,
+                                                 .gamma_opt_defined = NAN,
+                                                 .gamma_nc_p025 = NAN,
+                                                 .gamma_nc_p16 = NAN,
+                                                 .gamma_nc_p84 = NAN,
+                                                 .gamma_nc_p975 = NAN,
+                                                 .gamma_nc_defined = NAN};
+
 int dem_sweep_state(size_t n, const struct dem_sweep_point *p, const struct dem_sweep_rules *r,
                     struct dem_sweep_state *s)
 {
-    *s = (struct dem_sweep_state){.gamma_opt = NAN,
-                                  .gamma_nc = NAN,
-                                  .gamma_c = NAN,
-                                  .gamma_ela = NAN,
-                                  .phi_0 = NAN,
-                                  .gamma_c_lo = NAN,
-                                  .gamma_c_hi = NAN,
-                                  .gamma_c_no_rattlers = NAN};
+    *s = state_nan;
     if (n == 0)
         return DEM_EINVAL;
     double *g = malloc(n * sizeof *g), *y = malloc(n * sizeof *y), *xi = malloc(n * sizeof *xi);
@@ -79,20 +200,23 @@ int dem_sweep_state(size_t n, const struct dem_sweep_point *p, const struct dem_
     }
     s->mu = p[0].mu;
     double phi0 = 0.0;
-    size_t best = 0;
+    s->n_seeds_min = p[0].n_jobs;
     for (size_t k = 0; k < n; k++) {
         g[k] = p[k].gamma;
         xi[k] = p[k].xi;
         phi0 += p[k].phi_0 / (double)n;
-        if (p[k].phi_f > p[best].phi_f)
-            best = k;
+        if (p[k].n_jobs < s->n_seeds_min)
+            s->n_seeds_min = p[k].n_jobs;
     }
+    const size_t best = arg_max_phi(n, p);
     s->phi_0 = phi0;
     s->gamma_opt = g[best];
     s->is_opt_at_edge = best == 0 || best == n - 1;
+    opt_stationarity(n, p, best, r, s);
     for (size_t k = 0; k < n; k++)
         y[k] = p[k].phi_f - phi0;
-    dem_sweep_crossing(n, g, y, 0.0, best, &s->gamma_nc);
+    dem_sweep_crossing(n, g, y, 0.0, best, &s->gamma_nc_phi0);
+    s->gamma_nc = nc_of_rate(n, p, best, g, y);
     dem_sweep_crossing(n, g, xi, r->xi_crossover, 0, &s->gamma_c);
     /* its uncertainty: where xi -+ one standard error crosses (xi falls with Gamma: the lower
      * curve crosses first) */
@@ -113,13 +237,115 @@ int dem_sweep_state(size_t n, const struct dem_sweep_point *p, const struct dem_
     return DEM_OK;
 }
 
+static int cmp_double(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The q-quantile (0 <= q <= 1) of the finite values of v[0 .. n - 1] (sorted in place, NaN
+ * last), linearly interpolated between order statistics (numpy's default); *defined the
+ * fraction of finite values. */
+static void quantiles(size_t n, double *v, const double *q, double *out, size_t n_q,
+                      double *defined)
+{
+    size_t m = 0;
+    for (size_t k = 0; k < n; k++)
+        if (isfinite(v[k]))
+            v[m++] = v[k];
+    qsort(v, m, sizeof *v, cmp_double);
+    *defined = n ? (double)m / (double)n : NAN;
+    for (size_t c = 0; c < n_q; c++) {
+        if (m == 0) {
+            out[c] = NAN;
+            continue;
+        }
+        const double h = q[c] * (double)(m - 1);
+        const size_t lo = (size_t)floor(h), hi = lo + 1 < m ? lo + 1 : lo;
+        out[c] = v[lo] + (h - (double)lo) * (v[hi] - v[lo]);
+    }
+}
+
+int dem_sweep_bootstrap(size_t n, const struct dem_sweep_point *p, const struct dem_sweep_job *jobs,
+                        const struct dem_sweep_rules *r, struct dem_sweep_state *s)
+{
+    s->is_boot = 0;
+    if (n == 0)
+        return DEM_EINVAL;
+    s->n_seeds_min = p[0].n_jobs;
+    for (size_t k = 0; k < n; k++)
+        if (p[k].n_jobs < s->n_seeds_min)
+            s->n_seeds_min = p[k].n_jobs;
+    if (s->n_seeds_min < 2 || r->boot_replicates == 0)
+        return DEM_OK;
+    const size_t nb = (size_t)r->boot_replicates;
+    struct dem_sweep_point *q = malloc(n * sizeof *q);
+    double *g = malloc(n * sizeof *g), *y = malloc(n * sizeof *y);
+    double *opt = malloc(nb * sizeof *opt), *nc = malloc(nb * sizeof *nc);
+    if (!q || !g || !y || !opt || !nc) {
+        free(q);
+        free(g);
+        free(y);
+        free(opt);
+        free(nc);
+        return DEM_ENOMEM;
+    }
+    memcpy(q, p, n * sizeof *q);
+    struct dem_rng rng;
+    dem_rng_seed(&rng, r->boot_seed);
+    for (size_t b = 0; b < nb; b++) {
+        size_t off = 0;
+        for (size_t k = 0; k < n; k++) {
+            const size_t m = p[k].n_jobs;
+            double pf = 0.0, rate = 0.0;
+            for (size_t d = 0; d < m; d++) {
+                size_t i = (size_t)(dem_rng_uniform(&rng) * (double)m);
+                i = i < m ? i : m - 1;
+                pf += jobs[off + i].phi_f / (double)m;
+                rate += jobs[off + i].rate / (double)m;
+            }
+            q[k].phi_f = pf;
+            q[k].rate = rate;
+            off += m;
+        }
+        const size_t best = arg_max_phi(n, q);
+        opt[b] = isfinite(q[best].phi_f) ? q[best].gamma : NAN;
+        nc[b] = nc_of_rate(n, q, best, g, y);
+    }
+    static const double qs[4] = {0.025, 0.16, 0.84, 0.975};
+    double out[4];
+    quantiles(nb, opt, qs, out, 4, &s->gamma_opt_defined);
+    s->gamma_opt_p025 = out[0];
+    s->gamma_opt_p16 = out[1];
+    s->gamma_opt_p84 = out[2];
+    s->gamma_opt_p975 = out[3];
+    quantiles(nb, nc, qs, out, 4, &s->gamma_nc_defined);
+    s->gamma_nc_p025 = out[0];
+    s->gamma_nc_p16 = out[1];
+    s->gamma_nc_p84 = out[2];
+    s->gamma_nc_p975 = out[3];
+    s->is_boot = 1;
+    free(q);
+    free(g);
+    free(y);
+    free(opt);
+    free(nc);
+    return DEM_OK;
+}
+
 void dem_sweep_rules_defaults(struct dem_sweep_rules *r)
 {
-    *r = (struct dem_sweep_rules){.stationary_drift = 1e-3,
+    *r = (struct dem_sweep_rules){.stationary_drift = 1e-4,
+                                  .stationary_z = 2.0,
+                                  .stationary_fraction = 0.25,
+                                  .transient = 20.0,
+                                  .transient_min_cycles = 10,
                                   .xi_crossover = 1.58,
                                   .caged_ratio = 2.0,
                                   .lag_short = 10,
-                                  .lag_long = 100};
+                                  .lag_long = 100,
+                                  .boot_replicates = 2000,
+                                  .boot_seed = 20};
 }
 
 /* ---- one job's analysis.h5 --------------------------------------------------------- */
@@ -214,7 +440,8 @@ static double mean_last(const double *v, size_t n)
     return c ? sum / (double)c : NAN;
 }
 
-int dem_sweep_read_job(const char *path, struct dem_sweep_job *j, char *errmsg, size_t size)
+int dem_sweep_read_job(const char *path, const struct dem_sweep_rules *r, struct dem_sweep_job *j,
+                       char *errmsg, size_t size)
 {
     memset(j, 0, sizeof *j);
     errmsg[0] = '\0';
@@ -253,9 +480,7 @@ int dem_sweep_read_job(const char *path, struct dem_sweep_job *j, char *errmsg, 
     if (!rc)
         rc = read_msd(&h, j);
     if (!rc) {
-        j->n_frames = nf;
-        j->phi_0 = phi[0];
-        dem_sweep_phi_final((size_t)nf, phi, &j->phi_f, &j->phi_drift);
+        dem_sweep_job_phi((size_t)nf, phi, r, j);
         j->dx2_late = mean_last(dx2, (size_t)nf);
     }
     free(phi);
@@ -292,6 +517,7 @@ int dem_sweep_pool(size_t n, const struct dem_sweep_job *const *jobs,
     p->gamma = jobs[0]->gamma;
     p->n_jobs = n;
     p->is_stationary = 1;
+    p->is_transient_cut = 1;
     double ms = 0.0, ml = 0.0;
     struct dem_vanhove g, gr;
     int rc = dem_vanhove_init(&g, jobs[0]->gs_bins, jobs[0]->gs_width);
@@ -307,7 +533,11 @@ int dem_sweep_pool(size_t n, const struct dem_sweep_job *const *jobs,
         p->phi_drift += j->phi_drift / (double)n;
         p->cluster_late += j->cluster_late / (double)n;
         p->dx2_late += j->dx2_late / (double)n;
-        p->is_stationary &= fabs(j->phi_drift) < r->stationary_drift;
+        p->rate += j->rate / (double)n;
+        p->fit_start += (double)j->fit_start / (double)n;
+        p->is_stationary &=
+            fabs(j->phi_drift) + r->stationary_z * j->phi_drift_err < r->stationary_drift;
+        p->is_transient_cut &= j->is_transient_cut;
         ms += msd_at(j, r->lag_short) / (double)n;
         ml += msd_at(j, r->lag_long) / (double)n;
         if (j->gs_bins != g.n_bins || j->gs_width != g.width) {
@@ -325,6 +555,16 @@ int dem_sweep_pool(size_t n, const struct dem_sweep_job *const *jobs,
         gr.n_total += j->gs_total_nr;
         gr.n_over += j->gs_over_nr;
     }
+    /* standard errors of the means over seeds (one seed: none for phi_f, the fit's for the
+     * rate) */
+    double pf2 = 0.0, rate2 = 0.0;
+    for (size_t k = 0; k < n; k++) {
+        pf2 += (jobs[k]->phi_f - p->phi_f) * (jobs[k]->phi_f - p->phi_f);
+        rate2 += (jobs[k]->rate - p->rate) * (jobs[k]->rate - p->rate);
+    }
+    const double dn = (double)n;
+    p->phi_f_err = n > 1 ? sqrt(pf2 / (dn - 1.0) / dn) : NAN;
+    p->rate_err = n > 1 ? sqrt(rate2 / (dn - 1.0) / dn) : jobs[0]->rate_err;
     p->msd_short = ms;
     p->msd_long = ml;
     p->msd_ratio = ml / ms;
@@ -359,16 +599,38 @@ static const struct point_col point_cols[] = {
     PCOL(phi_drift), PCOL(xi),        PCOL(xi_err),         PCOL(msd_short),
     PCOL(msd_long),  PCOL(msd_ratio), PCOL(cluster_late),   PCOL(dx2_late),
     PCOL(gs_total),  PCOL(xi_lsq),    PCOL(xi_no_rattlers), PCOL(xi_no_rattlers_err),
+    PCOL(phi_f_err), PCOL(rate),      PCOL(rate_err),       PCOL(fit_start),
 };
 #define SCOL(f)                                                                                    \
     {                                                                                              \
 #f, offsetof(struct dem_sweep_state, f)                                                    \
     }
 static const struct point_col state_cols[] = {
-    SCOL(mu),         SCOL(phi_0),      SCOL(gamma_opt),
-    SCOL(gamma_nc),   SCOL(gamma_c),    SCOL(gamma_ela),
-    SCOL(gamma_c_lo), SCOL(gamma_c_hi), SCOL(gamma_c_no_rattlers),
+    SCOL(mu),
+    SCOL(phi_0),
+    SCOL(gamma_opt),
+    SCOL(gamma_nc),
+    SCOL(gamma_c),
+    SCOL(gamma_ela),
+    SCOL(gamma_c_lo),
+    SCOL(gamma_c_hi),
+    SCOL(gamma_c_no_rattlers),
+    /* since sweep format 2 (issue 20); the CSV writes these after the columns above */
+    SCOL(gamma_nc_phi0),
+    SCOL(opt_delta),
+    SCOL(opt_drift),
+    SCOL(gamma_opt_p025),
+    SCOL(gamma_opt_p16),
+    SCOL(gamma_opt_p84),
+    SCOL(gamma_opt_p975),
+    SCOL(gamma_opt_defined),
+    SCOL(gamma_nc_p025),
+    SCOL(gamma_nc_p16),
+    SCOL(gamma_nc_p84),
+    SCOL(gamma_nc_p975),
+    SCOL(gamma_nc_defined),
 };
+#define N_STATE_COLS_V1 9
 
 static double field(const void *base, size_t offset)
 {
@@ -414,9 +676,15 @@ int dem_sweep_write(const char *path, const struct dem_sweep_point *p, size_t n_
     if (!rc) {
         dem_h5_group(&h, "/demq");
         dem_h5_attr_string(&h, "/demq", "format", "demq-sweep");
-        dem_h5_attr_u64(&h, "/demq", "format_version", 1);
+        dem_h5_attr_u64(&h, "/demq", "format_version", 2);
         dem_h5_group(&h, "/rules");
         dem_h5_attr_double(&h, "/rules", "stationary_drift", r->stationary_drift);
+        dem_h5_attr_double(&h, "/rules", "stationary_z", r->stationary_z);
+        dem_h5_attr_double(&h, "/rules", "stationary_fraction", r->stationary_fraction);
+        dem_h5_attr_double(&h, "/rules", "transient", r->transient);
+        dem_h5_attr_u64(&h, "/rules", "transient_min_cycles", r->transient_min_cycles);
+        dem_h5_attr_u64(&h, "/rules", "boot_replicates", r->boot_replicates);
+        dem_h5_attr_u64(&h, "/rules", "boot_seed", r->boot_seed);
         dem_h5_attr_double(&h, "/rules", "xi_crossover", r->xi_crossover);
         dem_h5_attr_double(&h, "/rules", "caged_ratio", r->caged_ratio);
         dem_h5_attr_u64(&h, "/rules", "lag_short", r->lag_short);
@@ -432,11 +700,23 @@ int dem_sweep_write(const char *path, const struct dem_sweep_point *p, size_t n_
         for (size_t k = 0; k < n_points; k++)
             flag[k] = p[k].is_stationary;
         dem_h5_write(&h, "/points/is_stationary", H5T_NATIVE_INT32, n_points, 0, flag);
+        for (size_t k = 0; k < n_points; k++)
+            flag[k] = p[k].is_transient_cut;
+        dem_h5_write(&h, "/points/is_transient_cut", H5T_NATIVE_INT32, n_points, 0, flag);
         write_table(&h, "/state", s, n_states, sizeof *s, state_cols,
                     sizeof state_cols / sizeof state_cols[0], buf);
         for (size_t k = 0; k < n_states; k++)
             flag[k] = s[k].is_opt_at_edge;
         dem_h5_write(&h, "/state/is_opt_at_edge", H5T_NATIVE_INT32, n_states, 0, flag);
+        for (size_t k = 0; k < n_states; k++)
+            flag[k] = s[k].is_opt_stationary;
+        dem_h5_write(&h, "/state/is_opt_stationary", H5T_NATIVE_INT32, n_states, 0, flag);
+        for (size_t k = 0; k < n_states; k++)
+            flag[k] = s[k].is_boot;
+        dem_h5_write(&h, "/state/is_boot", H5T_NATIVE_INT32, n_states, 0, flag);
+        for (size_t k = 0; k < n_states; k++)
+            flag[k] = (int32_t)s[k].n_seeds_min;
+        dem_h5_write(&h, "/state/n_seeds_min", H5T_NATIVE_INT32, n_states, 0, flag);
         rc = dem_h5_close(&h);
     }
     free(buf);
@@ -475,13 +755,16 @@ int dem_sweep_write_csv(const char *path, const struct dem_sweep_point *p, size_
      * both (pandas: df.groupby("mu").first() for the state diagram) */
     for (size_t c = 0; c < sizeof point_cols / sizeof point_cols[0]; c++)
         fprintf(fp, "%s%s", c ? "," : "", point_cols[c].name);
-    fputs(",n_jobs,is_stationary,gamma_opt,gamma_nc,gamma_c,gamma_ela,is_opt_at_edge,gamma_c_lo,"
-          "gamma_c_hi,gamma_c_no_rattlers\n",
+    fputs(",n_jobs,is_stationary,is_transient_cut,gamma_opt,gamma_nc,gamma_c,gamma_ela,"
+          "is_opt_at_edge,gamma_c_lo,gamma_c_hi,gamma_c_no_rattlers",
           fp);
+    for (size_t c = N_STATE_COLS_V1; c < sizeof state_cols / sizeof state_cols[0]; c++)
+        fprintf(fp, ",%s", state_cols[c].name);
+    fputs(",is_opt_stationary,is_boot,n_seeds_min\n", fp);
     for (size_t k = 0; k < n_points; k++) {
         for (size_t c = 0; c < sizeof point_cols / sizeof point_cols[0]; c++)
             csv_num(fp, field(&p[k], point_cols[c].offset), c == 0);
-        fprintf(fp, ",%zu,%d", p[k].n_jobs, p[k].is_stationary);
+        fprintf(fp, ",%zu,%d,%d", p[k].n_jobs, p[k].is_stationary, p[k].is_transient_cut);
         const struct dem_sweep_state *st = NULL;
         for (size_t q = 0; q < n_states; q++)
             if (s[q].mu == p[k].mu)
@@ -494,7 +777,10 @@ int dem_sweep_write_csv(const char *path, const struct dem_sweep_point *p, size_
         csv_num(fp, st ? st->gamma_c_lo : NAN, 0);
         csv_num(fp, st ? st->gamma_c_hi : NAN, 0);
         csv_num(fp, st ? st->gamma_c_no_rattlers : NAN, 0);
-        fputc('\n', fp);
+        for (size_t c = N_STATE_COLS_V1; c < sizeof state_cols / sizeof state_cols[0]; c++)
+            csv_num(fp, st ? field(st, state_cols[c].offset) : NAN, 0);
+        fprintf(fp, ",%d,%d,%zu\n", st ? st->is_opt_stationary : 0, st ? st->is_boot : 0,
+                st ? st->n_seeds_min : 0);
     }
     if (ferror(fp)) {
         fclose(fp);

@@ -19,15 +19,25 @@ static const char sweep_usage[] =
     "\n"
     "Reads JOBDIR/analysis.h5 of each job (run 'demq-engine analyze' on it first) and writes\n"
     "OUTDIR/sweep.h5 and OUTDIR/sweep.csv (schema/analysis.md; rules in docs/analysis.md):\n"
-    "per (mu, Gamma), seeds pooled: phi_0, phi_f (mean phi over the last 10% of cycles), its\n"
-    "drift over the last half and a stationary flag, the G_s tail xi (counts summed over\n"
-    "seeds, refitted), the time-averaged MSD at two lags; per mu: Gamma_opt (argmax phi_f),\n"
-    "Gamma_nc (phi_f back to phi_0 above Gamma_opt), Gamma_C (xi falls through the crossover\n"
-    "value), Gamma_ela (largest Gamma up to which the MSD is caged). Interpolated linearly in\n"
-    "Gamma between the sweep's points. Prints one JSON object.\n"
+    "per (mu, Gamma), seeds pooled: phi_0, phi_f (mean phi over the last 10% of cycles), the\n"
+    "compaction rate dphi/dt_w fitted after the transient (t_w Gamma >= 20, the paper's; the\n"
+    "last half, with a warning, where fewer than max(10, T/10) cycles follow it), the drift of\n"
+    "phi over the last half and a stationary flag, the G_s tail xi (counts summed over seeds,\n"
+    "refitted), the time-averaged MSD at two lags; per mu: Gamma_opt (argmax phi_f), Gamma_nc\n"
+    "(the rate falls to <= 0 above Gamma_opt; gamma_nc_phi0: phi_f back to phi_0), both with\n"
+    "seed-bootstrap percentiles, Gamma_C (xi falls through the crossover value), Gamma_ela\n"
+    "(largest Gamma up to which the MSD is caged). Interpolated linearly in Gamma between the\n"
+    "sweep's points. Prints one JSON object.\n"
     "\n"
     "  --output OUTDIR          where sweep.h5 and sweep.csv go (created if missing)\n"
-    "  --stationary-drift D     stationary: |phi drift over the last half| < D (default 1e-3)\n"
+    "  --stationary-drift D     stationary: |drift| + Z x its error < D (default 1e-4)\n"
+    "  --stationary-z Z         (default 2)\n"
+    "  --stationary-fraction F  Gamma_opt stationary: drift of it and its neighbours < F x\n"
+    "                           the phi_f difference that decides it (default 0.25)\n"
+    "  --transient T            the transient ends at t_w Gamma = T (default 20, the paper's)\n"
+    "  --transient-min-cycles C cycles needed after it (default 10, and at least T/10)\n"
+    "  --bootstrap B            seed-bootstrap replicates (default 2000; 0: none)\n"
+    "  --bootstrap-seed S       its random stream's seed (default 20)\n"
     "  --xi-crossover XI        xi at Gamma_C (default 1.58, the paper's)\n"
     "  --caged-ratio R          caged: MSD(100) / MSD(10) < R (default 2)\n"
     "\n"
@@ -52,6 +62,12 @@ static int parse(int argc, char **argv, struct sweep_opts *o)
         {"stationary-drift", DEM_CLI_REAL, &o->r.stationary_drift, NULL, NULL, NULL},
         {"xi-crossover", DEM_CLI_REAL, &o->r.xi_crossover, NULL, NULL, NULL},
         {"caged-ratio", DEM_CLI_REAL, &o->r.caged_ratio, NULL, NULL, NULL},
+        {"stationary-z", DEM_CLI_REAL, &o->r.stationary_z, NULL, NULL, NULL},
+        {"stationary-fraction", DEM_CLI_REAL, &o->r.stationary_fraction, NULL, NULL, NULL},
+        {"transient", DEM_CLI_REAL, &o->r.transient, NULL, NULL, NULL},
+        {"transient-min-cycles", DEM_CLI_COUNT, &o->r.transient_min_cycles, NULL, NULL, NULL},
+        {"bootstrap", DEM_CLI_COUNT, &o->r.boot_replicates, NULL, NULL, NULL},
+        {"bootstrap-seed", DEM_CLI_COUNT, &o->r.boot_seed, NULL, NULL, NULL},
         {NULL, 0, NULL, NULL, NULL, NULL}};
     int n_jobs = 0;
     int rc = dem_cli_parse("analyze-sweep", sweep_usage, argc, argv, opts, &n_jobs);
@@ -59,6 +75,11 @@ static int parse(int argc, char **argv, struct sweep_opts *o)
         rc = dem_cli_fail(DEMQ_EXIT_USAGE, "analyze-sweep",
                           "--output and at least one job directory are required; see "
                           "'demq-engine analyze-sweep --help'");
+    if (!rc && !(o->r.stationary_drift > 0.0 && o->r.stationary_z >= 0.0 &&
+                 o->r.stationary_fraction > 0.0 && o->r.transient >= 0.0))
+        rc = dem_cli_fail(DEMQ_EXIT_USAGE, "analyze-sweep",
+                          "--stationary-drift and --stationary-fraction must be > 0, "
+                          "--stationary-z and --transient >= 0");
     o->n_jobs = n_jobs;
     o->jobs = argv + 1;
     return rc;
@@ -89,7 +110,7 @@ static int read_jobs(const struct sweep_opts *o, struct dem_sweep_job *jobs)
                     path, o->jobs[k]);
             return DEMQ_EXIT_NOINPUT;
         }
-        int err = dem_sweep_read_job(path, &jobs[k], msg, sizeof msg);
+        int err = dem_sweep_read_job(path, &o->r, &jobs[k], msg, sizeof msg);
         if (err) {
             fprintf(stderr, "demq-engine analyze-sweep: %s\n", msg);
             return err == DEM_ENOMEM ? DEMQ_EXIT_INTERNAL : DEMQ_EXIT_DATAERR;
@@ -119,11 +140,17 @@ static int reduce(const struct sweep_opts *o, struct dem_sweep_job *jobs,
         rc = dem_sweep_pool(b - a, group, &o->r, &pts[(*n_pts)++]);
         a = b;
     }
+    size_t j0 = 0; /* the first job of the mu */
     for (size_t a = 0; !rc && a < *n_pts;) {
         size_t b = a;
         while (b < *n_pts && pts[b].mu == pts[a].mu)
             b++;
-        rc = dem_sweep_state(b - a, pts + a, &o->r, &sts[(*n_sts)++]);
+        rc = dem_sweep_state(b - a, pts + a, &o->r, &sts[*n_sts]);
+        if (!rc)
+            rc = dem_sweep_bootstrap(b - a, pts + a, jobs + j0, &o->r, &sts[*n_sts]);
+        (*n_sts)++;
+        for (size_t k = a; k < b; k++)
+            j0 += pts[k].n_jobs;
         a = b;
     }
     free(group);
@@ -135,21 +162,76 @@ static json_t *num(double v)
     return isfinite(v) ? json_real(v) : json_null();
 }
 
+/* The seed-bootstrap numbers of a state, added to its JSON object o. */
+static void add_boot(json_t *o, const struct dem_sweep_state *s)
+{
+    json_object_set_new(o, "gamma_nc_phi0", num(s->gamma_nc_phi0));
+    json_object_set_new(o, "is_opt_stationary", json_boolean(s->is_opt_stationary));
+    json_object_set_new(o, "opt_delta", num(s->opt_delta));
+    json_object_set_new(o, "opt_drift", num(s->opt_drift));
+    json_object_set_new(o, "is_boot", json_boolean(s->is_boot));
+    json_object_set_new(o, "n_seeds_min", json_integer((json_int_t)s->n_seeds_min));
+    const double v[10] = {s->gamma_opt_p025,  s->gamma_opt_p16,     s->gamma_opt_p84,
+                          s->gamma_opt_p975,  s->gamma_opt_defined, s->gamma_nc_p025,
+                          s->gamma_nc_p16,    s->gamma_nc_p84,      s->gamma_nc_p975,
+                          s->gamma_nc_defined};
+    static const char *const name[10] = {
+        "gamma_opt_p025", "gamma_opt_p16", "gamma_opt_p84", "gamma_opt_p975", "gamma_opt_defined",
+        "gamma_nc_p025",  "gamma_nc_p16",  "gamma_nc_p84",  "gamma_nc_p975",  "gamma_nc_defined"};
+    for (int k = 0; k < 10; k++)
+        json_object_set_new(o, name[k], num(v[k]));
+}
+
 static json_t *summary(const struct sweep_opts *o, const struct dem_sweep_state *s, size_t n_sts,
-                       size_t n_pts)
+                       const struct dem_sweep_point *p, size_t n_pts)
 {
     json_t *states = json_array();
+    size_t n_short = 0;
+    for (size_t k = 0; k < n_pts; k++)
+        n_short += !p[k].is_transient_cut;
+    for (size_t k = 0; k < n_sts; k++) {
+        json_t *st = json_pack(
+            "{s:o, s:o, s:o, s:b, s:o, s:o, s:o, s:o, s:o, s:o}", "mu", num(s[k].mu), "phi_0",
+            num(s[k].phi_0), "gamma_opt", num(s[k].gamma_opt), "is_opt_at_edge",
+            s[k].is_opt_at_edge, "gamma_nc", num(s[k].gamma_nc), "gamma_c", num(s[k].gamma_c),
+            "gamma_c_lo", num(s[k].gamma_c_lo), "gamma_c_hi", num(s[k].gamma_c_hi),
+            "gamma_c_no_rattlers", num(s[k].gamma_c_no_rattlers), "gamma_ela", num(s[k].gamma_ela));
+        add_boot(st, &s[k]);
+        json_array_append_new(states, st);
+    }
+    return json_pack("{s:s, s:s, s:i, s:I, s:I, s:o}", "command", "analyze-sweep", "output",
+                     o->output, "n_jobs", o->n_jobs, "n_points", (json_int_t)n_pts,
+                     "n_points_transient_short", (json_int_t)n_short, "state", states);
+}
+
+/* On stderr: the points whose runs are too short for the transient cut, the mu without a
+ * bootstrap. */
+static void warn(const struct sweep_opts *o, const struct dem_sweep_job *jobs,
+                 const struct dem_sweep_point *p, size_t n_pts, const struct dem_sweep_state *s,
+                 size_t n_sts)
+{
+    size_t j0 = 0;
+    for (size_t k = 0; k < n_pts; j0 += p[k].n_jobs, k++) {
+        if (p[k].is_transient_cut)
+            continue;
+        uint64_t t_min = jobs[j0].n_frames;
+        for (size_t j = j0; j < j0 + p[k].n_jobs; j++)
+            t_min = jobs[j].n_frames < t_min ? jobs[j].n_frames : t_min;
+        fprintf(stderr,
+                "demq-engine analyze-sweep: warning: mu %g, Gamma %g: a run of %llu cycles "
+                "does not leave max(%llu, T/10) cycles after the transient t_w Gamma = %g "
+                "(t_w %g): its rate and drift are fitted over the last half "
+                "(is_transient_cut 0)\n",
+                p[k].mu, p[k].gamma, (unsigned long long)(t_min ? t_min - 1 : 0),
+                (unsigned long long)o->r.transient_min_cycles, o->r.transient,
+                ceil(o->r.transient / p[k].gamma));
+    }
     for (size_t k = 0; k < n_sts; k++)
-        json_array_append_new(
-            states,
-            json_pack("{s:o, s:o, s:o, s:b, s:o, s:o, s:o, s:o, s:o, s:o}", "mu", num(s[k].mu),
-                      "phi_0", num(s[k].phi_0), "gamma_opt", num(s[k].gamma_opt), "is_opt_at_edge",
-                      s[k].is_opt_at_edge, "gamma_nc", num(s[k].gamma_nc), "gamma_c",
-                      num(s[k].gamma_c), "gamma_c_lo", num(s[k].gamma_c_lo), "gamma_c_hi",
-                      num(s[k].gamma_c_hi), "gamma_c_no_rattlers", num(s[k].gamma_c_no_rattlers),
-                      "gamma_ela", num(s[k].gamma_ela)));
-    return json_pack("{s:s, s:s, s:i, s:I, s:o}", "command", "analyze-sweep", "output", o->output,
-                     "n_jobs", o->n_jobs, "n_points", (json_int_t)n_pts, "state", states);
+        if (!s[k].is_boot && o->r.boot_replicates > 0)
+            fprintf(stderr,
+                    "demq-engine analyze-sweep: warning: mu %g: a point has only %zu seed: no "
+                    "seed-bootstrap interval for Gamma_opt and Gamma_nc (NaN, is_boot 0)\n",
+                    s[k].mu, s[k].n_seeds_min);
 }
 
 static int write_outputs(const struct sweep_opts *o, const struct dem_sweep_point *pts,
@@ -205,7 +287,9 @@ int dem_cmd_sweep(int argc, char **argv)
     if (!rc)
         rc = write_outputs(&o, pts, n_pts, sts, n_sts);
     if (!rc)
-        rc = dem_cli_print_json(summary(&o, sts, n_sts, n_pts));
+        warn(&o, jobs, pts, n_pts, sts, n_sts);
+    if (!rc)
+        rc = dem_cli_print_json(summary(&o, sts, n_sts, pts, n_pts));
     for (size_t k = 0; jobs && k < n; k++)
         dem_sweep_job_release(&jobs[k]);
     free(jobs);

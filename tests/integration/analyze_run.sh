@@ -43,14 +43,15 @@ cp job/traj/strobe-000000.h5 short/traj/
 expect 0 "" -- "$engine" analyze --job-dir short
 grep -q "fewer than 2 t_f frames" out.txt && ok || bad "short job: $(cat out.txt)"
 
-# the sweep level: copies of the real analysis.h5 made into five Gamma with known phi_f, G_s
-# tails and MSD growth (the rules' answers computed by hand in test_sweep.c's way), two seeds
-# at one point, then analyze-sweep and its files
+# the sweep level: copies of the real analysis.h5 made into five Gamma with known phi_f,
+# compaction rates, G_s tails and MSD growth (the rules' answers computed by hand in
+# test_sweep.c's way), two seeds at one point, then analyze-sweep and its files; 40 cycles are
+# too short for the transient t_w Gamma >= 20 at every Gamma: warned, the last half fitted
 "$py" - <<'PY' && ok || bad "making the synthetic sweep"
 import h5py, os, shutil, numpy as np
-pts = [(0.01, 0.84, 3.0, 1.1), (0.02, 0.85, 2.5, 1.5), (0.05, 0.86, 2.0, 3.0),
-       (0.1, 0.845, 1.2, 5.0), (0.2, 0.83, 0.6, 10.0)]
-for k, (g, pf, xi, ratio) in enumerate(pts):
+pts = [(0.01, 0.84, 3.0, 1.1, 3e-6), (0.02, 0.85, 2.5, 1.5, 2e-6), (0.05, 0.86, 2.0, 3.0, 1e-6),
+       (0.1, 0.845, 1.2, 5.0, -1e-6), (0.2, 0.83, 0.6, 10.0, -2e-6)]
+for k, (g, pf, xi, ratio, rate) in enumerate(pts):
     for seed in (1, 2) if k == 2 else (1,):
         d = "sw/g%d-s%d" % (k, seed)
         os.makedirs(d)
@@ -58,7 +59,9 @@ for k, (g, pf, xi, ratio) in enumerate(pts):
         with h5py.File(d + "/analysis.h5", "r+") as f:
             f["parameters"].attrs["gamma"] = g
             f["parameters"].attrs["seed"] = float(seed)
-            phi = np.full(len(f["cycles/phi"]), pf)
+            n = len(f["cycles/phi"])
+            last = -(-n // 10)  # phi_f: the mean over the last ceil(n / 10) frames is pf
+            phi = pf + rate * (np.arange(n) - (n - (last + 1) / 2))
             phi[0] = 0.84
             f["cycles/phi"][...] = phi
             b = (np.arange(len(f["vanhove/count"])) + 0.5) * 0.1
@@ -70,9 +73,11 @@ for k, (g, pf, xi, ratio) in enumerate(pts):
             f["msd/lag"] = np.array([1, 10, 100], dtype=np.uint64)
             f["msd/stationary_mean"] = np.array([0.01, 0.1, 0.1 * ratio])
 PY
-expect 0 "" -- "$engine" analyze-sweep --output swout sw/g0-s1 sw/g1-s1 sw/g2-s1 sw/g2-s2 \
-  sw/g3-s1 sw/g4-s1
-cat out.txt
+expect 0 "mu 0.1, Gamma 0.2: a run of 40 cycles does not leave" -- "$engine" analyze-sweep \
+  --output swout sw/g0-s1 sw/g1-s1 sw/g2-s1 sw/g2-s2 sw/g3-s1 sw/g4-s1
+cat out.txt err.txt
+grep -q "a point has only 1 seed: no seed-bootstrap interval" err.txt &&
+  grep -q '"n_points_transient_short":5' out.txt && ok || bad "analyze-sweep warnings: $(cat err.txt out.txt)"
 "$py" - <<'PY' && ok || bad "analyze-sweep results"
 import csv, h5py, numpy as np
 rows = list(csv.DictReader(open("swout/sweep.csv")))
@@ -86,7 +91,12 @@ print("  state: Gamma_opt %g, Gamma_nc %.5f, Gamma_C %.5f, Gamma_ela %g; xi %s" 
     st["gamma_opt"][0], st["gamma_nc"][0], st["gamma_c"][0], st["gamma_ela"][0],
     np.round(s["points/xi"][()], 3)))
 assert st["gamma_opt"][0] == 0.05 and st["gamma_ela"][0] == 0.02
-assert abs(st["gamma_nc"][0] - (0.1 + 0.1 * 0.005 / 0.015)) < 1e-12
+assert abs(st["gamma_nc_phi0"][0] - (0.1 + 0.1 * 0.005 / 0.015)) < 1e-12
+assert abs(st["gamma_nc"][0] - 0.075) < 1e-9, st["gamma_nc"][0]  # the rate: 1e-6 -> -1e-6
+assert st["is_boot"][0] == 0 and np.isnan(st["gamma_nc_p16"][0]) and st["n_seeds_min"][0] == 1
+assert (s["points/is_transient_cut"][()] == 0).all() and (s["points/fit_start"][()] == 20).all()
+assert abs(s["points/rate"][0] - 3e-6) < 1e-12 and s["demq"].attrs["format_version"] == 2
+assert all(r["is_transient_cut"] == "0" for r in rows) and rows[0]["is_boot"] == "0"
 assert abs(st["gamma_c"][0] - (0.05 + 0.05 * (2.0 - 1.58) / 0.8)) < 2e-3
 assert abs(float(g[0.01]["phi_f"]) - 0.84) < 1e-15 and g[0.01]["is_stationary"] == "1"
 assert float(g[0.2]["gamma_nc"]) == st["gamma_nc"][0]

@@ -1,6 +1,7 @@
 /* test_sweep.c - the sweep-level rules of docs/analysis.md on synthetic numbers with known
  * answers: phi_f and its drift, interpolated crossings, the state diagram (Gamma_opt,
- * Gamma_nc, Gamma_C, Gamma_ela) and the pooling of seeds. */
+ * Gamma_nc, Gamma_C, Gamma_ela) and the pooling of seeds; since issue 20 the transient cut,
+ * the compaction rate and its Gamma_nc, the stationarity rule and the seed bootstrap. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -35,6 +36,7 @@ static void test_state(void)
     const double pf[5] = {0.84, 0.85, 0.86, 0.845, 0.83};
     const double xi[5] = {3.0, 2.5, 2.0, 1.2, 0.6};
     const double ratio[5] = {1.1, 1.5, 3.0, 5.0, 10.0};
+    const double rate[5] = {3e-6, 2e-6, 1e-6, -1e-6, -2e-6};
     struct dem_sweep_point p[5];
     for (int k = 0; k < 5; k++)
         p[k] = (struct dem_sweep_point){.mu = 0.1,
@@ -42,7 +44,8 @@ static void test_state(void)
                                         .phi_0 = 0.84,
                                         .phi_f = pf[k],
                                         .xi = xi[k],
-                                        .msd_ratio = ratio[k]};
+                                        .msd_ratio = ratio[k],
+                                        .rate = rate[k]};
     struct dem_sweep_rules r;
     dem_sweep_rules_defaults(&r);
     struct dem_sweep_state s;
@@ -51,7 +54,10 @@ static void test_state(void)
          s.gamma_c, s.gamma_ela);
     CHECK_NEAR(s.gamma_opt, 0.05, 0);
     CHECK(!s.is_opt_at_edge);
-    CHECK_NEAR(s.gamma_nc, 0.1 + 0.1 * 0.005 / 0.015, 1e-14);
+    CHECK_NEAR(s.gamma_nc_phi0, 0.1 + 0.1 * 0.005 / 0.015, 1e-14);
+    CHECK_NEAR(s.gamma_nc, 0.075,
+               1e-15); /* the rate from Gamma_opt on: 1e-6 at 0.05, -1e-6 at 0.1 */
+    CHECK(!s.is_boot && isnan(s.gamma_nc_p16)); /* only dem_sweep_bootstrap sets these */
     CHECK_NEAR(s.gamma_c, 0.05 + 0.05 * (2.0 - 1.58) / 0.8, 1e-14);
     CHECK(s.gamma_c_lo == s.gamma_c && s.gamma_c_hi == s.gamma_c); /* xi_err 0: no band */
     for (int k = 0; k < 5; k++)
@@ -69,9 +75,10 @@ static void test_state(void)
         p[k].msd_ratio = 5.0;
         p[k].phi_f = 0.85 + 0.001 * k;
         p[k].xi = 1.0;
+        p[k].rate = 1e-6;
     }
     dem_sweep_state(5, p, &r, &s);
-    CHECK(isnan(s.gamma_ela) && isnan(s.gamma_nc) && isnan(s.gamma_c));
+    CHECK(isnan(s.gamma_ela) && isnan(s.gamma_nc) && isnan(s.gamma_c) && isnan(s.gamma_nc_phi0));
     CHECK(s.is_opt_at_edge);
     CHECK_NEAR(s.gamma_opt, 0.2, 0);
     double x;
@@ -148,10 +155,263 @@ static void test_pool(void)
     free(cnt[1]);
 }
 
+/* the least-squares slope, its standard error, and where the transient ends */
+static void test_slope_window(void)
+{
+    double y[200], b, e;
+    for (int t = 0; t < 200; t++)
+        y[t] = 0.8 + 2e-5 * t;
+    CHECK_EQ_INT(dem_sweep_slope(200, y, 50, &b, &e), 0);
+    CHECK_NEAR(b, 2e-5, 1e-17);
+    CHECK_NEAR(e, 0.0, 1e-17); /* an exact line */
+    /* +-a alternating about the line: slope unchanged to O(a / m), its error sqrt(12/m^3) a */
+    for (int t = 0; t < 200; t++)
+        y[t] = 0.8 + 2e-5 * t + (t % 2 ? 1e-4 : -1e-4);
+    dem_sweep_slope(200, y, 0, &b, &e);
+    NOTE("slope of a line +- 1e-4: %.4g +- %.3g (sqrt(12 / 200^3) 1e-4 = %.3g)", b, e,
+         sqrt(12.0 / 8e6) * 1e-4);
+    CHECK_NEAR(b, 2e-5, 2e-8);
+    CHECK_REL(e, sqrt(12.0 / 8e6) * 1e-4, 0.01);
+    CHECK_EQ_INT(dem_sweep_slope(200, y, 198, &b, &e), DEM_EINVAL);
+    CHECK(isnan(b) && isnan(e));
+
+    struct dem_sweep_rules r;
+    dem_sweep_rules_defaults(&r);
+    int cut;
+    CHECK_EQ_INT(dem_sweep_window(1000, 0.1, &r, &cut), 200); /* t_w 0.1 >= 20 from t_w = 200 */
+    CHECK_EQ_INT(cut, 1);
+    CHECK_EQ_INT(dem_sweep_window(1000, 0.025, &r, &cut), 800); /* 200 cycles after it */
+    CHECK_EQ_INT(cut, 1);
+    /* 948: 52 cycles after it, fewer than T / 10 = 100: the last half */
+    CHECK_EQ_INT(dem_sweep_window(1000, 0.0211, &r, &cut), 500);
+    CHECK_EQ_INT(cut, 0);
+    CHECK_EQ_INT(dem_sweep_window(1000, 0.01, &r, &cut), 500); /* 2000: after the run */
+    CHECK_EQ_INT(cut, 0);
+    CHECK_EQ_INT(dem_sweep_window(60, 0.5, &r, &cut), 40); /* 20 cycles left >= 10 */
+    CHECK_EQ_INT(cut, 1);
+    CHECK_EQ_INT(dem_sweep_window(60, 0.4, &r, &cut), 50); /* 50: 10 left, enough */
+    CHECK_EQ_INT(cut, 1);
+    CHECK_EQ_INT(dem_sweep_window(60, 0.39, &r, &cut), 30); /* 52: 8 left */
+    CHECK_EQ_INT(cut, 0);
+}
+
+/* a G_s of 10 bins for jobs that need only to be poolable */
+static double gs_flat[10] = {5, 4, 3, 2, 1, 1, 1, 1, 1, 1};
+static void give_gs(struct dem_sweep_job *j)
+{
+    j->gs_bins = 10;
+    j->gs_width = 0.1;
+    j->gs_count = gs_flat;
+    j->gs_total = 20;
+}
+
+/* A job at amplitude g whose phi is phi_lo through the transient (t_w g < 20), then
+ * 0.84 + rate t_w: the fitted rate is exactly rate once the transient is cut. */
+static void make_job(struct dem_sweep_job *j, size_t n, double g, double rate, double phi_lo,
+                     const struct dem_sweep_rules *r)
+{
+    double *phi = malloc(n * sizeof *phi);
+    for (size_t t = 0; t < n; t++)
+        phi[t] = (double)t * g < 20.0 ? phi_lo : 0.84 + rate * (double)t;
+    memset(j, 0, sizeof *j);
+    j->mu = 0.1;
+    j->gamma = g;
+    dem_sweep_job_phi(n, phi, r, j);
+    give_gs(j);
+    free(phi);
+}
+
+/* Gamma_nc from the rate: linear rates a (0.17 - Gamma) cross zero at 0.17 exactly */
+static void test_rate_nc(void)
+{
+    const double g[5] = {0.05, 0.1, 0.15, 0.2, 0.25}, a = 1e-5, nc = 0.17;
+    struct dem_sweep_rules r;
+    dem_sweep_rules_defaults(&r);
+    struct dem_sweep_job j[5];
+    struct dem_sweep_point p[5];
+    for (int k = 0; k < 5; k++) {
+        make_job(&j[k], 1000, g[k], a * (nc - g[k]), 0.80, &r);
+        const struct dem_sweep_job *jp = &j[k];
+        CHECK_EQ_INT(dem_sweep_pool(1, &jp, &r, &p[k]), 0);
+    }
+    CHECK_EQ_INT(j[0].fit_start, 400);
+    CHECK(j[0].is_transient_cut && p[0].is_transient_cut);
+    CHECK_NEAR(j[1].rate, a * (nc - 0.1), 1e-18);
+    CHECK_NEAR(j[1].rate_err, 0.0, 1e-18);
+    CHECK_NEAR(p[1].rate, j[1].rate, 0);
+    CHECK_NEAR(p[1].rate_err, j[1].rate_err, 0); /* one seed: the fit's error */
+    CHECK(isnan(p[1].phi_f_err));
+    CHECK_NEAR(p[1].fit_start, 200, 0);
+    struct dem_sweep_state s;
+    dem_sweep_state(5, p, &r, &s);
+    NOTE("rates a (0.17 - Gamma) after the transient: Gamma_nc %.15g; phi_0-rule %g", s.gamma_nc,
+         s.gamma_nc_phi0);
+    CHECK_NEAR(s.gamma_nc, nc, 1e-12);
+    CHECK(isnan(s.gamma_nc_phi0)); /* phi_f never returns to phi_0 = 0.80 */
+    /* the transient not cut (t_w Gamma >= 0: every frame): the jump biases every rate up */
+    r.transient = 0.0;
+    for (int k = 0; k < 5; k++) {
+        make_job(&j[k], 1000, g[k], a * (nc - g[k]), 0.80, &r);
+        const struct dem_sweep_job *jp = &j[k];
+        CHECK_EQ_INT(dem_sweep_pool(1, &jp, &r, &p[k]), 0);
+    }
+    dem_sweep_state(5, p, &r, &s);
+    NOTE("the same with the transient in the fit: rate at 0.2 %.3g (true %.3g), Gamma_nc %g",
+         p[3].rate, a * (nc - 0.2), s.gamma_nc);
+    CHECK(p[3].rate > 0.0);
+    CHECK(!(fabs(s.gamma_nc - nc) < 0.01));
+}
+
+/* the stationarity rule: a drift of 5e-4 over the last half fails (it passed the old 1e-3), a
+ * flat series passes, a flat one too noisy to tell fails; Gamma_opt's own rule */
+static void test_stationary(void)
+{
+    struct dem_sweep_rules r;
+    dem_sweep_rules_defaults(&r);
+    double phi[1000];
+    struct dem_rng rng;
+    dem_rng_seed(&rng, 7);
+    struct dem_sweep_job j;
+    struct dem_sweep_point p;
+    const struct dem_sweep_job *jp = &j;
+    const double amp[3] = {0.0, 1e-5, 1e-3}, slope[3] = {1e-6, 0.0, 0.0};
+    const int want[3] = {0, 1, 0};
+    for (int c = 0; c < 3; c++) {
+        for (int t = 0; t < 1000; t++)
+            phi[t] = 0.85 + slope[c] * t + amp[c] * (2.0 * dem_rng_uniform(&rng) - 1.0);
+        memset(&j, 0, sizeof j);
+        j.gamma = 0.1;
+        dem_sweep_job_phi(1000, phi, &r, &j);
+        give_gs(&j);
+        CHECK_EQ_INT(dem_sweep_pool(1, &jp, &r, &p), 0);
+        NOTE("slope %g, noise +-%g: drift %.3g +- %.3g, stationary %d", slope[c], amp[c],
+             j.phi_drift, j.phi_drift_err, p.is_stationary);
+        CHECK_EQ_INT(p.is_stationary, want[c]);
+    }
+    CHECK_NEAR(j.phi_drift_err, 1e-3 / sqrt(3.0) * sqrt(12.0 / (500.0 * 500 * 500)) * 499, 3e-6);
+    /* Gamma_opt at 0.02: decided by 0.852 - 0.851 = 1e-3; drifts below 2.5e-4 pass */
+    const double pf[3] = {0.850, 0.852, 0.851};
+    struct dem_sweep_point q[3];
+    for (int k = 0; k < 3; k++)
+        q[k] = (struct dem_sweep_point){
+            .mu = 0.1, .gamma = 0.01 * (k + 1), .phi_f = pf[k], .phi_drift = 1e-4, .n_jobs = 1};
+    struct dem_sweep_state s;
+    dem_sweep_state(3, q, &r, &s);
+    CHECK_NEAR(s.gamma_opt, 0.02, 0);
+    CHECK_NEAR(s.opt_delta, 1e-3, 1e-15);
+    CHECK_NEAR(s.opt_drift, 1e-4, 0);
+    CHECK(s.is_opt_stationary);
+    q[2].phi_drift = -3e-4; /* a neighbour still moving by more than 1/4 of the difference */
+    dem_sweep_state(3, q, &r, &s);
+    CHECK_NEAR(s.opt_drift, 3e-4, 0);
+    CHECK(!s.is_opt_stationary);
+    q[0].phi_drift = NAN; /* undefined: not decided */
+    q[2].phi_drift = 0.0;
+    dem_sweep_state(3, q, &r, &s);
+    CHECK(!s.is_opt_stationary);
+}
+
+/* a run too short for t_w Gamma >= 20: the last half, flagged */
+static void test_short_run(void)
+{
+    struct dem_sweep_rules r;
+    dem_sweep_rules_defaults(&r);
+    struct dem_sweep_job j[2];
+    make_job(&j[0], 100, 0.01, 1e-5, 0.84, &r); /* 2000 cycles of transient */
+    make_job(&j[1], 3000, 0.01, 1e-5, 0.84, &r);
+    CHECK_EQ_INT(j[0].is_transient_cut, 0);
+    CHECK_EQ_INT(j[0].fit_start, 50);
+    CHECK_EQ_INT(j[1].is_transient_cut, 1);
+    CHECK_EQ_INT(j[1].fit_start, 2000);
+    const struct dem_sweep_job *jp[2] = {&j[0], &j[1]};
+    struct dem_sweep_point p;
+    CHECK_EQ_INT(dem_sweep_pool(2, jp, &r, &p), 0);
+    CHECK_EQ_INT(p.is_transient_cut, 0); /* one seed short: the point is */
+    CHECK_NEAR(p.fit_start, 1025, 0);
+}
+
+/* n seeds per point with rates a (0.17 - Gamma) +- sigma (alternating, so the means are
+ * exact) and phi_f peaked at Gamma = 0.1 +- sigma_phi */
+static void boot_sweep(size_t n_seeds, const struct dem_sweep_rules *r, struct dem_sweep_state *s)
+{
+    const double g[5] = {0.05, 0.1, 0.15, 0.2, 0.25}, pf[5] = {0.850, 0.853, 0.851, 0.848, 0.846};
+    struct dem_sweep_job *j = calloc(5 * n_seeds, sizeof *j);
+    const struct dem_sweep_job **jp = calloc(n_seeds, sizeof *jp);
+    struct dem_sweep_point p[5];
+    for (size_t k = 0; k < 5; k++) {
+        for (size_t d = 0; d < n_seeds; d++) {
+            struct dem_sweep_job *x = &j[k * n_seeds + d];
+            const double sign = d % 2 ? 1.0 : -1.0;
+            x->mu = 0.1;
+            x->gamma = g[k];
+            x->seed = (double)d;
+            x->phi_f = pf[k] + sign * 1.5e-3;
+            x->rate = 1e-5 * (0.17 - g[k]) + sign * 2e-7;
+            x->rate_err = 1e-8;
+            give_gs(x);
+            jp[d] = x;
+        }
+        CHECK_EQ_INT(dem_sweep_pool(n_seeds, jp, r, &p[k]), 0);
+    }
+    dem_sweep_state(5, p, r, s);
+    CHECK_EQ_INT(dem_sweep_bootstrap(5, p, j, r, s), 0);
+    free(jp);
+    free(j);
+}
+
+static void test_bootstrap(void)
+{
+    struct dem_sweep_rules r;
+    dem_sweep_rules_defaults(&r);
+    struct dem_sweep_state s1, s4, s16, again;
+    boot_sweep(1, &r, &s1);
+    CHECK_EQ_INT(s1.is_boot, 0); /* one seed: no interval, said so */
+    CHECK_EQ_INT(s1.n_seeds_min, 1);
+    CHECK(isnan(s1.gamma_opt_p16) && isnan(s1.gamma_nc_p975) && isnan(s1.gamma_nc_defined));
+    boot_sweep(4, &r, &s4);
+    boot_sweep(16, &r, &s16);
+    boot_sweep(4, &r, &again);
+    NOTE("Gamma_nc %.4f: 4 seeds [%.4f, %.4f] (68%%) [%.4f, %.4f] (95%%), 16 seeds [%.4f, %.4f] "
+         "[%.4f, %.4f]",
+         s4.gamma_nc, s4.gamma_nc_p16, s4.gamma_nc_p84, s4.gamma_nc_p025, s4.gamma_nc_p975,
+         s16.gamma_nc_p16, s16.gamma_nc_p84, s16.gamma_nc_p025, s16.gamma_nc_p975);
+    NOTE("Gamma_opt %.3f: 4 seeds [%.3f, %.3f] [%.3f, %.3f] (defined %.3f), 16 seeds [%.3f, %.3f] "
+         "[%.3f, %.3f]",
+         s4.gamma_opt, s4.gamma_opt_p16, s4.gamma_opt_p84, s4.gamma_opt_p025, s4.gamma_opt_p975,
+         s4.gamma_opt_defined, s16.gamma_opt_p16, s16.gamma_opt_p84, s16.gamma_opt_p025,
+         s16.gamma_opt_p975);
+    CHECK(s4.is_boot && s16.is_boot);
+    CHECK_NEAR(s4.gamma_nc, 0.17, 1e-12);
+    CHECK_NEAR(s4.gamma_opt, 0.1, 0);
+    for (int k = 0; k < 2; k++) {
+        const struct dem_sweep_state *s = k ? &s16 : &s4;
+        CHECK(s->gamma_nc_p025 <= s->gamma_nc_p16 && s->gamma_nc_p16 <= 0.17 &&
+              0.17 <= s->gamma_nc_p84 && s->gamma_nc_p84 <= s->gamma_nc_p975);
+        CHECK(s->gamma_opt_p025 <= 0.1 && 0.1 <= s->gamma_opt_p975);
+        CHECK_NEAR(s->gamma_nc_defined, 1.0, 0);
+        CHECK_NEAR(s->gamma_opt_defined, 1.0, 0);
+    }
+    /* 4 times the seeds: about half the width */
+    const double w4 = s4.gamma_nc_p84 - s4.gamma_nc_p16, w16 = s16.gamma_nc_p84 - s16.gamma_nc_p16;
+    NOTE("68%% width of Gamma_nc: %.4f with 4 seeds, %.4f with 16 (ratio %.2f)", w4, w16, w16 / w4);
+    CHECK(w4 > 0.0 && w16 < 0.7 * w4 && w16 > 0.3 * w4);
+    CHECK(s16.gamma_opt_p975 - s16.gamma_opt_p025 <= s4.gamma_opt_p975 - s4.gamma_opt_p025);
+    /* deterministic: the same seed, the same numbers */
+    CHECK(again.gamma_nc_p16 == s4.gamma_nc_p16 && again.gamma_opt_p975 == s4.gamma_opt_p975);
+    r.boot_replicates = 0;
+    boot_sweep(4, &r, &again);
+    CHECK(!again.is_boot && isnan(again.gamma_nc_p16));
+}
+
 int main(void)
 {
     test_phi_final();
     test_state();
     test_pool();
+    test_slope_window();
+    test_rate_nc();
+    test_stationary();
+    test_short_run();
+    test_bootstrap();
     return CHECK_SUMMARY();
 }
