@@ -85,12 +85,17 @@ static void analyze_job(struct analysis *a, json_t *j)
 /* analyze-sweep over the jobs analysed: 0, or 1 if it failed; sweep_h5 is set on success */
 static int analyze_sweep(struct analysis *a, char *sweep_h5, size_t cap)
 {
-    char **av = demq_xcalloc(a->n_dirs + 5, sizeof *av);
+    char **av = demq_xcalloc(a->n_dirs + 7, sizeof *av), tr[64];
     size_t k = 0;
     av[k++] = a->engine;
     av[k++] = "analyze-sweep";
     av[k++] = "--output";
     av[k++] = a->out;
+    if (a->transient_text) { /* the sweep's rate fit cuts the transient where the jobs' G_s did */
+        snprintf(tr, sizeof tr, "%.17g", a->transient);
+        av[k++] = "--transient";
+        av[k++] = tr;
+    }
     for (size_t d = 0; d < a->n_dirs; d++)
         av[k++] = a->dirs[d];
     int st = demq_run_wait(av, 1);
@@ -100,8 +105,10 @@ static int analyze_sweep(struct analysis *a, char *sweep_h5, size_t cap)
         return DEMQ_RC_FAILED;
     }
     snprintf(sweep_h5, cap, "%s/sweep.h5", a->out);
-    printf("sweep: %s/sweep.h5 and sweep.csv (phi_f, Gamma_opt, Gamma_nc, Gamma_C, "
-           "Gamma_ela per mu)\n",
+    printf("sweep: %s/sweep.h5 and sweep.csv (phi_f, compaction rate, Gamma_opt and Gamma_nc "
+           "with seed-bootstrap intervals, Gamma_C, Gamma_ela per mu; a warning above for each "
+           "point whose runs are too short for the transient cut, is_transient_cut 0 there, "
+           "and each mu without a bootstrap, is_boot 0)\n",
            a->out);
     return 0;
 }

@@ -116,11 +116,13 @@ static const struct demq_cmd cmds[] = {
      "Runs 'demq-engine analyze' on each job that has a trajectory (a running job: the cycles\n"
      "so far), writing JOB_DIR/analysis.h5 and analysis-cycles.csv (schema/analysis.md); for a\n"
      "sweep or several jobs also 'demq-engine analyze-sweep' into DIR/sweep.h5 and sweep.csv\n"
-     "(phi_f, Gamma_opt, Gamma_nc, Gamma_C, Gamma_ela per mu; docs/analysis.md); then draws\n"
-     "the paper's panels with scripts/plot-analysis into DIR/figures/ (Debian's\n"
-     "python3-matplotlib and python3-h5py; without them it says how to get them).\n"
+     "(phi_f and the compaction rate; per mu Gamma_opt and Gamma_nc with seed-bootstrap\n"
+     "intervals, Gamma_C, Gamma_ela; docs/analysis.md); then draws the paper's panels with\n"
+     "scripts/plot-analysis into DIR/figures/ (Debian's python3-matplotlib and python3-h5py;\n"
+     "without them it says how to get them).\n"
      "DIR defaults to <state-dir>/analysis/NAME (or job-KEY, or selection). --transient X:\n"
-     "the G_s window starts at t_w Gamma >= X (default 20, the paper's; short runs need less).\n"
+     "the G_s window and the sweep's rate fit start at t_w Gamma >= X (default 20, the\n"
+     "paper's; a run too short for it is fitted over its last half, with a warning).\n"
      "Runs where the daemon runs: it reads the state directory's files.\n"
      "example: demq analyze --sweep fig2\n" COMMON_HELP_NO_JSON,
      "its results are files: analysis.h5, sweep.h5, sweep.csv"},
