@@ -219,7 +219,8 @@ def read_analysis_csv(path):
 class SweepAnalysis:
     """OUT/sweep.h5 of demq-engine analyze-sweep (schema/analysis.md): .points (a Table, one
     row per (mu, Gamma)), .state (a Table, one row per mu: gamma_opt, gamma_nc, gamma_c,
-    gamma_ela, is_opt_at_edge), .rules, .job_dirs."""
+    gamma_ela, is_opt_at_edge; since format 2 also gamma_nc_phi0 and the seed-bootstrap
+    percentiles gamma_opt_p16 ... gamma_nc_p975), .rules, .job_dirs."""
 
     def __init__(self, path):
         h5py = _h5py()
