@@ -1,8 +1,9 @@
 /* sweep.c - the sweep level of the analysis (MODEL.md 6, state diagram): per job the final
- * packing fraction and whether it is stationary; per (mu, Gamma) point the seeds pooled; per
- * mu the characteristic amplitudes Gamma_opt, Gamma_nc, Gamma_C and Gamma_ela. The rules are
- * in dem.h and docs/analysis.md. It reads analysis.h5 files (analysis.c) and writes sweep.h5;
- * it never reads a trajectory.
+ * packing fraction, the compaction rate after the transient and whether phi is stationary; per
+ * (mu, Gamma) point the seeds pooled; per mu the characteristic amplitudes Gamma_opt,
+ * Gamma_nc, Gamma_C and Gamma_ela, and a seed bootstrap of the first two. The rules are in
+ * dem_analysis.h and docs/analysis.md. It reads analysis.h5 files (analysis.c) and writes
+ * sweep.h5; it never reads a trajectory.
  */
 #include <limits.h>
 #include <math.h>
