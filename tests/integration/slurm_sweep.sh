@@ -94,11 +94,13 @@ for x in "$k" "$k2"; do expect 0 "" -- dq req POST "/v1/jobs/$x/cancel"; done
 check dq wait "/v1/jobs?state=running" 'len(j["jobs"]) == 0' 60
 
 phase "a job directory another engine holds: exit 69, queued again without a failure"
-k=$(submit '{"mu":0.3,"gamma":0.05,"seed":1,"cycles":30,'"$common"'}')
+# (100 cycles, about 5 s: the other engine must still run when it is stopped below; 30 cycles
+# could end before, under load)
+k=$(submit '{"mu":0.3,"gamma":0.05,"seed":1,"cycles":100,'"$common"'}')
 expect 0 "" -- dq req POST "/v1/jobs/$k/hold"
 check dq wait "/v1/jobs/$k" 'j["job"]["state"] == "held"' 60
 "$engine" run --job-dir "$state/jobs/$k" --mu 0.3 --gamma 0.05 --seed 1 --n 256 \
-  --inertial-number 0.01 --cycles 30 --packing "$packing" --checkpoint-min-wall 0 \
+  --inertial-number 0.01 --cycles 100 --packing "$packing" --checkpoint-min-wall 0 \
   >other.out 2>other.err &
 other=$!
 check wait_for 60 grep -q "\"pid\": $other," "$state/jobs/$k/lock"
@@ -116,7 +118,7 @@ wait "$other"
 eq "the other engine's status" "$?" 75
 check dq wait "/v1/jobs/$k" 'j["job"]["state"] == "succeeded"' 240
 eq "failures of the locked job" "$(job "$k" 'j["job"]["failures"]')" 0
-check same_as_alone "$k" 30
+check same_as_alone "$k" 100
 stop_daemon
 
 phase "a bad --slurm-partition: last_error from sbatch, backoff, no busy loop"
