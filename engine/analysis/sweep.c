@@ -165,7 +165,7 @@ static int read_vanhove(struct dem_h5 *h, struct dem_sweep_job *j)
     if (!rc)
         rc = dem_h5_get_double(h, "/vanhove", "n_over", &j->gs_over);
     /* without rattlers: since engine 0.3.0 */
-    if (!rc && H5Lexists(h->file, "/vanhove/count_no_rattlers", H5P_DEFAULT) > 0) {
+    if (!rc && H5Lexists(h->file, "/vanhove/count_no_rattlers", h->lapl) > 0) {
         size_t nb;
         j->gs_count_nr = read_column(h, "/vanhove/count_no_rattlers", H5T_NATIVE_DOUBLE,
                                      sizeof(double), &nb, &rc);

@@ -11,6 +11,9 @@
 
 struct dem_h5 {
     hid_t file;
+    /* opened: the access properties of every link and object read, which refuse to follow an
+     * external link (to another file, which may be a FIFO: the open would block) */
+    hid_t lapl;
     char *errmsg;
     size_t errmsg_size;
     const char *path;

@@ -40,6 +40,7 @@ static int create(struct dem_h5 *h, const char *path, size_t userblock, size_t s
     quiet();
     *h = (struct dem_h5){.errmsg = errmsg,
                          .errmsg_size = size,
+                         .lapl = H5P_DEFAULT,
                          .path = path,
                          .in_memory = 1,
                          .userblock = userblock};
@@ -116,10 +117,27 @@ static int write_image(struct dem_h5 *h, const unsigned char *image, size_t len)
     return DEM_OK;
 }
 
+/* The traversal of an external link, refused: a file read names no other file (one that is a
+ * FIFO would block the read forever; one that is not names what is read from the host). */
+static herr_t no_external_link(const char *parent_file, const char *parent_group,
+                               const char *child_file, const char *child_object,
+                               unsigned *acc_flags, hid_t fapl, void *ctx)
+{
+    (void)parent_file;
+    (void)parent_group;
+    (void)child_file;
+    (void)child_object;
+    (void)acc_flags;
+    (void)fapl;
+    (void)ctx;
+    return -1;
+}
+
 int dem_h5_open(struct dem_h5 *h, const char *path, char *errmsg, size_t size)
 {
     quiet();
-    *h = (struct dem_h5){.file = -1, .errmsg = errmsg, .errmsg_size = size, .path = path};
+    *h = (struct dem_h5){
+        .file = -1, .lapl = H5P_DEFAULT, .errmsg = errmsg, .errmsg_size = size, .path = path};
     /* HDF5 opens by name and would block on a FIFO: a regular file with data, or nothing */
     int rc = dem_file_check_input(path, errmsg, size);
     if (rc) {
@@ -131,8 +149,19 @@ int dem_h5_open(struct dem_h5 *h, const char *path, char *errmsg, size_t size)
         dem_h5_fail(h, is < 0 ? "cannot open" : "not an HDF5 file");
         return is < 0 ? DEM_EIO : DEM_EFORMAT;
     }
+    /* a dataset access list: it is a link access list too (H5Lexists, H5Aexists_by_name) */
+    hid_t lapl = H5Pcreate(H5P_DATASET_ACCESS);
+    if (lapl < 0 || H5Pset_elink_cb(lapl, no_external_link, NULL) < 0) {
+        if (lapl >= 0)
+            H5Pclose(lapl);
+        dem_h5_fail(h, "cannot make the access properties");
+        return DEM_EIO;
+    }
+    h->lapl = lapl;
     h->file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (h->file < 0) {
+        H5Pclose(h->lapl);
+        h->lapl = H5P_DEFAULT;
         dem_h5_fail(h, "cannot open the file");
         return DEM_EIO;
     }
@@ -165,6 +194,9 @@ int dem_h5_close(struct dem_h5 *h)
         failed = 1;
     }
     h->file = -1;
+    if (h->lapl != H5P_DEFAULT)
+        H5Pclose(h->lapl);
+    h->lapl = H5P_DEFAULT;
     int rc = failed ? (h->failed ? DEM_EFORMAT : DEM_EIO) : DEM_OK;
     if (!rc && h->in_memory) {
         const size_t total = h->userblock + (size_t)len;
@@ -236,17 +268,30 @@ int dem_h5_write(struct dem_h5 *h, const char *name, hid_t type, size_t rows, si
     return dem_h5_write_nd(h, name, type, cols ? 2 : 1, shape, data);
 }
 
+/* Whether dataset d keeps its data outside the file: in external raw files (H5Pset_external)
+ * or mapped from other files (a virtual dataset). Read, they name what is read from the host:
+ * any file, a FIFO on which the read blocks forever. */
+static int is_elsewhere(hid_t d)
+{
+    hid_t dcpl = H5Dget_create_plist(d);
+    const int out =
+        dcpl < 0 || H5Pget_external_count(dcpl) != 0 || H5Pget_layout(dcpl) == H5D_VIRTUAL;
+    if (dcpl >= 0)
+        H5Pclose(dcpl);
+    return out;
+}
+
 /* Opens dataset name and reads its shape; the caller closes the returned id (or gets < 0
  * after the failure was recorded). */
 static hid_t open_dataset(struct dem_h5 *h, const char *name, hsize_t dims[2], int *rank)
 {
     if (h->failed)
         return -1;
-    if (H5Lexists(h->file, name, H5P_DEFAULT) <= 0) {
+    if (H5Lexists(h->file, name, h->lapl) <= 0) {
         dem_h5_fail(h, "no dataset '%s'", name);
         return -1;
     }
-    hid_t d = H5Dopen2(h->file, name, H5P_DEFAULT);
+    hid_t d = H5Dopen2(h->file, name, h->lapl);
     hid_t space = d >= 0 ? H5Dget_space(d) : -1;
     /* HDF5 writes as many dimensions as the dataset has (up to 32): never into dims[2] */
     hsize_t all[H5S_MAX_RANK] = {0};
@@ -256,8 +301,13 @@ static hid_t open_dataset(struct dem_h5 *h, const char *name, hsize_t dims[2], i
     dims[1] = all[1];
     if (space >= 0)
         H5Sclose(space);
-    if (d < 0)
+    if (d < 0) {
         dem_h5_fail(h, "cannot open dataset '%s'", name);
+    } else if (is_elsewhere(d)) {
+        H5Dclose(d);
+        d = -1;
+        dem_h5_fail(h, "dataset '%s' keeps its data in other files", name);
+    }
     return d;
 }
 
@@ -286,6 +336,33 @@ static void storage_of(hid_t d, hsize_t *bytes, int *is_filtered)
         H5Pclose(dcpl);
 }
 
+/* The chunks of a chunked dataset of the given rank and dims (its whole extent), and how many
+ * of them are in the file (0 if that cannot be told). A compressed dataset may take fewer
+ * bytes than its size, but each of its chunks must be written: one that is not reads as the
+ * fill value, so a file of one compressed chunk could say it holds 10^7 disks. */
+static void chunks_of(hid_t d, int rank, const hsize_t *dims, hsize_t *chunks, hsize_t *in_file)
+{
+    *chunks = 0;
+    *in_file = 0;
+    hsize_t cdims[2] = {0, 0};
+    hid_t dcpl = H5Dget_create_plist(d);
+    const int is_chunked =
+        dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_chunk(dcpl, rank, cdims) == rank;
+    if (dcpl >= 0)
+        H5Pclose(dcpl);
+    if (!is_chunked)
+        return;
+    hsize_t count = 1;
+    for (int k = 0; k < rank; k++) /* the dims are the caller's (at most 8 x 10^7 elements) */
+        count *= cdims[k] ? (dims[k] + cdims[k] - 1) / cdims[k] : 0;
+    *chunks = count;
+    hid_t space = H5Dget_space(d); /* HDF5 1.10.8 does not take H5S_ALL here */
+    if (space < 0 || H5Dget_num_chunks(d, space, in_file) < 0)
+        *in_file = 0;
+    if (space >= 0)
+        H5Sclose(space);
+}
+
 int dem_h5_check_dataset(struct dem_h5 *h, const char *name, H5T_class_t cls, size_t rows,
                          size_t cols)
 {
@@ -302,9 +379,14 @@ int dem_h5_check_dataset(struct dem_h5 *h, const char *name, H5T_class_t cls, si
     hsize_t stored;
     int is_filtered;
     storage_of(d, &stored, &is_filtered);
-    H5Dclose(d);
     const int want_rank = cols ? 2 : 1;
-    if (rank != want_rank || dims[0] != rows || (cols && dims[1] != cols))
+    const int is_shape = rank == want_rank && dims[0] == rows && (!cols || dims[1] == cols);
+    /* filters need chunks: a filtered dataset of the right shape has all of them written */
+    hsize_t chunks = 0, chunks_in_file = 0;
+    if (is_shape && is_filtered)
+        chunks_of(d, want_rank, dims, &chunks, &chunks_in_file);
+    H5Dclose(d);
+    if (!is_shape)
         return dem_h5_fail(h, "dataset '%s' is %llu x %llu (rank %d), not %zu x %zu", name,
                            (unsigned long long)dims[0],
                            (unsigned long long)(rank > 1 ? dims[1] : 1), rank, rows,
@@ -317,6 +399,9 @@ int dem_h5_check_dataset(struct dem_h5 *h, const char *name, H5T_class_t cls, si
     if (bytes && (is_filtered ? stored == 0 : stored < bytes))
         return dem_h5_fail(h, "dataset '%s' has %llu bytes of data in the file for its %llu", name,
                            (unsigned long long)stored, (unsigned long long)bytes);
+    if (bytes && is_filtered && chunks_in_file < chunks)
+        return dem_h5_fail(h, "dataset '%s' has %llu of its %llu compressed chunks in the file",
+                           name, (unsigned long long)chunks_in_file, (unsigned long long)chunks);
     return DEM_OK;
 }
 
@@ -343,9 +428,13 @@ int dem_h5_read_rows(struct dem_h5 *h, const char *name, hid_t type, size_t row0
 {
     if (h->failed)
         return DEM_EFORMAT;
-    if (H5Lexists(h->file, name, H5P_DEFAULT) <= 0)
+    if (H5Lexists(h->file, name, h->lapl) <= 0)
         return dem_h5_fail(h, "no dataset '%s'", name);
-    hid_t d = H5Dopen2(h->file, name, H5P_DEFAULT);
+    hid_t d = H5Dopen2(h->file, name, h->lapl);
+    if (d >= 0 && is_elsewhere(d)) {
+        H5Dclose(d);
+        return dem_h5_fail(h, "dataset '%s' keeps its data in other files", name);
+    }
     hid_t space = d >= 0 ? H5Dget_space(d) : -1;
     hsize_t dims[8] = {0}, start[8] = {0}, count[8];
     int rank = space >= 0 ? H5Sget_simple_extent_ndims(space) : -1;
@@ -471,7 +560,7 @@ int dem_h5_attr_string(struct dem_h5 *h, const char *obj, const char *name, cons
 
 int dem_h5_has_attr(struct dem_h5 *h, const char *obj, const char *name)
 {
-    return !h->failed && H5Aexists_by_name(h->file, obj, name, H5P_DEFAULT) > 0;
+    return !h->failed && H5Aexists_by_name(h->file, obj, name, h->lapl) > 0;
 }
 
 static int attr_read(struct dem_h5 *h, const char *obj, const char *name, hid_t type, size_t n,
@@ -479,9 +568,9 @@ static int attr_read(struct dem_h5 *h, const char *obj, const char *name, hid_t 
 {
     if (h->failed)
         return DEM_EFORMAT;
-    if (H5Aexists_by_name(h->file, obj, name, H5P_DEFAULT) <= 0)
+    if (H5Aexists_by_name(h->file, obj, name, h->lapl) <= 0)
         return dem_h5_fail(h, "no attribute '%s' on '%s'", name, obj);
-    hid_t a = H5Aopen_by_name(h->file, obj, name, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t a = H5Aopen_by_name(h->file, obj, name, H5P_DEFAULT, h->lapl);
     hid_t space = a >= 0 ? H5Aget_space(a) : -1;
     hssize_t count = space >= 0 ? H5Sget_simple_extent_npoints(space) : -1;
     int ok = count == (hssize_t)n && H5Aread(a, type, v) >= 0;
@@ -511,9 +600,9 @@ int dem_h5_get_string(struct dem_h5 *h, const char *obj, const char *name, char 
 {
     if (h->failed)
         return DEM_EFORMAT;
-    if (H5Aexists_by_name(h->file, obj, name, H5P_DEFAULT) <= 0)
+    if (H5Aexists_by_name(h->file, obj, name, h->lapl) <= 0)
         return dem_h5_fail(h, "no attribute '%s' on '%s'", name, obj);
-    hid_t a = H5Aopen_by_name(h->file, obj, name, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t a = H5Aopen_by_name(h->file, obj, name, H5P_DEFAULT, h->lapl);
     hid_t ftype = a >= 0 ? H5Aget_type(a) : -1;
     size_t len = ftype >= 0 ? H5Tget_size(ftype) : 0;
     int ok = ftype >= 0 && H5Tget_class(ftype) == H5T_STRING && !H5Tis_variable_str(ftype) &&

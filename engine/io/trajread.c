@@ -175,7 +175,7 @@ static int has_dataset(struct dem_h5 *h, const char *path)
             return 0;
         memcpy(part, path, len);
         part[len] = '\0';
-        if (H5Lexists(h->file, part, H5P_DEFAULT) <= 0)
+        if (H5Lexists(h->file, part, h->lapl) <= 0)
             return 0;
         if (*c == '\0')
             return 1;

@@ -121,6 +121,13 @@ integ() { in_time "$engine" integrate --input "$1" --output "${2:-x.h5}" --steps
 hostile n-huge && expect 65 "n = 2147483653 disks (a packing holds 1 to 10000000)" -- integ n-huge.h5
 hostile sparse && expect 65 "'/particles/id' has 0 bytes of data in the file" -- integ sparse.h5
 check [ "$(stat -c %s sparse.h5)" -lt 100000 ] # it says it holds 10^7 disks
+hostile sparse-gzip &&
+  expect 65 "'/particles/id' has 1 of its 156250 compressed chunks in the file" -- integ sparse-gzip.h5
+check [ "$(stat -c %s sparse-gzip.h5)" -lt 100000 ]
+# a packing that names another file (a FIFO no process writes: HDF5 blocked on it forever)
+hostile elink-fifo && expect 65 "cannot open dataset '/particles/radius'" -- integ elink-fifo.h5
+hostile external-fifo &&
+  expect 65 "'/particles/radius' keeps its data in other files" -- integ external-fifo.h5
 hostile short && expect 65 "'/particles/position' is 63 x 2 (rank 2), not 64 x 2" -- integ short.h5
 hostile rank3 && expect 65 "'/particles/position' is 64 x 2 (rank 3)" -- integ rank3.h5
 hostile text && expect 65 "'/particles/radius' does not hold floating-point numbers" -- integ text.h5

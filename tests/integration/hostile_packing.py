@@ -3,6 +3,11 @@ one with h5py (Debian's /usr/bin/python3). Each keeps the good file's attributes
 usage: hostile_packing.py GOOD.h5 KIND OUT.h5
   n-huge     the attribute n = 2^31 + 5 (the datasets hold the good file's 64 rows)
   sparse     n = 10^7, every dataset declared at that size but never written (a 40 kB file)
+  sparse-gzip  the same, compressed in chunks of 64 rows of which only the first is written
+             (its data in the file is not 0 bytes; found by fuzz_packing_fields)
+  elink-fifo     /particles/radius an external link into a FIFO no process writes (made next
+                 to OUT): opened, HDF5 blocked on it forever (found writing fuzz_packing_fields)
+  external-fifo  /particles/radius with its data in that FIFO (external raw storage)
   short      n as in the file, /particles/position one row short
   rank3      /particles/position of shape n x 2 x 1
   text       /particles/radius of strings
@@ -11,6 +16,7 @@ usage: hostile_packing.py GOOD.h5 KIND OUT.h5
   far-image  particle 0 one box length left of the box with image counter 2^30 - 1 already
   fast       particle 0 at a speed of 1e300 (it leaves the box by 1e298 lengths in one step)
 """
+import os
 import sys
 
 import h5py
@@ -48,6 +54,30 @@ elif kind == "sparse":
     c = dst.create_group("contacts")
     for k in src["contacts"]:
         c.create_dataset(k, data=src["contacts"][k][...])
+elif kind == "sparse-gzip":
+    big = 10**7
+    dst.attrs["n"] = np.uint64(big)
+    dst.create_dataset("box", data=src["box"][...])
+    p = dst.create_group("particles")
+    for k in src["particles"]:
+        d = src["particles"][k]
+        rows = (64,) + d.shape[1:]
+        p.create_dataset(k, shape=(big,) + d.shape[1:], dtype=d.dtype, chunks=rows,
+                         compression="gzip")
+        p[k][:64] = d[...]  # the good file's 64 rows, the rest never written
+    c = dst.create_group("contacts")
+    for k in src["contacts"]:
+        c.create_dataset(k, data=src["contacts"][k][...])
+elif kind in ("elink-fifo", "external-fifo"):
+    fifo = os.path.join(os.path.dirname(os.path.abspath(out)), "nobody.fifo")
+    if not os.path.exists(fifo):
+        os.mkfifo(fifo)
+    copy_all(skip=("particles/radius",))
+    if kind == "elink-fifo":
+        dst["particles/radius"] = h5py.ExternalLink(fifo, "/particles/radius")
+    else:
+        dst["particles"].create_dataset("radius", shape=(n,), dtype="f8",
+                                        external=[(fifo, 0, 8 * n)])
 elif kind == "short":
     copy_all(skip=("particles/position",))
     dst["particles"].create_dataset("position", data=src["particles/position"][:-1])

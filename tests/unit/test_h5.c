@@ -2,7 +2,9 @@
  * back (datasets of rank 1 to 3, rows of a frame array, attributes of every kind); a file is
  * built in memory and exists only once closed; a user block is filled before the write; the
  * same content gives the same bytes; and errors are values: the first failure is kept, with a
- * message naming the file and the object, and every later call does nothing. */
+ * message naming the file and the object, and every later call does nothing. A file read
+ * names no other file (external links, external raw data, virtual datasets: a FIFO among them
+ * would block the read forever), and a compressed dataset has all its chunks in the file. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -179,6 +181,80 @@ static void test_userblock_and_bytes(void)
     CHECK(system(cmd) == 0);
 }
 
+/* A file by HDF5's own calls: /full (100 x 2 doubles, compressed in chunks of 10 rows, all
+ * written), /sparse (the same with only the first chunk written), and /elink, /external,
+ * /virtual, which name a FIFO no process writes. */
+static void write_elsewhere(const char *path, const char *fifo)
+{
+    hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hsize_t dims[2] = {100, 2}, chunk[2] = {10, 2}, start[2] = {0, 0};
+    double v[200];
+    for (int k = 0; k < 200; k++)
+        v[k] = 0.5 * k;
+    hid_t space = H5Screate_simple(2, dims, NULL), dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, 2, chunk);
+    H5Pset_deflate(dcpl, 1);
+    hid_t d = H5Dcreate2(f, "/full", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v);
+    H5Dclose(d);
+    d = H5Dcreate2(f, "/sparse", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    hid_t mem = H5Screate_simple(2, chunk, NULL);
+    H5Sselect_hyperslab(space, H5S_SELECT_SET, start, NULL, chunk, NULL);
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, mem, space, H5P_DEFAULT, v);
+    H5Sselect_all(space);
+    H5Sclose(mem);
+    H5Dclose(d);
+    H5Pclose(dcpl);
+    H5Lcreate_external(fifo, "/full", f, "/elink", H5P_DEFAULT, H5P_DEFAULT);
+    dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_external(dcpl, fifo, 0, 200 * sizeof(double));
+    d = H5Dcreate2(f, "/external", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    H5Dclose(d);
+    H5Pclose(dcpl);
+    dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_virtual(dcpl, space, fifo, "/full", space);
+    d = H5Dcreate2(f, "/virtual", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    H5Dclose(d);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    H5Fclose(f);
+}
+
+static void test_elsewhere(void)
+{
+    char path[128], fifo[128], msg[512] = "";
+    path_in(path, sizeof path, "elsewhere.h5");
+    path_in(fifo, sizeof fifo, "nobody.fifo");
+    CHECK(mkfifo(fifo, 0600) == 0);
+    write_elsewhere(path, fifo);
+    alarm(60); /* a read that blocks on the FIFO fails the test instead of hanging it */
+    struct dem_h5 h;
+    double v[200];
+    CHECK(dem_h5_open(&h, path, msg, sizeof msg) == DEM_OK);
+    CHECK(dem_h5_check_dataset(&h, "/full", H5T_FLOAT, 100, 2) == DEM_OK);
+    CHECK(dem_h5_read(&h, "/full", H5T_NATIVE_DOUBLE, 100, 2, v) == DEM_OK && v[199] == 99.5);
+    CHECK(dem_h5_check_dataset(&h, "/sparse", H5T_FLOAT, 100, 2) == DEM_EFORMAT);
+    CHECK(strstr(msg, "'/sparse' has 1 of its 10 compressed chunks in the file") != NULL);
+    NOTE("%s", msg);
+    dem_h5_close(&h);
+    static const char *const names[] = {"/elink", "/external", "/virtual"};
+    for (int k = 0; k < 3; k++) {
+        for (int how = 0; how < 3; how++) {
+            CHECK(dem_h5_open(&h, path, msg, sizeof msg) == DEM_OK);
+            const int rc = how == 0 ? dem_h5_check_dataset(&h, names[k], H5T_FLOAT, 100, 2)
+                           : how == 1
+                               ? dem_h5_read(&h, names[k], H5T_NATIVE_DOUBLE, 100, 2, v)
+                               : dem_h5_read_rows(&h, names[k], H5T_NATIVE_DOUBLE, 0, 10, 2, v);
+            CHECK(rc != DEM_OK && strstr(msg, names[k]));
+            if (how == 0)
+                NOTE("%s", msg);
+            dem_h5_close(&h);
+        }
+    }
+    alarm(0);
+    remove(fifo);
+}
+
 int main(void)
 {
     snprintf(root, sizeof root, "/tmp/dq.XXXXXX");
@@ -189,6 +265,7 @@ int main(void)
     test_round_trip();
     test_errors();
     test_userblock_and_bytes();
+    test_elsewhere();
     char cmd[128];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", root);
     if (check_n_failed == 0 && system(cmd) != 0)
