@@ -189,8 +189,9 @@ if(DEMQ_FUZZ)
   add_executable(fuzz_http fuzz/fuzz_http.c)
   target_link_libraries(fuzz_http PRIVATE demqd-lib)
   target_link_options(fuzz_http PRIVATE -fsanitize=fuzzer)
-  # the configuration readers: LAMMPS data and packing (HDF5) files
-  foreach(t fuzz_lammps fuzz_packing)
+  # the configuration readers: LAMMPS data and packing (HDF5) files, raw bytes, and packings
+  # written by HDF5 with hostile contents (fuzz_packing_fields)
+  foreach(t fuzz_lammps fuzz_packing fuzz_packing_fields)
     add_executable(${t} fuzz/${t}.c)
     target_include_directories(${t} PRIVATE fuzz)
     target_link_libraries(${t} PRIVATE demq-engine-lib)
@@ -200,14 +201,16 @@ endif()
 
 # The house habits, checked on this build (scripts/lint: clang-format 14, clang-tidy's function
 # size and bug-prone checks, the exported-name prefixes, no call cycle between files or layers,
-# cppcheck), and the fuzzers: the HTTP server and the LAMMPS reader for 30 s each, then every
-# seed input of all three replayed (in a clang build of their own, build-fuzz; the packing
-# reader's longer runs find HDF5's own bugs, tests/fuzz/known/, so they are not run here).
+# cppcheck), and the fuzzers: the HTTP server, the LAMMPS reader and the packing reader on
+# valid HDF5 files of hostile contents (fuzz_packing_fields) for 30 s each, then every seed
+# input of all four replayed (in a clang build of their own, build-fuzz; the packing reader
+# fed raw bytes, fuzz_packing, is only replayed: its longer runs find HDF5's own bugs,
+# tests/fuzz/known/).
 if(NOT DEMQ_SANITIZE AND NOT DEMQ_FUZZ)
   add_test(NAME lint COMMAND python3 ${PROJECT_SOURCE_DIR}/scripts/lint --build ${CMAKE_BINARY_DIR})
   set_tests_properties(lint PROPERTIES LABELS lint TIMEOUT 1200 PROCESSORS 2)
   add_test(NAME fuzz
-           COMMAND bash -c "scripts/fuzz --seconds 30 fuzz_http fuzz_lammps && scripts/fuzz --replay"
+           COMMAND bash -c "scripts/fuzz --seconds 30 fuzz_http fuzz_lammps fuzz_packing_fields && scripts/fuzz --replay"
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(fuzz PROPERTIES LABELS fuzz TIMEOUT 1200 PROCESSORS 2)
 endif()
