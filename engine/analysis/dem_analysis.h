@@ -312,6 +312,12 @@ struct dem_sweep_rules {
     uint64_t lag_short, lag_long;  /* ... of the time-averaged MSD (lags 10 and 100) */
     uint64_t boot_replicates;      /* seed-bootstrap replicates (2000) ... */
     uint64_t boot_seed;            /* ... drawn from dem_rng seeded with this (20) */
+    /* the cross-checks of Gamma_C (issue 20; docs/analysis.md) */
+    double aging_slope;       /* Gamma_C^aging: d ln Dx2(1) / d ln t_w rises above this (-0.05) */
+    double msd_alpha;         /* Gamma_C^MSD: the long-lag MSD exponent rises to this (0.9) ... */
+    uint64_t msd_lag_min;     /* ... fitted over the lags >= this (10) ... */
+    uint64_t msd_min_origins; /* ... whose stationary mean has at least this many origins (3) */
+    double d2min_ratio;       /* Gamma_C^D2min: D2min(0*) / D2min(Gamma) rises to this (1) */
 };
 void dem_sweep_rules_defaults(struct dem_sweep_rules *r);
 
@@ -331,6 +337,17 @@ size_t dem_sweep_window(size_t n, double gamma, const struct dem_sweep_rules *r,
  * there is none. */
 int dem_sweep_crossing(size_t n, const double *x, const double *y, double level, size_t from,
                        double *x_cross);
+/* The same for y rising: the first k >= from with y[k] < level and y[k + 1] >= level. */
+int dem_sweep_crossing_up(size_t n, const double *x, const double *y, double level, size_t from,
+                          double *x_cross);
+/* Least-squares slope of ln y against ln x over the pairs with x > 0, y > 0, both finite, and
+ * its standard error from the residuals; NaN for both (DEM_EINVAL) with fewer than 3 pairs. */
+int dem_sweep_loglog_slope(size_t n, const double *x, const double *y, double *slope, double *err);
+/* D2min of one high-resolution cycle (frames gamma[k], d2min[k], the loop 0 -> Gamma -> -Gamma
+ * -> 0*): *peak at the frame of the largest gamma (gamma = +Gamma, the first turning point),
+ * *end at the last frame (0*). DEM_EINVAL (NaN) with fewer than 3 frames or non-finite values. */
+int dem_sweep_hires_d2min(size_t n, const double *gamma, const double *d2min, double *peak,
+                          double *end);
 
 /* What the sweep needs of one job's analysis.h5. */
 struct dem_sweep_job {
@@ -346,7 +363,15 @@ struct dem_sweep_job {
     double gs_total_nr, gs_over_nr, *gs_count_nr; /* without rattlers; NULL if not analysed */
     size_t n_lags;
     uint64_t *lag;
-    double *msd; /* time-averaged MSD after the transient, per lag */
+    double *msd;   /* time-averaged MSD after the transient, per lag */
+    double *msd_n; /* the origins of each lag's mean (NULL: not in the file; every lag counts) */
+    /* the cross-checks of Gamma_C (dem_sweep_job_aging, _msd_alpha, _d2min) */
+    double aging_slope, aging_slope_err; /* d ln Dx2(1) / d ln t_w from fit_start */
+    double msd_alpha, msd_alpha_err;     /* d ln Dr2 / d ln t over the long lags */
+    size_t n_hires_used;                 /* hires cycles at or after fit_start */
+    double d2min_peak, d2min_end;        /* their mean D2min at +Gamma and at 0* ... */
+    double d2min_ratio, d2min_ratio_err; /* ... and the mean of end / peak, its standard error
+                                          * over the cycles (NaN with one); all NaN if none */
 };
 /* The phi numbers of a job from its series phi[0 .. n - 1] (j->gamma set): phi_0, phi_f (as
  * dem_sweep_phi_final), fit_start and is_transient_cut (dem_sweep_window), rate and rate_err
@@ -354,6 +379,16 @@ struct dem_sweep_job {
  * max(n / 2, fit_start), times the n - n/2 - 1 cycles of the last half). */
 int dem_sweep_job_phi(size_t n, const double *phi, const struct dem_sweep_rules *r,
                       struct dem_sweep_job *j);
+/* j->aging_slope, _err: dem_sweep_loglog_slope of dx2[t] against t over t = max(fit_start, 1)
+ * .. n - 1 (the per-cycle Dx2(1) of /cycles/dx2; its last value is NaN and skipped). */
+int dem_sweep_job_aging(size_t n, const double *dx2, struct dem_sweep_job *j);
+/* j->msd_alpha, _err: dem_sweep_loglog_slope of j->msd against j->lag over the lags
+ * >= r->msd_lag_min with at least r->msd_min_origins origins (j->msd_n; all if NULL). */
+int dem_sweep_job_msd_alpha(const struct dem_sweep_rules *r, struct dem_sweep_job *j);
+/* j's D2min numbers from its n hires cycles (cycle[c], peak[c], end[c] of
+ * dem_sweep_hires_d2min): those with cycle >= j->fit_start are used. */
+int dem_sweep_job_d2min(size_t n, const uint64_t *cycle, const double *peak, const double *end,
+                        struct dem_sweep_job *j);
 int dem_sweep_read_job(const char *path, const struct dem_sweep_rules *r, struct dem_sweep_job *j,
                        char *errmsg, size_t size);
 void dem_sweep_job_release(struct dem_sweep_job *j);
@@ -376,6 +411,14 @@ struct dem_sweep_point {
     double msd_short, msd_long, msd_ratio;
     double xi_lsq, xi_no_rattlers, xi_no_rattlers_err;
     double phi_f_err, rate, rate_err, fit_start;
+    /* the cross-checks of Gamma_C: aging_slope and msd_alpha the means over seeds (NaN if a
+     * seed's is), their errors the seeds' standard error of the mean (one seed: its fit's);
+     * the D2min numbers the means over the d2min_n_jobs seeds that have hires cycles after
+     * fit_start (NaN if none), d2min_ratio_err their standard error (one such seed: its own
+     * over its cycles) */
+    double aging_slope, aging_slope_err, msd_alpha, msd_alpha_err;
+    double d2min_peak, d2min_end, d2min_ratio, d2min_ratio_err;
+    size_t d2min_n_jobs;
 };
 int dem_sweep_pool(size_t n, const struct dem_sweep_job *const *jobs,
                    const struct dem_sweep_rules *r, struct dem_sweep_point *p);
@@ -404,6 +447,28 @@ struct dem_sweep_state {
      * is defined, and the fraction of replicates where it is */
     double gamma_opt_p025, gamma_opt_p16, gamma_opt_p84, gamma_opt_p975, gamma_opt_defined;
     double gamma_nc_p025, gamma_nc_p16, gamma_nc_p84, gamma_nc_p975, gamma_nc_defined;
+    /* the cross-checks of Gamma_C (issue 20): the first Gamma where the point's aging_slope
+     * rises from below r->aging_slope to at least it, where msd_alpha rises to r->msd_alpha,
+     * where d2min_ratio rises to r->d2min_ratio, interpolated; _lo and _hi the same crossing
+     * for the value + and - its error (one standard error; rising curves: + crosses first) */
+    double gamma_c_aging, gamma_c_aging_lo, gamma_c_aging_hi;
+    double gamma_c_msd, gamma_c_msd_lo, gamma_c_msd_hi;
+    double gamma_c_d2min, gamma_c_d2min_lo, gamma_c_d2min_hi;
+    /* seed bootstrap of the four Gamma_C (xi: the drawn seeds' G_s counts summed, the tail
+     * estimator again), as for gamma_opt */
+    double gamma_c_p025, gamma_c_p16, gamma_c_p84, gamma_c_p975, gamma_c_defined;
+    double gamma_c_aging_p025, gamma_c_aging_p16, gamma_c_aging_p84, gamma_c_aging_p975,
+        gamma_c_aging_defined;
+    double gamma_c_msd_p025, gamma_c_msd_p16, gamma_c_msd_p84, gamma_c_msd_p975,
+        gamma_c_msd_defined;
+    double gamma_c_d2min_p025, gamma_c_d2min_p16, gamma_c_d2min_p84, gamma_c_d2min_p975,
+        gamma_c_d2min_defined;
+    /* agreement (dem_sweep_agree): the common part [agree_lo, agree_hi] of the defined
+     * estimates' intervals, how many are defined, and 1 if at least two are and their
+     * intervals share a point, 0 if at least two are and they do not, -1 if fewer than two */
+    double gamma_c_agree_lo, gamma_c_agree_hi;
+    int gamma_c_n_defined, gamma_c_agree;
+    size_t d2min_n_points; /* points with a D2min value (0: no hires cycle after the cut) */
     int is_opt_at_edge, is_opt_stationary;
     int is_boot;        /* 1 if the bootstrap ran: every point has at least 2 seeds */
     size_t n_seeds_min; /* the fewest seeds of a point */
@@ -418,6 +483,12 @@ int dem_sweep_state(size_t n, const struct dem_sweep_point *p, const struct dem_
  * it could only return the point estimate. */
 int dem_sweep_bootstrap(size_t n, const struct dem_sweep_point *p, const struct dem_sweep_job *jobs,
                         const struct dem_sweep_rules *r, struct dem_sweep_state *s);
+/* The agreement of the four Gamma_C estimates of s (after dem_sweep_state and, if it is to
+ * count, dem_sweep_bootstrap). Each defined estimate has an interval: with the bootstrap its
+ * 68% percentiles [p16, p84], else its one-standard-error band [lo, hi]; a NaN end is
+ * unbounded (that curve does not cross inside the grid), and the interval is widened to hold
+ * the estimate itself. Sets gamma_c_n_defined, gamma_c_agree, gamma_c_agree_lo/hi. */
+void dem_sweep_agree(struct dem_sweep_state *s);
 /* sweep.h5 (points, state per mu, rules, the job directories) and sweep.csv (a row per point
  * with its mu's state), each written as PATH.tmp, fsync'ed and renamed. */
 int dem_sweep_write(const char *path, const struct dem_sweep_point *p, size_t n_points,

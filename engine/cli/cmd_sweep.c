@@ -26,7 +26,11 @@ static const char sweep_usage[] =
     "refitted), the time-averaged MSD at two lags; per mu: Gamma_opt (argmax phi_f), Gamma_nc\n"
     "(the rate falls to <= 0 above Gamma_opt; gamma_nc_phi0: phi_f back to phi_0), both with\n"
     "seed-bootstrap percentiles, Gamma_C (xi falls through the crossover value), Gamma_ela\n"
-    "(largest Gamma up to which the MSD is caged). Interpolated linearly in Gamma between the\n"
+    "(largest Gamma up to which the MSD is caged). Gamma_C is cross-checked three ways: where\n"
+    "the aging slope d ln Dx2(1) / d ln t_w after the transient rises above S, where the MSD\n"
+    "exponent at lags >= 10 rises to A, where D2min(0*) / D2min(+Gamma) of the hires cycles\n"
+    "after the transient rises to 1 (NaN without hires cycles); each with a seed bootstrap,\n"
+    "and a flag saying whether the four agree. Interpolated linearly in Gamma between the\n"
     "sweep's points. Prints one JSON object.\n"
     "\n"
     "  --output OUTDIR          where sweep.h5 and sweep.csv go (created if missing)\n"
@@ -40,6 +44,12 @@ static const char sweep_usage[] =
     "  --bootstrap-seed S       its random stream's seed (default 20)\n"
     "  --xi-crossover XI        xi at Gamma_C (default 1.58, the paper's)\n"
     "  --caged-ratio R          caged: MSD(100) / MSD(10) < R (default 2)\n"
+    "  --aging-slope S          Gamma_C^aging: d ln Dx2(1) / d ln t_w rises above S (default\n"
+    "                           -0.05: a tenth of Dx2(1) lost per decade of t_w)\n"
+    "  --msd-alpha A            Gamma_C^MSD: d ln Dr2 / d ln t rises to A (default 0.9)\n"
+    "  --msd-lag-min L          ... over the lags >= L (default 10) ...\n"
+    "  --msd-min-origins O      ... whose mean has at least O origins (default 3)\n"
+    "  --d2min-ratio Q          Gamma_C^D2min: D2min(0*) / D2min(+Gamma) rises to Q (default 1)\n"
     "\n"
     "exit status: 0 done, 64 usage, 65 a malformed analysis.h5 or jobs that do not fit\n"
     "together, 66 a job directory or its analysis.h5 missing, 1 internal or I/O error.\n"
@@ -68,6 +78,11 @@ static int parse(int argc, char **argv, struct sweep_opts *o)
         {"transient-min-cycles", DEM_CLI_COUNT, &o->r.transient_min_cycles, NULL, NULL, NULL},
         {"bootstrap", DEM_CLI_COUNT, &o->r.boot_replicates, NULL, NULL, NULL},
         {"bootstrap-seed", DEM_CLI_COUNT, &o->r.boot_seed, NULL, NULL, NULL},
+        {"aging-slope", DEM_CLI_REAL, &o->r.aging_slope, NULL, NULL, NULL},
+        {"msd-alpha", DEM_CLI_REAL, &o->r.msd_alpha, NULL, NULL, NULL},
+        {"msd-lag-min", DEM_CLI_COUNT, &o->r.msd_lag_min, NULL, NULL, NULL},
+        {"msd-min-origins", DEM_CLI_COUNT, &o->r.msd_min_origins, NULL, NULL, NULL},
+        {"d2min-ratio", DEM_CLI_REAL, &o->r.d2min_ratio, NULL, NULL, NULL},
         {NULL, 0, NULL, NULL, NULL, NULL}};
     int n_jobs = 0;
     int rc = dem_cli_parse("analyze-sweep", sweep_usage, argc, argv, opts, &n_jobs);
@@ -148,6 +163,8 @@ static int reduce(const struct sweep_opts *o, struct dem_sweep_job *jobs,
         rc = dem_sweep_state(b - a, pts + a, &o->r, &sts[*n_sts]);
         if (!rc)
             rc = dem_sweep_bootstrap(b - a, pts + a, jobs + j0, &o->r, &sts[*n_sts]);
+        if (!rc)
+            dem_sweep_agree(&sts[*n_sts]);
         (*n_sts)++;
         for (size_t k = a; k < b; k++)
             j0 += pts[k].n_jobs;
@@ -182,6 +199,34 @@ static void add_boot(json_t *o, const struct dem_sweep_state *s)
         json_object_set_new(o, name[k], num(v[k]));
 }
 
+/* Gamma_C's bootstrap and its cross-checks, added to a state's JSON object o. */
+static void add_checks(json_t *o, const struct dem_sweep_state *s)
+{
+    const double v[] = {
+        s->gamma_c_p025,          s->gamma_c_p16,       s->gamma_c_p84,       s->gamma_c_p975,
+        s->gamma_c_defined,       s->gamma_c_aging,     s->gamma_c_aging_lo,  s->gamma_c_aging_hi,
+        s->gamma_c_aging_p025,    s->gamma_c_aging_p16, s->gamma_c_aging_p84, s->gamma_c_aging_p975,
+        s->gamma_c_aging_defined, s->gamma_c_msd,       s->gamma_c_msd_lo,    s->gamma_c_msd_hi,
+        s->gamma_c_msd_p025,      s->gamma_c_msd_p16,   s->gamma_c_msd_p84,   s->gamma_c_msd_p975,
+        s->gamma_c_msd_defined,   s->gamma_c_d2min,     s->gamma_c_d2min_lo,  s->gamma_c_d2min_hi,
+        s->gamma_c_d2min_p025,    s->gamma_c_d2min_p16, s->gamma_c_d2min_p84, s->gamma_c_d2min_p975,
+        s->gamma_c_d2min_defined, s->gamma_c_agree_lo,  s->gamma_c_agree_hi};
+    static const char *const name[] = {
+        "gamma_c_p025",          "gamma_c_p16",       "gamma_c_p84",       "gamma_c_p975",
+        "gamma_c_defined",       "gamma_c_aging",     "gamma_c_aging_lo",  "gamma_c_aging_hi",
+        "gamma_c_aging_p025",    "gamma_c_aging_p16", "gamma_c_aging_p84", "gamma_c_aging_p975",
+        "gamma_c_aging_defined", "gamma_c_msd",       "gamma_c_msd_lo",    "gamma_c_msd_hi",
+        "gamma_c_msd_p025",      "gamma_c_msd_p16",   "gamma_c_msd_p84",   "gamma_c_msd_p975",
+        "gamma_c_msd_defined",   "gamma_c_d2min",     "gamma_c_d2min_lo",  "gamma_c_d2min_hi",
+        "gamma_c_d2min_p025",    "gamma_c_d2min_p16", "gamma_c_d2min_p84", "gamma_c_d2min_p975",
+        "gamma_c_d2min_defined", "gamma_c_agree_lo",  "gamma_c_agree_hi"};
+    for (size_t k = 0; k < sizeof v / sizeof v[0]; k++)
+        json_object_set_new(o, name[k], num(v[k]));
+    json_object_set_new(o, "gamma_c_n_defined", json_integer(s->gamma_c_n_defined));
+    json_object_set_new(o, "gamma_c_agree", json_integer(s->gamma_c_agree));
+    json_object_set_new(o, "d2min_n_points", json_integer((json_int_t)s->d2min_n_points));
+}
+
 static json_t *summary(const struct sweep_opts *o, const struct dem_sweep_state *s, size_t n_sts,
                        const struct dem_sweep_point *p, size_t n_pts)
 {
@@ -197,6 +242,7 @@ static json_t *summary(const struct sweep_opts *o, const struct dem_sweep_state 
             "gamma_c_lo", num(s[k].gamma_c_lo), "gamma_c_hi", num(s[k].gamma_c_hi),
             "gamma_c_no_rattlers", num(s[k].gamma_c_no_rattlers), "gamma_ela", num(s[k].gamma_ela));
         add_boot(st, &s[k]);
+        add_checks(st, &s[k]);
         json_array_append_new(states, st);
     }
     return json_pack("{s:s, s:s, s:i, s:I, s:I, s:o}", "command", "analyze-sweep", "output",
@@ -230,8 +276,15 @@ static void warn(const struct sweep_opts *o, const struct dem_sweep_job *jobs,
         if (!s[k].is_boot && o->r.boot_replicates > 0)
             fprintf(stderr,
                     "demq-engine analyze-sweep: warning: mu %g: a point has only %zu seed: no "
-                    "seed-bootstrap interval for Gamma_opt and Gamma_nc (NaN, is_boot 0)\n",
+                    "seed-bootstrap interval for Gamma_opt, Gamma_nc and the Gamma_C (NaN, "
+                    "is_boot 0)\n",
                     s[k].mu, s[k].n_seeds_min);
+    for (size_t k = 0; k < n_sts; k++)
+        if (s[k].d2min_n_points == 0)
+            fprintf(stderr,
+                    "demq-engine analyze-sweep: warning: mu %g: no job has a hires cycle after "
+                    "its transient cut: Gamma_C^D2min is NaN (d2min_n_points 0)\n",
+                    s[k].mu);
 }
 
 static int write_outputs(const struct sweep_opts *o, const struct dem_sweep_point *pts,

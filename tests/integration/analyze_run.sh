@@ -69,9 +69,11 @@ for k, (g, pf, xi, ratio, rate) in enumerate(pts):
             f["vanhove/count"][...] = c
             f["vanhove"].attrs["n_total"] = c.sum()
             f["vanhove"].attrs["n_over"] = 0.0
-            del f["msd/lag"], f["msd/stationary_mean"]
-            f["msd/lag"] = np.array([1, 10, 100], dtype=np.uint64)
-            f["msd/stationary_mean"] = np.array([0.01, 0.1, 0.1 * ratio])
+            del f["msd/lag"], f["msd/stationary_mean"], f["msd/stationary_n_origins"]
+            # MSD ~ t^log10(ratio) from lag 10 on: the exponent Gamma_C^MSD reads is log10(ratio)
+            f["msd/lag"] = np.array([1, 10, 100, 1000], dtype=np.uint64)
+            f["msd/stationary_mean"] = np.array([0.01, 0.1, 0.1 * ratio, 0.1 * ratio**2])
+            f["msd/stationary_n_origins"] = np.array([5, 5, 5, 5], dtype=np.uint64)
 PY
 expect 0 "mu 0.1, Gamma 0.2: a run of 40 cycles does not leave" -- "$engine" analyze-sweep \
   --output swout sw/g0-s1 sw/g1-s1 sw/g2-s1 sw/g2-s2 sw/g3-s1 sw/g4-s1
@@ -95,7 +97,21 @@ assert abs(st["gamma_nc_phi0"][0] - (0.1 + 0.1 * 0.005 / 0.015)) < 1e-12
 assert abs(st["gamma_nc"][0] - 0.075) < 1e-9, st["gamma_nc"][0]  # the rate: 1e-6 -> -1e-6
 assert st["is_boot"][0] == 0 and np.isnan(st["gamma_nc_p16"][0]) and st["n_seeds_min"][0] == 1
 assert (s["points/is_transient_cut"][()] == 0).all() and (s["points/fit_start"][()] == 20).all()
-assert abs(s["points/rate"][0] - 3e-6) < 1e-12 and s["demq"].attrs["format_version"] == 2
+assert abs(s["points/rate"][0] - 3e-6) < 1e-12 and s["demq"].attrs["format_version"] == 3
+# the cross-checks of Gamma_C (format 3): the MSD exponent log10(ratio) rises through 0.9
+# between Gamma 0.1 (log10 5) and 0.2 (1); the job's hires cycle 20 is at its fit start (20):
+# a D2min ratio at every point; the same real Dx2(1) at every point: one aging slope
+al = s["points/msd_alpha"][()]
+assert np.allclose(al, np.log10([1.1, 1.5, 3.0, 5.0, 10.0]), atol=1e-12), al
+want = 0.1 + 0.1 * (0.9 - np.log10(5.0)) / (1.0 - np.log10(5.0))
+assert abs(st["gamma_c_msd"][0] - want) < 1e-12, (st["gamma_c_msd"][0], want)
+assert (s["points/d2min_n_jobs"][()] == [1, 1, 2, 1, 1]).all(), s["points/d2min_n_jobs"][()]
+assert np.all(np.isfinite(s["points/d2min_ratio"][()])) and st["d2min_n_points"][0] == 5
+assert np.ptp(s["points/aging_slope"][()]) == 0.0 and np.isfinite(s["points/aging_slope"][0])
+assert st["gamma_c_agree"][0] in (-1, 0, 1) and g[0.2]["gamma_c_agree"] == str(st["gamma_c_agree"][0])
+print("  cross-checks: Gamma_C^MSD %.5f, aging slope %.3f, D2min(0*)/D2min(Gamma) %.3f, agree %d" % (
+    st["gamma_c_msd"][0], s["points/aging_slope"][0], s["points/d2min_ratio"][0],
+    st["gamma_c_agree"][0]))
 assert all(r["is_transient_cut"] == "0" for r in rows) and rows[0]["is_boot"] == "0"
 assert abs(st["gamma_c"][0] - (0.05 + 0.05 * (2.0 - 1.58) / 0.8)) < 2e-3
 assert abs(float(g[0.01]["phi_f"]) - 0.84) < 1e-15 and g[0.01]["is_stationary"] == "1"

@@ -403,6 +403,327 @@ static void test_bootstrap(void)
     CHECK(!again.is_boot && isnan(again.gamma_nc_p16));
 }
 
+/* A job at amplitude g, T = n frames, whose Dx2(1) is 10 t_w^-1 through the transient
+ * (t_w g < 20) and A t_w^slope after it; the last value NaN, as analysis.c leaves it. */
+static void make_aging_job(struct dem_sweep_job *j, size_t n, double g, double slope,
+                           const struct dem_sweep_rules *r)
+{
+    double *phi = malloc(n * sizeof *phi), *dx2 = malloc(n * sizeof *dx2);
+    for (size_t t = 0; t < n; t++) {
+        phi[t] = 0.85;
+        dx2[t] = (double)t * g < 20.0 ? 10.0 / (double)(t + 1) : 0.2 * pow((double)t, slope);
+    }
+    dx2[n - 1] = NAN;
+    memset(j, 0, sizeof *j);
+    j->mu = 0.1;
+    j->gamma = g;
+    dem_sweep_job_phi(n, phi, r, j);
+    dem_sweep_job_aging(n, dx2, j);
+    give_gs(j);
+    free(phi);
+    free(dx2);
+}
+
+/* Gamma_C^aging: slopes s(Gamma) = -0.3 + 2 Gamma after the transient rise through -0.05 at
+ * Gamma = 0.125 exactly; the transient's own decay (slope -1) must not enter the fit */
+static void test_aging(void)
+{
+    const double g[5] = {0.05, 0.1, 0.15, 0.2, 0.25};
+    struct dem_sweep_rules r;
+    dem_sweep_rules_defaults(&r);
+    struct dem_sweep_job j[5];
+    struct dem_sweep_point p[5];
+    for (int k = 0; k < 5; k++) {
+        make_aging_job(&j[k], 2000, g[k], -0.3 + 2.0 * g[k], &r);
+        const struct dem_sweep_job *jp = &j[k];
+        CHECK_EQ_INT(dem_sweep_pool(1, &jp, &r, &p[k]), 0);
+    }
+    NOTE("aging slopes after the cut (t_w from %llu at 0.05): %.6f %.6f %.6f %.6f %.6f",
+         (unsigned long long)j[0].fit_start, p[0].aging_slope, p[1].aging_slope, p[2].aging_slope,
+         p[3].aging_slope, p[4].aging_slope);
+    for (int k = 0; k < 5; k++) {
+        CHECK_NEAR(p[k].aging_slope, -0.3 + 2.0 * g[k], 1e-12);
+        CHECK_NEAR(p[k].aging_slope_err, 0.0, 1e-12); /* one seed: its fit's (exact: 0) */
+    }
+    struct dem_sweep_state s;
+    CHECK_EQ_INT(dem_sweep_state(5, p, &r, &s), 0);
+    NOTE("Gamma_C^aging %.15g (want 0.125)", s.gamma_c_aging);
+    CHECK_NEAR(s.gamma_c_aging, 0.125, 1e-12);
+    /* an error of 0.02 on every slope: s + 0.02 reaches -0.05 at 0.115, s - 0.02 at 0.135 */
+    for (int k = 0; k < 5; k++)
+        p[k].aging_slope_err = 0.02;
+    dem_sweep_state(5, p, &r, &s);
+    CHECK_NEAR(s.gamma_c_aging_lo, 0.115, 1e-12);
+    CHECK_NEAR(s.gamma_c_aging_hi, 0.135, 1e-12);
+    /* a threshold the slopes never reach: NaN, not the edge */
+    r.aging_slope = 0.5;
+    dem_sweep_state(5, p, &r, &s);
+    CHECK(isnan(s.gamma_c_aging));
+    /* two seeds with slopes -0.1 +- 0.02: mean -0.1, standard error of the mean 0.02 */
+    dem_sweep_rules_defaults(&r);
+    struct dem_sweep_job a[2];
+    make_aging_job(&a[0], 2000, 0.1, -0.12, &r);
+    make_aging_job(&a[1], 2000, 0.1, -0.08, &r);
+    const struct dem_sweep_job *ap[2] = {&a[0], &a[1]};
+    struct dem_sweep_point q;
+    dem_sweep_pool(2, ap, &r, &q);
+    CHECK_NEAR(q.aging_slope, -0.1, 1e-12);
+    CHECK_NEAR(q.aging_slope_err, 0.02, 1e-12);
+    /* too few cycles after the cut for a fit: NaN */
+    double dx2[3] = {1.0, 1.0, NAN};
+    struct dem_sweep_job z = {.fit_start = 1};
+    CHECK_EQ_INT(dem_sweep_job_aging(3, dx2, &z), DEM_EINVAL);
+    CHECK(isnan(z.aging_slope));
+}
+
+/* A job whose stationary MSD is ballistic (t^2) below lag 10 and c t^alpha from it, with a
+ * last lag of only 2 origins holding a wrong value that the rule must leave out. */
+static void make_msd_job(struct dem_sweep_job *j, double g, double alpha, uint64_t *lag,
+                         double *msd, double *no)
+{
+    static const uint64_t lags[12] = {1, 2, 4, 6, 10, 16, 25, 40, 63, 100, 158, 251};
+    for (int k = 0; k < 12; k++) {
+        lag[k] = lags[k];
+        msd[k] =
+            lags[k] < 10 ? 1e-4 * (double)(lags[k] * lags[k]) : 0.01 * pow((double)lags[k], alpha);
+        no[k] = 50.0;
+    }
+    msd[11] = 1e3;
+    no[11] = 2.0;
+    memset(j, 0, sizeof *j);
+    j->mu = 0.1;
+    j->gamma = g;
+    j->n_lags = 12;
+    j->lag = lag;
+    j->msd = msd;
+    j->msd_n = no;
+    give_gs(j);
+}
+
+/* Gamma_C^MSD: exponents 0.45 + 2 Gamma rise through 0.9 at Gamma = 0.225 exactly */
+static void test_msd_alpha(void)
+{
+    const double g[5] = {0.05, 0.1, 0.15, 0.2, 0.25};
+    struct dem_sweep_rules r;
+    dem_sweep_rules_defaults(&r);
+    struct dem_sweep_job j[5];
+    struct dem_sweep_point p[5];
+    uint64_t lag[5][12];
+    double msd[5][12], no[5][12];
+    for (int k = 0; k < 5; k++) {
+        make_msd_job(&j[k], g[k], 0.45 + 2.0 * g[k], lag[k], msd[k], no[k]);
+        CHECK_EQ_INT(dem_sweep_job_msd_alpha(&r, &j[k]), 0);
+        const struct dem_sweep_job *jp = &j[k];
+        CHECK_EQ_INT(dem_sweep_pool(1, &jp, &r, &p[k]), 0);
+    }
+    NOTE("MSD exponents over lags 10 - 158: %.6f %.6f %.6f %.6f %.6f", p[0].msd_alpha,
+         p[1].msd_alpha, p[2].msd_alpha, p[3].msd_alpha, p[4].msd_alpha);
+    for (int k = 0; k < 5; k++)
+        CHECK_NEAR(p[k].msd_alpha, 0.45 + 2.0 * g[k], 1e-12);
+    struct dem_sweep_state s;
+    dem_sweep_state(5, p, &r, &s);
+    NOTE("Gamma_C^MSD %.15g (want 0.225)", s.gamma_c_msd);
+    CHECK_NEAR(s.gamma_c_msd, 0.225, 1e-12);
+    /* the lag floor matters: from lag 1 the ballistic start bends the fit */
+    r.msd_lag_min = 1;
+    dem_sweep_job_msd_alpha(&r, &j[0]);
+    CHECK(fabs(j[0].msd_alpha - 0.55) > 0.05);
+    /* a job without MSD lags: NaN */
+    struct dem_sweep_job e = {0};
+    CHECK_EQ_INT(dem_sweep_job_msd_alpha(&r, &e), DEM_EINVAL);
+    CHECK(isnan(e.msd_alpha));
+}
+
+/* One hires loop 0 -> G -> -G -> 0 in steps of 0.002: D2min = a gamma^2 on the way out,
+ * then growing to b at 0*. */
+static size_t make_loop(double G, double a, double b, double *gamma, double *d2)
+{
+    const size_t q = (size_t)lround(G / 0.002);
+    size_t n = 0;
+    for (size_t k = 0; k <= 4 * q; k++) {
+        double x = (double)k * 0.002;
+        gamma[n] = k <= q ? x : k <= 3 * q ? 2.0 * G - x : x - 4.0 * G;
+        d2[n] = k <= q ? a * gamma[n] * gamma[n]
+                       : a * G * G + (b - a * G * G) * (double)(k - q) / (double)(3 * q);
+        n++;
+    }
+    return n;
+}
+
+/* Gamma_C^D2min: ratios D2min(0*) / D2min(+Gamma) = 0.1 + 4 Gamma rise through 1 at 0.225; a
+ * hires cycle in the transient is not used; no hires cycle: NaN and counted */
+static void test_d2min(void)
+{
+    static double gamma[1000], d2[1000];
+    double peak, end;
+    const size_t nf = make_loop(0.1, 2.0, 0.5, gamma, d2);
+    CHECK_EQ_INT(dem_sweep_hires_d2min(nf, gamma, d2, &peak, &end), 0);
+    NOTE("loop of %zu frames: D2min(+Gamma) %.6g (want 0.02), D2min(0*) %.6g", nf, peak, end);
+    CHECK_NEAR(peak, 2.0 * 0.01, 1e-15);
+    CHECK_NEAR(end, 0.5, 1e-15);
+    CHECK_EQ_INT(dem_sweep_hires_d2min(2, gamma, d2, &peak, &end), DEM_EINVAL);
+    const double g[5] = {0.05, 0.1, 0.15, 0.2, 0.25};
+    struct dem_sweep_rules r;
+    dem_sweep_rules_defaults(&r);
+    struct dem_sweep_job j[5];
+    struct dem_sweep_point p[5];
+    for (int k = 0; k < 5; k++) {
+        memset(&j[k], 0, sizeof j[k]);
+        j[k].mu = 0.1;
+        j[k].gamma = g[k];
+        j[k].fit_start = 400;
+        give_gs(&j[k]);
+        /* cycles 100 (in the transient: ratio 50), 500 and 900 (ratios q -+ 0.05) */
+        const double q = 0.1 + 4.0 * g[k], pk[3] = {1.0, 1.0, 2.0};
+        const double en[3] = {50.0, q - 0.05, 2.0 * (q + 0.05)};
+        const uint64_t cyc[3] = {100, 500, 900};
+        CHECK_EQ_INT(dem_sweep_job_d2min(3, cyc, pk, en, &j[k]), 0);
+        const struct dem_sweep_job *jp = &j[k];
+        dem_sweep_pool(1, &jp, &r, &p[k]);
+    }
+    CHECK_EQ_INT(j[0].n_hires_used, 2);
+    CHECK_NEAR(j[0].d2min_ratio, 0.3, 1e-14);
+    CHECK_NEAR(j[0].d2min_ratio_err, 0.05, 1e-14); /* sd 0.0707 / sqrt 2 */
+    CHECK_NEAR(j[0].d2min_peak, 1.5, 0);
+    CHECK_EQ_INT(p[0].d2min_n_jobs, 1);
+    CHECK_NEAR(p[0].d2min_ratio_err, 0.05, 1e-14); /* one seed: its cycles' error */
+    struct dem_sweep_state s;
+    dem_sweep_state(5, p, &r, &s);
+    NOTE("Gamma_C^D2min %.15g (want 0.225), band [%.5f, %.5f]", s.gamma_c_d2min, s.gamma_c_d2min_lo,
+         s.gamma_c_d2min_hi);
+    CHECK_NEAR(s.gamma_c_d2min, 0.225, 1e-12);
+    CHECK_NEAR(s.gamma_c_d2min_lo, 0.2125, 1e-12); /* 0.1 + 4 G + 0.05 = 1 */
+    CHECK_NEAR(s.gamma_c_d2min_hi, 0.2375, 1e-12);
+    CHECK_EQ_INT(s.d2min_n_points, 5);
+    /* no hires cycle after the cut: NaN, flagged, never the transient's */
+    for (int k = 0; k < 5; k++) {
+        const uint64_t cyc[1] = {100};
+        const double pk[1] = {1.0}, en[1] = {2.0};
+        CHECK_EQ_INT(dem_sweep_job_d2min(1, cyc, pk, en, &j[k]), DEM_EINVAL);
+        const struct dem_sweep_job *jp = &j[k];
+        dem_sweep_pool(1, &jp, &r, &p[k]);
+    }
+    dem_sweep_state(5, p, &r, &s);
+    CHECK(isnan(p[0].d2min_ratio) && p[0].d2min_n_jobs == 0);
+    CHECK(isnan(s.gamma_c_d2min) && s.d2min_n_points == 0);
+}
+
+/* n seeds per point, each with an exponential G_s tail of xi(Gamma) +- 0.3 (alternating):
+ * the pooled xi falls through 1.58 near Gamma = 0.125; the bootstrap of Gamma_C */
+static void xi_sweep(size_t n_seeds, const struct dem_sweep_rules *r, struct dem_sweep_state *s,
+                     double **cnt)
+{
+    const double g[5] = {0.05, 0.1, 0.15, 0.2, 0.25}, xi[5] = {2.5, 1.9, 1.3, 0.9, 0.6};
+    struct dem_sweep_job *j = calloc(5 * n_seeds, sizeof *j);
+    const struct dem_sweep_job **jp = calloc(n_seeds, sizeof *jp);
+    struct dem_sweep_point p[5];
+    for (size_t k = 0; k < 5; k++) {
+        for (size_t d = 0; d < n_seeds; d++) {
+            struct dem_sweep_job *x = &j[k * n_seeds + d];
+            double *c = cnt[k * n_seeds + d];
+            const double xs = xi[k] + (d % 2 ? 0.3 : -0.3);
+            x->mu = 0.1;
+            x->gamma = g[k];
+            x->gs_bins = 200;
+            x->gs_width = 0.1;
+            x->gs_count = c;
+            for (int b = 0; b < 200; b++) {
+                c[b] = floor(2e3 * exp(-(b + 0.5) * 0.1 / xs));
+                x->gs_total += c[b];
+            }
+            jp[d] = x;
+        }
+        CHECK_EQ_INT(dem_sweep_pool(n_seeds, jp, r, &p[k]), 0);
+    }
+    dem_sweep_state(5, p, r, s);
+    CHECK_EQ_INT(dem_sweep_bootstrap(5, p, j, r, s), 0);
+    free(jp);
+    free(j);
+}
+
+static void test_gamma_c_boot(void)
+{
+    struct dem_sweep_rules r;
+    dem_sweep_rules_defaults(&r);
+    r.boot_replicates = 500;
+    double **cnt = calloc(5 * 16, sizeof *cnt);
+    for (int k = 0; k < 5 * 16; k++)
+        cnt[k] = calloc(200, sizeof **cnt);
+    struct dem_sweep_state s4, s16;
+    xi_sweep(4, &r, &s4, cnt);
+    xi_sweep(16, &r, &s16, cnt);
+    NOTE("Gamma_C %.4f: 4 seeds [%.4f, %.4f] (68%%) [%.4f, %.4f] (95%%); 16 seeds [%.4f, %.4f]",
+         s4.gamma_c, s4.gamma_c_p16, s4.gamma_c_p84, s4.gamma_c_p025, s4.gamma_c_p975,
+         s16.gamma_c_p16, s16.gamma_c_p84);
+    CHECK(s4.is_boot && s16.is_boot);
+    CHECK(s4.gamma_c > 0.1 && s4.gamma_c < 0.15);
+    CHECK_NEAR(s4.gamma_c_defined, 1.0, 0);
+    for (int k = 0; k < 2; k++) {
+        const struct dem_sweep_state *s = k ? &s16 : &s4;
+        CHECK(s->gamma_c_p025 <= s->gamma_c_p16 && s->gamma_c_p16 <= s->gamma_c &&
+              s->gamma_c <= s->gamma_c_p84 && s->gamma_c_p84 <= s->gamma_c_p975);
+    }
+    /* the seeds' scatter is in it (the Poisson error of 4 x 1e4 values alone is far smaller),
+     * and it shrinks with more seeds */
+    const double w4 = s4.gamma_c_p84 - s4.gamma_c_p16, w16 = s16.gamma_c_p84 - s16.gamma_c_p16;
+    NOTE("68%% width of Gamma_C: %.4f with 4 seeds, %.4f with 16; one-s.e. band of xi %.4f", w4,
+         w16, s4.gamma_c_hi - s4.gamma_c_lo);
+    CHECK(w4 > 2.0 * (s4.gamma_c_hi - s4.gamma_c_lo));
+    CHECK(w16 < 0.75 * w4 && w16 > 0.25 * w4);
+    for (int k = 0; k < 5 * 16; k++)
+        free(cnt[k]);
+    free(cnt);
+}
+
+/* the agreement rule on hand-made states */
+static void test_agree(void)
+{
+    struct dem_sweep_point p = {.mu = 0.1, .gamma = 0.1};
+    struct dem_sweep_rules r;
+    dem_sweep_rules_defaults(&r);
+    struct dem_sweep_state s;
+    dem_sweep_state(1, &p, &r, &s); /* every estimate NaN */
+    dem_sweep_agree(&s);
+    CHECK_EQ_INT(s.gamma_c_n_defined, 0);
+    CHECK_EQ_INT(s.gamma_c_agree, -1);
+    /* without the bootstrap: the one-standard-error bands */
+    s.gamma_c = 0.10, s.gamma_c_lo = 0.09, s.gamma_c_hi = 0.11;
+    dem_sweep_agree(&s);
+    CHECK_EQ_INT(s.gamma_c_agree, -1); /* one estimate: nothing to compare */
+    s.gamma_c_aging = 0.115, s.gamma_c_aging_lo = 0.105, s.gamma_c_aging_hi = 0.125;
+    dem_sweep_agree(&s);
+    CHECK_EQ_INT(s.gamma_c_n_defined, 2);
+    CHECK_EQ_INT(s.gamma_c_agree, 1);
+    CHECK_NEAR(s.gamma_c_agree_lo, 0.105, 0);
+    CHECK_NEAR(s.gamma_c_agree_hi, 0.11, 0);
+    s.gamma_c_msd = 0.2, s.gamma_c_msd_lo = 0.18, s.gamma_c_msd_hi = 0.22;
+    dem_sweep_agree(&s);
+    CHECK_EQ_INT(s.gamma_c_n_defined, 3);
+    CHECK_EQ_INT(s.gamma_c_agree, 0); /* [0.18, 0.22] misses [0.09, 0.11] */
+    CHECK(isnan(s.gamma_c_agree_lo));
+    s.gamma_c_msd_lo = NAN; /* its lower end outside the grid: unbounded below */
+    dem_sweep_agree(&s);
+    CHECK_EQ_INT(s.gamma_c_agree, 1);
+    CHECK_NEAR(s.gamma_c_agree_lo, 0.105, 0);
+    /* a band that misses its own estimate is widened to hold it */
+    s.gamma_c_msd = 0.108, s.gamma_c_msd_lo = 0.15, s.gamma_c_msd_hi = 0.2;
+    dem_sweep_agree(&s);
+    CHECK_EQ_INT(s.gamma_c_agree, 1);
+    /* with the bootstrap its 68% percentiles count, not the bands */
+    s.is_boot = 1;
+    s.gamma_c_p16 = 0.099, s.gamma_c_p84 = 0.101;
+    s.gamma_c_aging_p16 = 0.112, s.gamma_c_aging_p84 = 0.118;
+    s.gamma_c_msd_p16 = 0.10, s.gamma_c_msd_p84 = 0.11;
+    dem_sweep_agree(&s);
+    CHECK_EQ_INT(s.gamma_c_agree, 0);
+    s.gamma_c_p84 = 0.113;
+    s.gamma_c_msd_p84 = 0.12;
+    dem_sweep_agree(&s);
+    CHECK_EQ_INT(s.gamma_c_agree, 1);
+    CHECK_NEAR(s.gamma_c_agree_lo, 0.112, 0);
+    CHECK_NEAR(s.gamma_c_agree_hi, 0.113, 0);
+}
+
 int main(void)
 {
     test_phi_final();
@@ -413,5 +734,10 @@ int main(void)
     test_stationary();
     test_short_run();
     test_bootstrap();
+    test_aging();
+    test_msd_alpha();
+    test_d2min();
+    test_gamma_c_boot();
+    test_agree();
     return CHECK_SUMMARY();
 }
