@@ -475,7 +475,9 @@ struct dem_sweep_state {
 };
 int dem_sweep_state(size_t n, const struct dem_sweep_point *p, const struct dem_sweep_rules *r,
                     struct dem_sweep_state *s);
-/* The seed bootstrap of gamma_opt and gamma_nc at one mu: jobs holds the p[0].n_jobs jobs of
+/* The seed bootstrap of gamma_opt, gamma_nc and the four Gamma_C at one mu (xi: the drawn
+ * seeds' G_s counts summed and the tail estimator run again; the cross-checks: the drawn
+ * seeds' means, D2min over those that have it): jobs holds the p[0].n_jobs jobs of
  * the first point, then those of the second, ...; each of r->boot_replicates replicates draws,
  * at every point, n_jobs of its jobs with replacement (dem_rng seeded with r->boot_seed, the
  * same stream at every mu), means their phi_f and rates and takes gamma_opt and gamma_nc as

@@ -1,7 +1,9 @@
 /* sweep.c - the sweep level of the analysis (MODEL.md 6, state diagram): per job the final
  * packing fraction, the compaction rate after the transient and whether phi is stationary; per
  * (mu, Gamma) point the seeds pooled; per mu the characteristic amplitudes Gamma_opt,
- * Gamma_nc, Gamma_C and Gamma_ela, and a seed bootstrap of the first two. The rules are in
+ * Gamma_nc, Gamma_C and Gamma_ela, Gamma_C's three cross-checks (the Dx2(1) aging slope, the
+ * MSD exponent, D2min over the hires cycles) and whether they agree, and a seed bootstrap of
+ * all but Gamma_ela. The rules are in
  * dem_analysis.h and docs/analysis.md. It reads analysis.h5 files (analysis.c) and writes
  * sweep.h5; it never reads a trajectory.
  */
