@@ -380,7 +380,8 @@ struct dem_sweep_job {
 int dem_sweep_job_phi(size_t n, const double *phi, const struct dem_sweep_rules *r,
                       struct dem_sweep_job *j);
 /* j->aging_slope, _err: dem_sweep_loglog_slope of dx2[t] against t over t = max(fit_start, 1)
- * .. n - 1 (the per-cycle Dx2(1) of /cycles/dx2; its last value is NaN and skipped). */
+ * .. n - 1, non-finite values skipped (dem_sweep_read_job passes /cycles/dx2_s15, Dx2(1)
+ * smoothed over 15 cycles as in the paper's Fig. 2(c); NaN at the ends). */
 int dem_sweep_job_aging(size_t n, const double *dx2, struct dem_sweep_job *j);
 /* j->msd_alpha, _err: dem_sweep_loglog_slope of j->msd against j->lag over the lags
  * >= r->msd_lag_min with at least r->msd_min_origins origins (j->msd_n; all if NULL). */

@@ -880,7 +880,7 @@ int dem_sweep_read_job(const char *path, const struct dem_sweep_rules *r, struct
         rc = dem_h5_get_double(&h, "/parameters", "seed", &j->seed);
     if (!rc)
         rc = dem_h5_get_double(&h, "/clustering", "late_mean", &j->cluster_late);
-    double *phi = NULL, *dx2 = NULL;
+    double *phi = NULL, *dx2 = NULL, *dx2_s15 = NULL;
     if (!rc && nf == 0) {
         snprintf(errmsg, size, "'%.400s': no frames", path);
         rc = DEM_EFORMAT;
@@ -890,13 +890,18 @@ int dem_sweep_read_job(const char *path, const struct dem_sweep_rules *r, struct
     if (!rc)
         rc = read_series(&h, "/cycles/dx2", (size_t)nf, &dx2);
     if (!rc)
+        rc = read_series(&h, "/cycles/dx2_s15", (size_t)nf, &dx2_s15);
+    if (!rc)
         rc = read_vanhove(&h, j);
     if (!rc)
         rc = read_msd(&h, j);
     if (!rc) {
         dem_sweep_job_phi((size_t)nf, phi, r, j);
         j->dx2_late = mean_last(dx2, (size_t)nf);
-        if (dem_sweep_job_aging((size_t)nf, dx2, j) == DEM_ENOMEM ||
+        /* the paper's smoothed Dx2(1) (Fig. 2(c), 15 cycles): one cycle's value at small N
+         * varies by factors of 10 - 100 from cycle to cycle, and the mean of its logarithms
+         * would weigh the quiet cycles (docs/analysis.md) */
+        if (dem_sweep_job_aging((size_t)nf, dx2_s15, j) == DEM_ENOMEM ||
             dem_sweep_job_msd_alpha(r, j) == DEM_ENOMEM)
             rc = DEM_ENOMEM;
     }
@@ -904,6 +909,7 @@ int dem_sweep_read_job(const char *path, const struct dem_sweep_rules *r, struct
         rc = read_d2min(&h, j);
     free(phi);
     free(dx2);
+    free(dx2_s15);
     int rc_close = dem_h5_close(&h);
     if (!rc)
         rc = rc_close;
