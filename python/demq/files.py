@@ -220,7 +220,9 @@ class SweepAnalysis:
     """OUT/sweep.h5 of demq-engine analyze-sweep (schema/analysis.md): .points (a Table, one
     row per (mu, Gamma)), .state (a Table, one row per mu: gamma_opt, gamma_nc, gamma_c,
     gamma_ela, is_opt_at_edge; since format 2 also gamma_nc_phi0 and the seed-bootstrap
-    percentiles gamma_opt_p16 ... gamma_nc_p975), .rules, .job_dirs."""
+    percentiles gamma_opt_p16 ... gamma_nc_p975; since format 3 Gamma_C's bootstrap
+    gamma_c_p16 ..., its cross-checks gamma_c_aging, gamma_c_msd, gamma_c_d2min and
+    gamma_c_agree), .rules, .job_dirs."""
 
     def __init__(self, path):
         h5py = _h5py()
