@@ -14,9 +14,10 @@ import os
 import sqlite3
 import urllib.parse
 
-# the schema versions (PRAGMA user_version) whose columns this reader knows: 1, and 2 (the
-# executors: each attempt's, and what Slurm said of it; the settings table)
-KNOWN_USER_VERSION = 2
+# the schema versions (PRAGMA user_version) whose columns this reader knows: 1, 2 (the
+# executors: each attempt's, and what Slurm said of it; the settings table) and 3 (where an
+# attempt resumed a jam)
+KNOWN_USER_VERSION = 3
 
 JOB_COLUMNS = ("id", "key", "state", "engine_version", "mu", "gamma", "seed", "n", "pressure",
                "inertial_number", "cycles", "strain", "hires_cycles", "packing", "priority",
@@ -114,8 +115,10 @@ def read_attempts(db, job_id):
     """The attempts of one job, in order: dicts with the API's attempts_list fields."""
     con = _connect(db)
     try:
-        v2 = _version(con) >= 2
-        cols = ATTEMPT_COLUMNS + (("executor",) + SLURM_COLUMNS if v2 else ())
+        version = _version(con)
+        v2 = version >= 2
+        cols = (ATTEMPT_COLUMNS + (("resumed_from_jam_step",) if version >= 3 else ())
+                + (("executor",) + SLURM_COLUMNS if v2 else ()))
         rows = con.execute("SELECT %s FROM attempts WHERE job_id = ? ORDER BY n"
                            % ", ".join(cols), (job_id,)).fetchall()
     except sqlite3.Error as e:
@@ -126,6 +129,9 @@ def read_attempts(db, job_id):
     out = []
     for r in rows:
         a = dict(zip(ATTEMPT_COLUMNS, r))
+        if version >= 3:  # in the API's order: after resumed_from_step
+            a["resumed_from_jam_step"] = r[n]
+            r = r[:n] + r[n + 1:]
         if len(r) > n:
             a["executor"] = r[n]
             a["slurm"] = _slurm(r[n + 1:])

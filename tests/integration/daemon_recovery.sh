@@ -18,7 +18,7 @@ opts=(--workers 2 --retry-backoff 0.2 --grace 10 --progress-interval 0.1)
 echo "== SIGKILL the daemon mid-sweep =="
 start_daemon "${opts[@]}"
 expect 0 "" -- dq req POST /v1/sweeps '{"name":"rk","mu":[0.1,0.8],"gamma":[0.03,0.06],
-  "seeds":[1],"n":256,"inertial_number":0.01,"cycles":30,"packing":"'"$packing"'"}'
+  "seeds":[1],"n":256,"inertial_number":0.01,"cycles":100,"packing":"'"$packing"'"}'
 check dq wait '/v1/jobs?state=running' 'len(j["jobs"]) == 2 and all((x["progress"] or {}).get("cycle", 0) >= 3 for x in j["jobs"])' 120
 running=$(dq get '/v1/jobs?state=running' '[x["key"] for x in j["jobs"]]')
 pids=$(for k in $running; do dq get "/v1/jobs/$k" 'j["job"]["attempts_list"][-1]["pid"]'; done)
@@ -27,8 +27,9 @@ kill -KILL "$dpid"
 wait "$dpid" 2>/dev/null
 dpid=
 check pids_gone $pids
-# they were killed, not left to finish unsupervised (about 3 s of work were left: a worker
-# that outlived the daemon would have written result.json by the time it is gone)
+# they were killed, not left to finish unsupervised (about 5 s of work were left: a worker
+# that outlived the daemon would have written result.json by the time it is gone; with 30
+# cycles, 1.4 s were left, and under load a job could finish before the SIGKILL)
 for k in $running; do check [ ! -e "$state/jobs/$k/result.json" ]; done
 check [ "$(db "SELECT count(*) FROM jobs WHERE state = 'running'")" = 2 ]
 start_daemon "${opts[@]}"
@@ -45,7 +46,7 @@ check [ "$(db "SELECT count(*) FROM attempts a JOIN attempts b ON a.job_id = b.j
 for k in $(dq get '/v1/jobs?sweep=rk' '[x["key"] for x in j["jobs"]]'); do
   read -r mu gamma < <(dq get "/v1/jobs/$k" 'repr(j["job"]["mu"]), repr(j["job"]["gamma"])')
   expect 0 "" -- "$engine" run --job-dir "alone-$k" --mu "$mu" --gamma "$gamma" --seed 1 --n 256 \
-    --inertial-number 0.01 --cycles 30 --packing "$packing"
+    --inertial-number 0.01 --cycles 100 --packing "$packing"
   check same_traj "$state/jobs/$k" "alone-$k"
 done
 
