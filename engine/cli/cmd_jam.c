@@ -30,6 +30,9 @@ static const char jam_usage[] =
     "                    damping, the protocol of engine 0.1-0.2)\n"
     "  --damping G       viscous: background damping rate (default 0.01)\n"
     "  --fire-dt-max F   fire: largest time step, in model time steps (default 10)\n"
+    "  --fire-alpha-start A\n"
+    "                    fire: the mixing of velocities toward the forces after each stop, in\n"
+    "                    [0, 1) (default 0.01; FIRE's published 0.1 was engine 0.3.0's)\n"
     "  --skin S          neighbour-list skin (default 0.3; results do not depend on it)\n"
     "  --threads T       threads of the DEM steps (default 1; at most one per 2500 disks; the\n"
     "                    packing does not depend on it, bit for bit)\n"
@@ -67,6 +70,7 @@ static int parse(int argc, char **argv, struct dem_jam_params *p, const char **o
         {"relax", DEM_CLI_CALL, &p->relaxation, NULL, set_relax, NULL},
         {"damping", DEM_CLI_REAL, &p->damping, NULL, NULL, NULL},
         {"fire-dt-max", DEM_CLI_REAL, &p->fire_dt_max, NULL, NULL, NULL},
+        {"fire-alpha-start", DEM_CLI_REAL, &p->fire_alpha_start, NULL, NULL, NULL},
         {"skin", DEM_CLI_REAL, &p->skin, NULL, NULL, NULL},
         {"threads", DEM_CLI_THREADS, &p->threads, NULL, NULL, NULL},
         {NULL, 0, NULL, NULL, NULL, NULL}};

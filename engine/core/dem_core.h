@@ -12,7 +12,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
-#define DEM_VERSION "0.3.0"
+#define DEM_VERSION "0.4.0"
 
 /* Error codes: 0 is success, every failure is negative. */
 enum {

@@ -46,6 +46,7 @@ static void write_jam(struct dem_h5 *h, const struct dem_jam_params *p,
     dem_h5_attr_string(h, "/", "relaxation", p->relaxation == DEM_JAM_VISCOUS ? "viscous" : "fire");
     dem_h5_attr_double(h, "/", "damping", p->damping);
     dem_h5_attr_double(h, "/", "fire_dt_max", p->fire_dt_max);
+    dem_h5_attr_double(h, "/", "fire_alpha_start", p->fire_alpha_start);
     dem_h5_attr_double(h, "/", "force_tol", p->force_tol);
     dem_h5_attr_double(h, "/", "final_force_tol", p->final_force_tol);
     dem_h5_attr_double(h, "/", "ke_tol", p->ke_tol);
@@ -215,8 +216,12 @@ static void read_info(struct dem_h5 *h, struct dem_packing_info *info)
         dem_h5_get_string(h, "/", "relaxation", relaxation, sizeof relaxation);
     p->relaxation = strcmp(relaxation, "fire") ? DEM_JAM_VISCOUS : DEM_JAM_FIRE;
     dem_h5_get_double(h, "/", "damping", &p->damping);
-    if (p->relaxation == DEM_JAM_FIRE)
+    if (p->relaxation == DEM_JAM_FIRE) {
         dem_h5_get_double(h, "/", "fire_dt_max", &p->fire_dt_max);
+        p->fire_alpha_start = 0.1; /* engine 0.3.0's constant, for files without the attribute */
+        if (dem_h5_has_attr(h, "/", "fire_alpha_start"))
+            dem_h5_get_double(h, "/", "fire_alpha_start", &p->fire_alpha_start);
+    }
     dem_h5_get_double(h, "/", "force_tol", &p->force_tol);
     dem_h5_get_double(h, "/", "final_force_tol", &p->final_force_tol);
     dem_h5_get_double(h, "/", "ke_tol", &p->ke_tol);

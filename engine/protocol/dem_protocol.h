@@ -27,6 +27,7 @@ struct dem_jam_params {
     int relaxation;           /* enum dem_jam_relaxation (default FIRE) */
     double damping;           /* viscous: background damping rate (1/time) */
     double fire_dt_max;       /* FIRE: largest time step, in units of the model's dt */
+    double fire_alpha_start;  /* FIRE: the mixing toward the forces after each stop */
     double force_tol;         /* relaxed: max |F_i| and |tau_i| / R_S below force_tol x f_mean */
     double final_force_tol;   /* the same, for the packing that is returned */
     double ke_tol;            /* relaxed: kinetic energy per disk below ke_tol x f_mean^2 / kn */

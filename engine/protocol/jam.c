@@ -61,6 +61,7 @@ void dem_jam_defaults(struct dem_jam_params *p)
                                  .relaxation = DEM_JAM_FIRE,
                                  .damping = 0.01,
                                  .fire_dt_max = 10.0,
+                                 .fire_alpha_start = 0.01,
                                  .force_tol = 1e-4,
                                  .final_force_tol = 1e-7,
                                  .ke_tol = 1e-8,
@@ -96,6 +97,8 @@ int dem_jam_check(const struct dem_jam_params *p, char *errmsg, size_t size)
         bad = "the damping rate must be >= 0";
     else if (!(p->fire_dt_max >= 1.0 && p->fire_dt_max <= 50.0))
         bad = "the largest FIRE time step must be 1 to 50 model time steps";
+    else if (!(p->fire_alpha_start >= 0.0 && p->fire_alpha_start < 1.0))
+        bad = "FIRE's starting alpha must be in [0, 1)";
     else if (!(p->force_tol > 0.0) || !(p->final_force_tol > 0.0) || !(p->ke_tol > 0.0))
         bad = "the relaxation tolerances must be > 0";
     else if (!(p->phi_max > p->phi_start && p->phi_max < 1.0))
@@ -289,12 +292,12 @@ double dem_jam_pressure(const struct dem_jam *jam)
     return jam->s.n ? contact_pressure(&jam->s) : 0.0;
 }
 
-/* FIRE (Bitzek et al., PRL 97, 170201, 2006), its published constants. The time step never
- * falls below the model's: that one resolves a collision; smaller ones only slow the search. */
+/* FIRE (Bitzek et al., PRL 97, 170201, 2006), its published constants but for the starting
+ * alpha (a parameter, 0.01 by default, not 0.1: docs/jamming.md). The time step never falls
+ * below the model's: that one resolves a collision; smaller ones only slow the search. */
 #define FIRE_N_DELAY 5
 #define FIRE_F_INC 1.1
 #define FIRE_F_DEC 0.5
-#define FIRE_ALPHA_START 0.1
 #define FIRE_F_ALPHA 0.99
 
 /* After a DEM step: the power P = sum F . v + tau w decides. Going downhill (P > 0), the
@@ -302,7 +305,8 @@ double dem_jam_pressure(const struct dem_jam *jam)
  * w R against forces tau / R), and after FIRE_N_DELAY such steps the time step grows and alpha
  * shrinks; uphill, every disk stops, the time step shrinks and alpha starts over. The sums run
  * over the disks in order, one thread, so the result does not depend on the thread count. */
-static void fire_control(struct dem_system *s, struct dem_jam_relax *rx, double dt0, double dt_max)
+static void fire_control(struct dem_system *s, struct dem_jam_relax *rx, double dt0, double dt_max,
+                         double alpha_start)
 {
     double power = 0.0, vv = 0.0, ff = 0.0;
     const size_t n = s->n;
@@ -328,7 +332,7 @@ static void fire_control(struct dem_system *s, struct dem_jam_relax *rx, double 
         for (size_t i = 0; i < n; i++)
             s->vx[i] = s->vy[i] = s->w[i] = 0.0;
         rx->n_positive = 0;
-        rx->alpha = FIRE_ALPHA_START;
+        rx->alpha = alpha_start;
         dt = dt * FIRE_F_DEC > dt0 ? dt * FIRE_F_DEC : dt0;
     }
     if (dt != rx->dt) {
@@ -351,7 +355,7 @@ static void relax_begin(struct dem_jam *jam, double force_tol, uint64_t max_step
     jam->rx = (struct dem_jam_relax){.force_tol = force_tol,
                                      .max_steps = max_steps,
                                      .dt = jam->s.law.dt,
-                                     .alpha = FIRE_ALPHA_START};
+                                     .alpha = jam->p.fire_alpha_start};
 }
 
 /* One check of the relaxation in progress and, unless it has ended, JAM_CHECK_EVERY more
@@ -391,7 +395,7 @@ static int relax_block(struct dem_jam *jam)
             int rc = dem_system_step(s);
             if (rc)
                 return rc;
-            fire_control(s, rx, dt0, p->fire_dt_max * dt0);
+            fire_control(s, rx, dt0, p->fire_dt_max * dt0, p->fire_alpha_start);
         }
     }
     rx->k += JAM_CHECK_EVERY;

@@ -386,6 +386,7 @@ static void fuzz_attrs(struct in *in, hid_t file, const struct good *g, int is_j
                  {"relaxation", K_STRING, "fire", 1},
                  {"damping", K_DOUBLE, &p.damping, 1},
                  {"fire_dt_max", K_DOUBLE, &p.fire_dt_max, 1},
+                 {"fire_alpha_start", K_DOUBLE, &p.fire_alpha_start, 1},
                  {"force_tol", K_DOUBLE, &p.force_tol, 1},
                  {"final_force_tol", K_DOUBLE, &p.final_force_tol, 1},
                  {"ke_tol", K_DOUBLE, &p.ke_tol, 1},

@@ -12,7 +12,7 @@ ATTRS = ["format", "format_version", "engine_version", "n", "step", "kn", "kt", 
          "gamma_t", "mu", "dt", "protocol", "phi", "pressure", "sigma", "z", "rattler_fraction",
          "n_contacts", "seed", "target_pressure", "pressure_tol", "dphi", "phi_fine",
          "dphi_coarse", "pressure_zero", "phi_start", "relaxation", "damping", "fire_dt_max",
-         "force_tol", "final_force_tol", "ke_tol", "max_relax_steps", "phi_max", "skin",
+         "fire_alpha_start", "force_tol", "final_force_tol", "ke_tol", "max_relax_steps", "phi_max", "skin",
          "n_compressions", "n_jumps", "n_relaxations", "n_dem_steps", "n_bisections"]
 DATASETS = ["box", "id", "type", "radius", "omega", "position", "velocity", "image", "pair",
             "spring"]
