@@ -123,7 +123,11 @@ PY
 if "$py" -c "import matplotlib" 2>/dev/null; then
   expect 0 "" -- "$py" "$here/../../scripts/plot-analysis" --output figs --sweep swout/sweep.h5 job
   n=$(ls figs/*.png 2>/dev/null | wc -l)
-  [ "$n" -eq 9 ] && ok || bad "plot-analysis wrote $n PNGs, want 9: $(cat out.txt err.txt)"
+  [ "$n" -eq 10 ] && ok || bad "plot-analysis wrote $n PNGs, want 10: $(cat out.txt err.txt)"
+  # the sweep's three figures, the Gamma_C cross-checks (sweep format 3) among them
+  for f in fig1f-phif fig3a-state fig3e-gammac-checks; do
+    [ -s "figs/$f.png" ] && ok || bad "plot-analysis wrote no figs/$f.png: $(cat out.txt err.txt)"
+  done
   expect 1 "analyze --job-dir" -- "$py" "$here/../../scripts/plot-analysis" --output figs empty
 else
   echo "  (no matplotlib: plot-analysis not tried)"
