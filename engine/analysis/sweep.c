@@ -1163,6 +1163,33 @@ static const struct point_col state_cols[] = {
 };
 #define N_STATE_COLS_V1 9
 
+/* The int32 columns: flags (int) and counts (size_t, cast: a sweep has far fewer than 2^31
+ * jobs or points). _Generic takes the field's type from the struct, so that a column cannot
+ * be read with the wrong width, and a field of another type does not compile. */
+enum int_col_type { INT_COL_INT, INT_COL_SIZE };
+struct int_col {
+    const char *name;
+    size_t offset;
+    enum int_col_type type;
+};
+#define INT_COL_TYPE(x) _Generic((x), int : INT_COL_INT, size_t : INT_COL_SIZE)
+#define INT_COL(T, f)                                                                              \
+    {                                                                                              \
+#f, offsetof(struct T, f), INT_COL_TYPE(((struct T *)0)->f)                                \
+    }
+#define PICOL(f) INT_COL(dem_sweep_point, f)
+#define SICOL(f) INT_COL(dem_sweep_state, f)
+static const struct int_col point_int_cols[] = {
+    PICOL(n_jobs),
+    PICOL(is_stationary),
+    PICOL(is_transient_cut),
+    PICOL(d2min_n_jobs),
+};
+static const struct int_col state_int_cols[] = {
+    SICOL(is_opt_at_edge),    SICOL(is_opt_stationary), SICOL(is_boot),        SICOL(n_seeds_min),
+    SICOL(gamma_c_n_defined), SICOL(gamma_c_agree),     SICOL(d2min_n_points),
+};
+
 static double field(const void *base, size_t offset)
 {
     double v;
@@ -1180,6 +1207,32 @@ static void write_table(struct dem_h5 *h, const char *group, const void *rows, s
             buf[k] = field((const char *)rows + k * stride, cols[c].offset);
         snprintf(name, sizeof name, "%s/%s", group, cols[c].name);
         dem_h5_write(h, name, H5T_NATIVE_DOUBLE, n, 0, buf);
+    }
+}
+
+static int32_t int_field(const void *base, const struct int_col *col)
+{
+    const char *at = (const char *)base + col->offset;
+    if (col->type == INT_COL_SIZE) {
+        size_t v;
+        memcpy(&v, at, sizeof v);
+        return (int32_t)v;
+    }
+    int v;
+    memcpy(&v, at, sizeof v);
+    return (int32_t)v;
+}
+
+/* after write_table: the group exists */
+static void write_int_table(struct dem_h5 *h, const char *group, const void *rows, size_t n,
+                            size_t stride, const struct int_col *cols, size_t n_cols, int32_t *buf)
+{
+    char name[128];
+    for (size_t c = 0; c < n_cols; c++) {
+        for (size_t k = 0; k < n; k++)
+            buf[k] = int_field((const char *)rows + k * stride, &cols[c]);
+        snprintf(name, sizeof name, "%s/%s", group, cols[c].name);
+        dem_h5_write(h, name, H5T_NATIVE_INT32, n, 0, buf);
     }
 }
 
@@ -1230,41 +1283,12 @@ int dem_sweep_write(const char *path, const struct dem_sweep_point *p, size_t n_
             dem_h5_attr_strings(&h, "/jobs", "dirs", job_dirs, n_jobs);
         write_table(&h, "/points", p, n_points, sizeof *p, point_cols,
                     sizeof point_cols / sizeof point_cols[0], buf);
-        for (size_t k = 0; k < n_points; k++)
-            flag[k] = (int32_t)p[k].n_jobs;
-        dem_h5_write(&h, "/points/n_jobs", H5T_NATIVE_INT32, n_points, 0, flag);
-        for (size_t k = 0; k < n_points; k++)
-            flag[k] = p[k].is_stationary;
-        dem_h5_write(&h, "/points/is_stationary", H5T_NATIVE_INT32, n_points, 0, flag);
-        for (size_t k = 0; k < n_points; k++)
-            flag[k] = p[k].is_transient_cut;
-        dem_h5_write(&h, "/points/is_transient_cut", H5T_NATIVE_INT32, n_points, 0, flag);
-        for (size_t k = 0; k < n_points; k++)
-            flag[k] = (int32_t)p[k].d2min_n_jobs;
-        dem_h5_write(&h, "/points/d2min_n_jobs", H5T_NATIVE_INT32, n_points, 0, flag);
+        write_int_table(&h, "/points", p, n_points, sizeof *p, point_int_cols,
+                        sizeof point_int_cols / sizeof point_int_cols[0], flag);
         write_table(&h, "/state", s, n_states, sizeof *s, state_cols,
                     sizeof state_cols / sizeof state_cols[0], buf);
-        for (size_t k = 0; k < n_states; k++)
-            flag[k] = s[k].is_opt_at_edge;
-        dem_h5_write(&h, "/state/is_opt_at_edge", H5T_NATIVE_INT32, n_states, 0, flag);
-        for (size_t k = 0; k < n_states; k++)
-            flag[k] = s[k].is_opt_stationary;
-        dem_h5_write(&h, "/state/is_opt_stationary", H5T_NATIVE_INT32, n_states, 0, flag);
-        for (size_t k = 0; k < n_states; k++)
-            flag[k] = s[k].is_boot;
-        dem_h5_write(&h, "/state/is_boot", H5T_NATIVE_INT32, n_states, 0, flag);
-        for (size_t k = 0; k < n_states; k++)
-            flag[k] = (int32_t)s[k].n_seeds_min;
-        dem_h5_write(&h, "/state/n_seeds_min", H5T_NATIVE_INT32, n_states, 0, flag);
-        for (size_t k = 0; k < n_states; k++)
-            flag[k] = s[k].gamma_c_n_defined;
-        dem_h5_write(&h, "/state/gamma_c_n_defined", H5T_NATIVE_INT32, n_states, 0, flag);
-        for (size_t k = 0; k < n_states; k++)
-            flag[k] = s[k].gamma_c_agree;
-        dem_h5_write(&h, "/state/gamma_c_agree", H5T_NATIVE_INT32, n_states, 0, flag);
-        for (size_t k = 0; k < n_states; k++)
-            flag[k] = (int32_t)s[k].d2min_n_points;
-        dem_h5_write(&h, "/state/d2min_n_points", H5T_NATIVE_INT32, n_states, 0, flag);
+        write_int_table(&h, "/state", s, n_states, sizeof *s, state_int_cols,
+                        sizeof state_int_cols / sizeof state_int_cols[0], flag);
         rc = dem_h5_close(&h);
     }
     free(buf);
