@@ -330,33 +330,49 @@ static void test_short_run(void)
     CHECK_NEAR(p.fit_start, 1025, 0);
 }
 
-/* n seeds per point with rates a (0.17 - Gamma) +- sigma (alternating, so the means are
- * exact) and phi_f peaked at Gamma = 0.1 +- sigma_phi */
-static void boot_sweep(size_t n_seeds, const struct dem_sweep_rules *r, struct dem_sweep_state *s)
+/* The synthetic sweep of the bootstrap tests: n seeds at each of 5 amplitudes at mu = 0.1,
+ * each job set by fill (amplitude index k, seed d; count: SYN_GS_BINS zeroed G_s bins of its
+ * own, valid until the bootstrap is done), pooled per point; the state and its seed
+ * bootstrap into s. */
+#define SYN_GS_BINS 200
+static void synthetic_sweep(size_t n_seeds, const struct dem_sweep_rules *r,
+                            struct dem_sweep_state *s,
+                            void (*fill)(struct dem_sweep_job *, size_t, size_t, double *))
 {
-    const double g[5] = {0.05, 0.1, 0.15, 0.2, 0.25}, pf[5] = {0.850, 0.853, 0.851, 0.848, 0.846};
+    const double g[5] = {0.05, 0.1, 0.15, 0.2, 0.25};
     struct dem_sweep_job *j = calloc(5 * n_seeds, sizeof *j);
     const struct dem_sweep_job **jp = calloc(n_seeds, sizeof *jp);
+    double *count = calloc(5 * n_seeds * SYN_GS_BINS, sizeof *count);
     struct dem_sweep_point p[5];
     for (size_t k = 0; k < 5; k++) {
         for (size_t d = 0; d < n_seeds; d++) {
             struct dem_sweep_job *x = &j[k * n_seeds + d];
-            const double sign = d % 2 ? 1.0 : -1.0;
             x->mu = 0.1;
             x->gamma = g[k];
-            x->seed = (double)d;
-            x->phi_f = pf[k] + sign * 1.5e-3;
-            x->rate = 1e-5 * (0.17 - g[k]) + sign * 2e-7;
-            x->rate_err = 1e-8;
-            give_gs(x);
+            fill(x, k, d, &count[(k * n_seeds + d) * SYN_GS_BINS]);
             jp[d] = x;
         }
         CHECK_EQ_INT(dem_sweep_pool(n_seeds, jp, r, &p[k]), 0);
     }
     dem_sweep_state(5, p, r, s);
     CHECK_EQ_INT(dem_sweep_bootstrap(5, p, j, r, s), 0);
+    free(count);
     free(jp);
     free(j);
+}
+
+/* rates a (0.17 - Gamma) +- sigma (alternating over the seeds, so the means are exact) and
+ * phi_f peaked at Gamma = 0.1 +- sigma_phi */
+static void fill_rate(struct dem_sweep_job *x, size_t k, size_t d, double *count)
+{
+    const double pf[5] = {0.850, 0.853, 0.851, 0.848, 0.846};
+    const double sign = d % 2 ? 1.0 : -1.0;
+    (void)count;
+    x->seed = (double)d;
+    x->phi_f = pf[k] + sign * 1.5e-3;
+    x->rate = 1e-5 * (0.17 - x->gamma) + sign * 2e-7;
+    x->rate_err = 1e-8;
+    give_gs(x);
 }
 
 static void test_bootstrap(void)
@@ -364,13 +380,13 @@ static void test_bootstrap(void)
     struct dem_sweep_rules r;
     dem_sweep_rules_defaults(&r);
     struct dem_sweep_state s1, s4, s16, again;
-    boot_sweep(1, &r, &s1);
+    synthetic_sweep(1, &r, &s1, fill_rate);
     CHECK_EQ_INT(s1.is_boot, 0); /* one seed: no interval, said so */
     CHECK_EQ_INT(s1.n_seeds_min, 1);
     CHECK(isnan(s1.gamma_opt_p16) && isnan(s1.gamma_nc_p975) && isnan(s1.gamma_nc_defined));
-    boot_sweep(4, &r, &s4);
-    boot_sweep(16, &r, &s16);
-    boot_sweep(4, &r, &again);
+    synthetic_sweep(4, &r, &s4, fill_rate);
+    synthetic_sweep(16, &r, &s16, fill_rate);
+    synthetic_sweep(4, &r, &again, fill_rate);
     NOTE("Gamma_nc %.4f: 4 seeds [%.4f, %.4f] (68%%) [%.4f, %.4f] (95%%), 16 seeds [%.4f, %.4f] "
          "[%.4f, %.4f]",
          s4.gamma_nc, s4.gamma_nc_p16, s4.gamma_nc_p84, s4.gamma_nc_p025, s4.gamma_nc_p975,
@@ -399,7 +415,7 @@ static void test_bootstrap(void)
     /* deterministic: the same seed, the same numbers */
     CHECK(again.gamma_nc_p16 == s4.gamma_nc_p16 && again.gamma_opt_p975 == s4.gamma_opt_p975);
     r.boot_replicates = 0;
-    boot_sweep(4, &r, &again);
+    synthetic_sweep(4, &r, &again, fill_rate);
     CHECK(!again.is_boot && isnan(again.gamma_nc_p16));
 }
 
@@ -608,37 +624,19 @@ static void test_d2min(void)
     CHECK(isnan(s.gamma_c_d2min) && s.d2min_n_points == 0);
 }
 
-/* n seeds per point, each with an exponential G_s tail of xi(Gamma) +- 0.3 (alternating):
- * the pooled xi falls through 1.58 near Gamma = 0.125; the bootstrap of Gamma_C */
-static void xi_sweep(size_t n_seeds, const struct dem_sweep_rules *r, struct dem_sweep_state *s,
-                     double **cnt)
+/* an exponential G_s tail of xi(Gamma) +- 0.3 (alternating over the seeds): the pooled xi
+ * falls through 1.58 near Gamma = 0.125; the bootstrap of Gamma_C */
+static void fill_xi(struct dem_sweep_job *x, size_t k, size_t d, double *count)
 {
-    const double g[5] = {0.05, 0.1, 0.15, 0.2, 0.25}, xi[5] = {2.5, 1.9, 1.3, 0.9, 0.6};
-    struct dem_sweep_job *j = calloc(5 * n_seeds, sizeof *j);
-    const struct dem_sweep_job **jp = calloc(n_seeds, sizeof *jp);
-    struct dem_sweep_point p[5];
-    for (size_t k = 0; k < 5; k++) {
-        for (size_t d = 0; d < n_seeds; d++) {
-            struct dem_sweep_job *x = &j[k * n_seeds + d];
-            double *c = cnt[k * n_seeds + d];
-            const double xs = xi[k] + (d % 2 ? 0.3 : -0.3);
-            x->mu = 0.1;
-            x->gamma = g[k];
-            x->gs_bins = 200;
-            x->gs_width = 0.1;
-            x->gs_count = c;
-            for (int b = 0; b < 200; b++) {
-                c[b] = floor(2e3 * exp(-(b + 0.5) * 0.1 / xs));
-                x->gs_total += c[b];
-            }
-            jp[d] = x;
-        }
-        CHECK_EQ_INT(dem_sweep_pool(n_seeds, jp, r, &p[k]), 0);
+    const double xi[5] = {2.5, 1.9, 1.3, 0.9, 0.6};
+    const double xs = xi[k] + (d % 2 ? 0.3 : -0.3);
+    x->gs_bins = SYN_GS_BINS;
+    x->gs_width = 0.1;
+    x->gs_count = count;
+    for (int b = 0; b < SYN_GS_BINS; b++) {
+        count[b] = floor(2e3 * exp(-(b + 0.5) * 0.1 / xs));
+        x->gs_total += count[b];
     }
-    dem_sweep_state(5, p, r, s);
-    CHECK_EQ_INT(dem_sweep_bootstrap(5, p, j, r, s), 0);
-    free(jp);
-    free(j);
 }
 
 static void test_gamma_c_boot(void)
@@ -646,12 +644,9 @@ static void test_gamma_c_boot(void)
     struct dem_sweep_rules r;
     dem_sweep_rules_defaults(&r);
     r.boot_replicates = 500;
-    double **cnt = calloc(5 * 16, sizeof *cnt);
-    for (int k = 0; k < 5 * 16; k++)
-        cnt[k] = calloc(200, sizeof **cnt);
     struct dem_sweep_state s4, s16;
-    xi_sweep(4, &r, &s4, cnt);
-    xi_sweep(16, &r, &s16, cnt);
+    synthetic_sweep(4, &r, &s4, fill_xi);
+    synthetic_sweep(16, &r, &s16, fill_xi);
     NOTE("Gamma_C %.4f: 4 seeds [%.4f, %.4f] (68%%) [%.4f, %.4f] (95%%); 16 seeds [%.4f, %.4f]",
          s4.gamma_c, s4.gamma_c_p16, s4.gamma_c_p84, s4.gamma_c_p025, s4.gamma_c_p975,
          s16.gamma_c_p16, s16.gamma_c_p84);
@@ -670,9 +665,6 @@ static void test_gamma_c_boot(void)
          w16, s4.gamma_c_hi - s4.gamma_c_lo);
     CHECK(w4 > 2.0 * (s4.gamma_c_hi - s4.gamma_c_lo));
     CHECK(w16 < 0.75 * w4 && w16 > 0.25 * w4);
-    for (int k = 0; k < 5 * 16; k++)
-        free(cnt[k]);
-    free(cnt);
 }
 
 /* the agreement rule on hand-made states */
