@@ -43,28 +43,22 @@ def copy_all(skip=()):
 if kind == "n-huge":
     copy_all()
     dst.attrs["n"] = np.uint64(2**31 + 5)
-elif kind == "sparse":
+elif kind in ("sparse", "sparse-gzip"):
+    # 10^7 disks declared, their particle datasets never written (sparse), or only the good
+    # file's 64 rows of them in the first gzip chunk (sparse-gzip)
     big = 10**7
     dst.attrs["n"] = np.uint64(big)
     dst.create_dataset("box", data=src["box"][...])
     p = dst.create_group("particles")
     for k in src["particles"]:
         d = src["particles"][k]
-        p.create_dataset(k, shape=(big,) + d.shape[1:], dtype=d.dtype)  # never written
-    c = dst.create_group("contacts")
-    for k in src["contacts"]:
-        c.create_dataset(k, data=src["contacts"][k][...])
-elif kind == "sparse-gzip":
-    big = 10**7
-    dst.attrs["n"] = np.uint64(big)
-    dst.create_dataset("box", data=src["box"][...])
-    p = dst.create_group("particles")
-    for k in src["particles"]:
-        d = src["particles"][k]
-        rows = (64,) + d.shape[1:]
-        p.create_dataset(k, shape=(big,) + d.shape[1:], dtype=d.dtype, chunks=rows,
-                         compression="gzip")
-        p[k][:64] = d[...]  # the good file's 64 rows, the rest never written
+        shape = (big,) + d.shape[1:]
+        if kind == "sparse":
+            p.create_dataset(k, shape=shape, dtype=d.dtype)
+        else:
+            p.create_dataset(k, shape=shape, dtype=d.dtype, chunks=(64,) + d.shape[1:],
+                             compression="gzip")
+            p[k][:64] = d[...]
     c = dst.create_group("contacts")
     for k in src["contacts"]:
         c.create_dataset(k, data=src["contacts"][k][...])
