@@ -240,6 +240,22 @@ int dem_file_is_hdf5(const char *path)
     return got == (ssize_t)sizeof buf && memcmp(buf, sig, sizeof sig) == 0;
 }
 
+int dem_file_begin_state_write(struct dem_system *s, const char *path, char *tmp,
+                               size_t tmp_size)
+{
+    if (dem_file_name(tmp, tmp_size, "%s.tmp", path)) {
+        snprintf(s->errmsg, sizeof s->errmsg, "path too long: '%.300s'", path);
+        return DEM_EINVAL;
+    }
+    if (dem_system_check_state(s)) {
+        char msg[sizeof s->errmsg];
+        snprintf(msg, sizeof msg, "'%.200s' not written: %.290s", path, s->errmsg);
+        memcpy(s->errmsg, msg, sizeof msg);
+        return DEM_EINVAL;
+    }
+    return dem_file_output_kind(path, s->errmsg, sizeof s->errmsg);
+}
+
 int dem_file_name(char *out, size_t size, const char *fmt, ...)
 {
     va_list ap;

@@ -139,17 +139,8 @@ static int write_contacts(struct dem_h5 *h, const struct dem_system *s)
 
 int dem_packing_write(struct dem_system *s, const char *path, const struct dem_packing_info *info)
 {
-    char tmp[PATH_MAX], msg[sizeof s->errmsg];
-    if (dem_file_name(tmp, sizeof tmp, "%s.tmp", path)) {
-        snprintf(s->errmsg, sizeof s->errmsg, "path too long: '%.300s'", path);
-        return DEM_EINVAL;
-    }
-    if (dem_system_check_state(s)) {
-        snprintf(msg, sizeof msg, "'%.200s' not written: %.290s", path, s->errmsg);
-        memcpy(s->errmsg, msg, sizeof msg);
-        return DEM_EINVAL;
-    }
-    const int kind = dem_file_output_kind(path, s->errmsg, sizeof s->errmsg);
+    char tmp[PATH_MAX];
+    const int kind = dem_file_begin_state_write(s, path, tmp, sizeof tmp);
     if (kind < 0)
         return kind;
     /* a device or a FIFO is written in place, never replaced by a file */
