@@ -166,8 +166,7 @@ int dem_file_output_kind(const char *path, char *errmsg, size_t size);
  * "PATH.tmp" (tmp_size bytes), the state checked (dem_system_check_state: no non-finite or
  * out-of-box value is written), and the output's kind as dem_file_output_kind gives it. The
  * kind, or a negative status with the message in s->errmsg. */
-int dem_file_begin_state_write(struct dem_system *s, const char *path, char *tmp,
-                               size_t tmp_size);
+int dem_file_begin_state_write(struct dem_system *s, const char *path, char *tmp, size_t tmp_size);
 /* Opens a DEM_FILE_STREAM output for writing in place: a descriptor, or DEM_EIO with a message
  * (a FIFO no process reads is refused at once, not waited on). */
 int dem_file_open_stream(const char *path, char *errmsg, size_t size);

@@ -240,8 +240,7 @@ int dem_file_is_hdf5(const char *path)
     return got == (ssize_t)sizeof buf && memcmp(buf, sig, sizeof sig) == 0;
 }
 
-int dem_file_begin_state_write(struct dem_system *s, const char *path, char *tmp,
-                               size_t tmp_size)
+int dem_file_begin_state_write(struct dem_system *s, const char *path, char *tmp, size_t tmp_size)
 {
     if (dem_file_name(tmp, tmp_size, "%s.tmp", path)) {
         snprintf(s->errmsg, sizeof s->errmsg, "path too long: '%.300s'", path);
