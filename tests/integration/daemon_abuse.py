@@ -5,7 +5,8 @@ usage: daemon_abuse.py slowloris SOCK TIMEOUT_S  headers trickled byte by byte: 
                                                  within 3 x TIMEOUT_S, the connection closed
        daemon_abuse.py flood SOCK N              N connections held open at once: each one
                                                  past the daemon's limit gets a 503 answer (not
-                                                 a reset); afterwards the daemon still answers
+                                                 a reset); afterwards the daemon answers 200
+                                                 again (within 10 s of the closes)
        daemon_abuse.py sweep SOCK POINTS         a sweep of POINTS new jobs on one connection
                                                  while another asks /v1/status: the sweep is
                                                  answered 201 with every job, and /v1/status
@@ -104,7 +105,15 @@ def cmd_flood(sock, n):
         codes[v] = codes.get(v, 0) + 1
     for s in conns:
         s.close()
-    status, _ = dq.request(sock, "GET", "/v1/status")
+    # the daemon sees the 1100 closes on its next loop turns (slowly under the sanitizers and
+    # a loaded machine): until then it is still at its limit and rightly answers 503; it must
+    # answer 200 again once they are seen, within 10 s
+    deadline = time.monotonic() + 10
+    while True:
+        status, _ = dq.request(sock, "GET", "/v1/status")
+        if status == 200 or time.monotonic() > deadline:
+            break
+        time.sleep(0.1)
     print("flood: %d connections; answers of the extra ones: %s; /v1/status after: %d"
           % (n, codes, status))
     refused = codes.get(503, 0)
